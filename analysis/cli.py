@@ -1,0 +1,58 @@
+"""The ``tmpd`` command: one entry point, one module per subcommand.
+
+Each subcommand lives in the module that owns its concept and exposes two
+functions::
+
+    add_arguments(parser: argparse.ArgumentParser) -> None
+    run(args: argparse.Namespace) -> int      # the process exit code
+
+Every module is imported to build the parser, so a subcommand module keeps
+its heavy imports (numba kernels, pandas, matplotlib) inside ``run``.  Errors a user can fix (bad input, a
+malformed data file) are :class:`sim.errors.InputError` and print as one line,
+without a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+#: subcommand -> (module, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "modes": ("analysis.modes_report", "natural frequencies per configuration: analytic, FE, the paper"),
+    "check": ("analysis.check", "CI error bounds against the paper; exits non-zero on a broken bound"),
+    "calibrate": ("sim.calibration", "fit the inputs the paper does not state to its reported frequencies"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tmpd",
+        description="A virtual vibration lab for the tuned mass particle damper.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (module, help_) in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        p.set_defaults(_module=module)
+        importlib.import_module(module).add_arguments(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sim.errors import InputError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(importlib.import_module(args._module).run(args) or 0)
+    except InputError as exc:
+        print(f"tmpd {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"tmpd {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

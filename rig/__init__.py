@@ -1,0 +1,1 @@
+"""rig layer of tmpd."""

@@ -1,0 +1,20 @@
+"""Errors a user can fix by changing an input."""
+from __future__ import annotations
+
+
+class InputError(ValueError):
+    """Bad input: the message names the field, its value and what is valid.
+
+    The CLI prints it as one line without a traceback.
+    """
+
+
+def require_positive(field: str, value: float, unit: str = "") -> float:
+    """Return ``value`` as float if it is finite and > 0, else raise :class:`InputError`."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{field} = {value!r} is not a number; valid: a finite number > 0 {unit}".rstrip()) from None
+    if not (v > 0.0 and v < float("inf")):
+        raise InputError(f"{field} = {value!r} {unit}".rstrip() + f"; valid: a finite number > 0 {unit}".rstrip())
+    return v
