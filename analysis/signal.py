@@ -1,0 +1,769 @@
+"""Whole-cycle analysis of a response sampled under a harmonic drive.
+
+A run of the campaign is driven at one known frequency ``f`` (the force
+``A sin(2 pi f t)`` of Sec. 4 or the base acceleration ``G sin(2 pi f t)`` of
+Sec. 3).  This module turns a sampled response ``x(t)`` into the numbers the
+paper plots: the amplitude and phase of its drive-frequency component and its
+RMS, both over **whole drive cycles**, and the time at which the response has
+reached steady state.
+
+Conventions
+-----------
+* Time ``t`` in seconds, frequency ``f`` in Hz; ``x`` in any unit (m, m/s^2, ...),
+  amplitudes and RMS come back in the unit of ``x``.
+* The drive-frequency component is written
+  :math:`x(t) \\approx c + \\sum_k A_k \\sin(2\\pi k f t + \\varphi_k)` with ``t``
+  the absolute time of the record (the drive's own time origin), so ``phase``
+  is the phase lead of the response over the drive ``sin(2 pi f t)`` in
+  radians, in :math:`(-\\pi, \\pi]`.
+* **Window.** The analysis window is ``[t_end - n T, t_end]`` with ``T = 1/f``,
+  ``t_end`` the last sample and ``n`` a whole number of cycles.  The transient is
+  excluded by one of the rules of :func:`cycle_window` (default: the first half
+  of the record is discarded, the window is every whole cycle of the second half).
+* Sampling must be uniform (relative spread of the steps below ``UNIFORM_RTOL``):
+  an unweighted least-squares fit over non-uniform samples weights densely
+  sampled parts of the cycle more and is no longer the whole-cycle Fourier
+  coefficient.
+
+Integrals over a window use the trapezoidal rule with the integrand linearly
+interpolated at window edges that fall between samples, so a window is exactly
+``n`` periods long whatever the ratio of sampling rate to drive frequency.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Sequence
+
+import numpy as np
+
+from sim.errors import InputError
+
+__all__ = [
+    "UNIFORM_RTOL",
+    "CycleWindow",
+    "HarmonicFit",
+    "SteadyState",
+    "cycle_window",
+    "harmonic_fit",
+    "whole_cycle_rms",
+    "cycle_amplitudes",
+    "steady_state_start",
+    "detect_steady_state",
+]
+
+#: largest accepted relative deviation of a time step from the median step
+UNIFORM_RTOL = 1e-4
+
+#: slack, in cycles, when counting the whole cycles that fit in a span
+_CYCLE_SLACK = 1e-9
+
+_TRANSIENT_RULES = ("half", "steady", "none")
+
+
+# --------------------------------------------------------------------------- input checks
+def _describe(value: object) -> str:
+    if isinstance(value, np.ndarray):
+        if value.size <= 6:
+            return repr(value.tolist())
+        return f"array of shape {value.shape}"
+    return repr(value)
+
+
+def _as_series(t: object, x: object) -> tuple[np.ndarray, np.ndarray]:
+    """Validate a time base and one signal; return float64 1-D copies."""
+    try:
+        tt = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"t = {_describe(t)} is not numeric; valid: a 1-D array of times (s)") from None
+    try:
+        xx = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"x = {_describe(x)} is not numeric; valid: a 1-D array of samples") from None
+    if tt.ndim != 1:
+        raise InputError(f"t has shape {tt.shape}; valid: a 1-D array of times (s)")
+    if xx.ndim != 1:
+        raise InputError(f"x has shape {xx.shape}; valid: a 1-D array of samples")
+    if tt.size < 3:
+        raise InputError(f"t = {_describe(tt)} has {tt.size} samples; valid: at least 3 samples")
+    if xx.size != tt.size:
+        raise InputError(f"x has {xx.size} samples but t has {tt.size}; valid: one sample per time")
+    for name, arr in (("t", tt), ("x", xx)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError(
+                f"{name} has {int(bad.sum())} non-finite values (first at index {i}: {arr[i]!r}); "
+                "valid: finite numbers only"
+            )
+    dt = np.diff(tt)
+    if not (dt > 0).all():
+        i = int(np.argmax(~(dt > 0)))
+        raise InputError(
+            f"t is not strictly increasing (t[{i}] = {tt[i]!r}, t[{i + 1}] = {tt[i + 1]!r}); "
+            "valid: strictly increasing times (s)"
+        )
+    step = float(np.median(dt))
+    spread = float(np.max(np.abs(dt - step))) / step
+    if spread > UNIFORM_RTOL:
+        i = int(np.argmax(np.abs(dt - step)))
+        raise InputError(
+            f"t is not uniformly sampled (step {dt[i]!r} s at index {i}, median {step!r} s, "
+            f"relative deviation {spread:.3g}); valid: uniform sampling within {UNIFORM_RTOL:g}"
+        )
+    return tt, xx
+
+
+def _as_frequency(frequency: object) -> float:
+    try:
+        f = float(frequency)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"frequency = {frequency!r} is not a number; valid: a finite number > 0 Hz") from None
+    if not (np.isfinite(f) and f > 0.0):
+        raise InputError(f"frequency = {frequency!r} Hz; valid: a finite number > 0 Hz")
+    return f
+
+
+def _as_count(name: str, value: object, minimum: int) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name} = {value!r}; valid: an integer >= {minimum}")
+    if value < minimum:
+        raise InputError(f"{name} = {value!r}; valid: an integer >= {minimum}")
+    return int(value)
+
+
+def _as_tolerance(name: str, value: object) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r} is not a number; valid: a finite number >= 0") from None
+    if not (np.isfinite(v) and v >= 0.0):
+        raise InputError(f"{name} = {value!r}; valid: a finite number >= 0")
+    return v
+
+
+# --------------------------------------------------------------------------- integrals
+def _integrals_at(t: np.ndarray, y: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """:math:`\\int_{t_0}^{p} y\\,dt` at each ``p`` (trapezoid, ``y`` linear between samples).
+
+    ``y`` may be 2-D with samples along axis 0; the result then has one row per point.
+    """
+    dt = np.diff(t)
+    seg = 0.5 * dt.reshape((-1,) + (1,) * (y.ndim - 1)) * (y[1:] + y[:-1])
+    cum = np.concatenate([np.zeros((1,) + y.shape[1:]), np.cumsum(seg, axis=0)])
+    k = np.clip(np.searchsorted(t, points, side="right") - 1, 0, t.size - 2)
+    h = (points - t[k]).reshape((-1,) + (1,) * (y.ndim - 1))
+    slope = (y[k + 1] - y[k]) / dt[k].reshape(h.shape)
+    y_p = y[k] + slope * h
+    return cum[k] + 0.5 * h * (y[k] + y_p)
+
+
+def _window_means(t: np.ndarray, y: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Mean of ``y`` over each interval ``[edges[j], edges[j+1]]``."""
+    cum = _integrals_at(t, y, edges)
+    width = np.diff(edges).reshape((-1,) + (1,) * (y.ndim - 1))
+    return np.diff(cum, axis=0) / width
+
+
+# --------------------------------------------------------------------------- window
+@dataclass(frozen=True)
+class CycleWindow:
+    """A whole number of drive cycles ending at the last sample.
+
+    Attributes
+    ----------
+    frequency : float
+        Drive frequency (Hz).
+    n_cycles : int
+        Number of whole cycles in the window.
+    t_start : float
+        Start of the window, ``t_end - n_cycles / frequency`` (s).
+    t_end : float
+        End of the window, the last sample's time (s).
+    start_index : int
+        Index of the first sample with ``t >= t_start``.
+    rule : str
+        How the transient was excluded: ``"half"``, ``"steady"``, ``"none"`` or
+        ``"seconds"`` (an explicit duration), and ``"+n_cycles"`` when the count
+        was given.
+    """
+
+    frequency: float
+    n_cycles: int
+    t_start: float
+    t_end: float
+    start_index: int
+    rule: str
+
+    @property
+    def period(self) -> float:
+        """Drive period ``1 / frequency`` (s)."""
+        return 1.0 / self.frequency
+
+    @property
+    def duration(self) -> float:
+        """Window length ``n_cycles / frequency`` (s)."""
+        return self.n_cycles / self.frequency
+
+
+def _whole_cycles(span: float, period: float) -> int:
+    return int(np.floor(span / period + _CYCLE_SLACK))
+
+
+def cycle_window(
+    t: Sequence[float] | np.ndarray,
+    frequency: float,
+    *,
+    transient: float | str = "half",
+    n_cycles: int | None = None,
+    x: Sequence[float] | np.ndarray | None = None,
+    rtol: float = 0.01,
+    n_consecutive: int = 5,
+) -> CycleWindow:
+    """Choose the whole-cycle analysis window of a record.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), strictly increasing and uniform.
+    frequency : float
+        Drive frequency ``f`` (Hz), > 0.
+    transient : float or {"half", "steady", "none"}, default "half"
+        Rule that excludes the start-up transient:
+
+        * ``"half"``: discard the first half of the record;
+        * ``"steady"``: start at the steady-state cycle found by
+          :func:`detect_steady_state` on ``x`` with ``rtol`` and ``n_consecutive``
+          (an :class:`~sim.errors.InputError` if the record never settles);
+        * ``"none"``: use the whole record;
+        * a number ``>= 0``: discard that many seconds from the first sample.
+    n_cycles : int, optional
+        Number of whole cycles in the window, >= 1.  Default: every whole cycle
+        that fits after the transient.  The window always ends at the last sample.
+    x : array_like, shape (n,), optional
+        The signal, needed only for ``transient="steady"``.
+    rtol, n_consecutive
+        Passed to :func:`detect_steady_state` for ``transient="steady"``.
+
+    Returns
+    -------
+    CycleWindow
+        ``[t_end - n_cycles / f, t_end]``.
+
+    Raises
+    ------
+    sim.errors.InputError
+        Bad ``t``, ``frequency`` or ``transient``; fewer than one whole cycle after
+        the transient; ``n_cycles`` more than fit.
+    """
+    f = _as_frequency(frequency)
+    if x is None:
+        tt, _ = _as_series(t, np.zeros(np.shape(t)))
+    else:
+        tt, xx = _as_series(t, x)
+    period = 1.0 / f
+    t_end = float(tt[-1])
+    if isinstance(transient, str):
+        if transient not in _TRANSIENT_RULES:
+            raise InputError(
+                f"transient = {transient!r}; valid: a duration >= 0 s or one of {', '.join(_TRANSIENT_RULES)}"
+            )
+        rule = transient
+        if transient == "half":
+            t_from = float(tt[0] + 0.5 * (t_end - tt[0]))
+        elif transient == "none":
+            t_from = float(tt[0])
+        else:
+            if x is None:
+                raise InputError("transient = 'steady' needs x; valid: pass the signal x, or another rule")
+            state = detect_steady_state(tt, xx, f, rtol=rtol, n_consecutive=n_consecutive)
+            if not state.converged:
+                raise InputError(
+                    f"transient = 'steady' but the record never settles within rtol = {rtol!r} over "
+                    f"{n_consecutive} consecutive cycles; valid: a longer record, a looser rtol, or another rule"
+                )
+            t_from = state.t_start
+    else:
+        try:
+            skip = float(transient)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"transient = {transient!r}; valid: a duration >= 0 s or one of {', '.join(_TRANSIENT_RULES)}"
+            ) from None
+        if not (np.isfinite(skip) and skip >= 0.0):
+            raise InputError(
+                f"transient = {transient!r} s; valid: a duration >= 0 s or one of {', '.join(_TRANSIENT_RULES)}"
+            )
+        rule = "seconds"
+        t_from = float(tt[0] + skip)
+    available = _whole_cycles(t_end - t_from, period)
+    if available < 1:
+        raise InputError(
+            f"t spans {t_end - tt[0]!r} s and leaves {max(t_end - t_from, 0.0)!r} s after the transient "
+            f"(rule {rule!r}), less than one drive period {period!r} s at frequency = {f!r} Hz; "
+            "valid: a record with at least one whole cycle after the transient"
+        )
+    if n_cycles is None:
+        n = available
+    else:
+        n = _as_count("n_cycles", n_cycles, 1)
+        if n > available:
+            raise InputError(
+                f"n_cycles = {n_cycles!r} but only {available} whole cycles of {period!r} s fit after the "
+                f"transient (rule {rule!r}); valid: 1 <= n_cycles <= {available}"
+            )
+        rule += "+n_cycles"
+    t_start = t_end - n * period
+    if t_start < tt[0]:  # rounding of an exact fit
+        t_start = float(tt[0])
+    start_index = int(np.searchsorted(tt, t_start - 1e-9 * (tt[1] - tt[0]), side="left"))
+    return CycleWindow(frequency=f, n_cycles=n, t_start=float(t_start), t_end=t_end,
+                       start_index=start_index, rule=rule)
+
+
+# --------------------------------------------------------------------------- harmonic fit
+@dataclass(frozen=True)
+class HarmonicFit:
+    """Drive-frequency component of a signal over a whole-cycle window.
+
+    :math:`x(t) \\approx c + \\sum_{k=1}^{H} A_k \\sin(2\\pi k f t + \\varphi_k)`.
+
+    Attributes
+    ----------
+    frequency : float
+        Drive frequency ``f`` (Hz).
+    amplitude : float
+        :math:`A_1`, amplitude of the drive-frequency component (unit of ``x``).
+    phase : float
+        :math:`\\varphi_1`, phase lead over ``sin(2 pi f t)`` (rad), in (-pi, pi].
+    offset : float
+        :math:`c`, mean level (unit of ``x``); 0 if fitted without offset.
+    rms : float
+        RMS of ``x`` over the same whole cycles (unit of ``x``), offset included.
+    residual_rms : float
+        RMS of ``x`` minus the fitted model over the window (unit of ``x``).
+    amplitude_se : float
+        Standard error of ``amplitude`` if the residual were white noise,
+        ``residual_rms * sqrt(2 / n_samples)`` (unit of ``x``).  A lower bound
+        when the residual is correlated (particle impacts, a leftover transient).
+    n_cycles : int
+        Whole cycles in the window.
+    n_samples : int
+        Samples used by the fit.
+    t_start, t_end : float
+        The window (s).
+    method : str
+        ``"lstsq"`` or ``"quadrature"``.
+    harmonic_amplitudes : tuple of float
+        :math:`A_1 .. A_H` (unit of ``x``).
+    harmonic_phases : tuple of float
+        :math:`\\varphi_1 .. \\varphi_H` (rad).
+    """
+
+    frequency: float
+    amplitude: float
+    phase: float
+    offset: float
+    rms: float
+    residual_rms: float
+    amplitude_se: float
+    n_cycles: int
+    n_samples: int
+    t_start: float
+    t_end: float
+    method: str
+    harmonic_amplitudes: tuple[float, ...]
+    harmonic_phases: tuple[float, ...]
+
+    @property
+    def complex_amplitude(self) -> complex:
+        """:math:`A_1 e^{i\\varphi_1}` = sine coefficient + i * cosine coefficient."""
+        return complex(self.amplitude * np.cos(self.phase), self.amplitude * np.sin(self.phase))
+
+    def to_row(self) -> dict:
+        """The fit as a flat dict (one pandas row); harmonics as ``amplitude_k``/``phase_k``, k >= 2."""
+        row = asdict(self)
+        amps = row.pop("harmonic_amplitudes")
+        phases = row.pop("harmonic_phases")
+        for k, (a, p) in enumerate(zip(amps, phases), start=1):
+            if k >= 2:
+                row[f"amplitude_{k}"] = a
+                row[f"phase_{k}"] = p
+        return row
+
+
+def _wrap_phase(phi: np.ndarray | float) -> np.ndarray | float:
+    """Map to (-pi, pi]."""
+    out = np.pi - np.mod(np.pi - np.asarray(phi, dtype=float), 2.0 * np.pi)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+_METHODS = ("lstsq", "quadrature")
+
+
+def harmonic_fit(
+    t: Sequence[float] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    frequency: float,
+    *,
+    transient: float | str = "half",
+    n_cycles: int | None = None,
+    harmonics: int = 1,
+    offset: bool = True,
+    method: str = "lstsq",
+) -> HarmonicFit:
+    """Amplitude and phase of the drive-frequency component over whole cycles.
+
+    Fits :math:`x(t) = c + \\sum_{k=1}^{H} [a_k \\sin(2\\pi k f t) + b_k \\cos(2\\pi k f t)]`
+    over the window of :func:`cycle_window`; :math:`A_k = \\sqrt{a_k^2 + b_k^2}`,
+    :math:`\\varphi_k = \\operatorname{atan2}(b_k, a_k)`.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), strictly increasing and uniform.
+    x : array_like, shape (n,)
+        Signal (any unit).
+    frequency : float
+        Known drive frequency ``f`` (Hz).
+    transient, n_cycles
+        Window rule, see :func:`cycle_window`.
+    harmonics : int, default 1
+        Number ``H`` of harmonics ``k f`` fitted together, >= 1.  Fitting the
+        harmonics a nonlinear response carries keeps them out of the residual.
+    offset : bool, default True
+        Fit the constant ``c`` (a static sag, a sensor bias).
+    method : {"lstsq", "quadrature"}, default "lstsq"
+        ``"lstsq"``: unweighted least squares on the window's samples
+        (:func:`numpy.linalg.lstsq`), exact for a signal of the model's form.
+        ``"quadrature"``: Fourier coefficients
+        :math:`a_k = \\frac{2}{nT}\\int x \\sin(2\\pi k f t)\\,dt` by the trapezoidal
+        rule over exactly ``n`` periods (a tracking filter); error O((2 pi f dt)^2).
+
+    Returns
+    -------
+    HarmonicFit
+
+    Raises
+    ------
+    sim.errors.InputError
+        Bad arrays, frequency, window (see :func:`cycle_window`), ``harmonics``,
+        ``method``; fewer samples in the window than fitted parameters; or
+        harmonics at or above the Nyquist frequency.
+    """
+    tt, xx = _as_series(t, x)
+    f = _as_frequency(frequency)
+    H = _as_count("harmonics", harmonics, 1)
+    if method not in _METHODS:
+        raise InputError(f"method = {method!r}; valid: one of {', '.join(_METHODS)}")
+    step = float(np.median(np.diff(tt)))
+    if H * f >= 0.5 / step:
+        raise InputError(
+            f"harmonics = {harmonics!r} at frequency = {f!r} Hz reaches {H * f!r} Hz, at or above the Nyquist "
+            f"frequency {0.5 / step!r} Hz of the sampling; valid: harmonics * frequency < {0.5 / step!r} Hz"
+        )
+    win = cycle_window(tt, f, transient=transient, n_cycles=n_cycles, x=xx)
+    tw, xw = tt[win.start_index:], xx[win.start_index:]
+    n_par = 2 * H + (1 if offset else 0)
+    if tw.size < n_par + 1:
+        raise InputError(
+            f"the window has {tw.size} samples for {n_par} fitted parameters; "
+            f"valid: a sampling rate that puts more than {n_par} samples in {win.duration!r} s"
+        )
+    omega = 2.0 * np.pi * f
+    k = np.arange(1, H + 1)
+    if method == "lstsq":
+        ph = omega * np.outer(tw, k)
+        cols = [np.sin(ph), np.cos(ph)]
+        if offset:
+            cols.append(np.ones((tw.size, 1)))
+        design = np.hstack(cols)
+        coef, *_ = np.linalg.lstsq(design, xw, rcond=None)
+        model = design @ coef
+    else:
+        edges = np.array([win.t_start, win.t_end])
+        ph = omega * np.outer(tt, k)
+        parts = [xx[:, None] * np.sin(ph), xx[:, None] * np.cos(ph)]
+        if offset:
+            parts.append(xx[:, None])
+        means = _window_means(tt, np.hstack(parts), edges)[0]
+        coef = np.concatenate([2.0 * means[: 2 * H], means[2 * H:]])
+        phw = omega * np.outer(tw, k)
+        model = np.sin(phw) @ coef[:H] + np.cos(phw) @ coef[H: 2 * H] + (coef[-1] if offset else 0.0)
+    a, b = coef[:H], coef[H: 2 * H]
+    c = float(coef[-1]) if offset else 0.0
+    amps = np.hypot(a, b)
+    phases = _wrap_phase(np.arctan2(b, a))
+    phases = np.atleast_1d(phases)
+    resid = xw - model
+    residual_rms = float(np.sqrt(np.mean(resid**2)))
+    rms = float(np.sqrt(_window_means(tt, xx**2, np.array([win.t_start, win.t_end]))[0]))
+    return HarmonicFit(
+        frequency=f,
+        amplitude=float(amps[0]),
+        phase=float(phases[0]),
+        offset=c,
+        rms=rms,
+        residual_rms=residual_rms,
+        amplitude_se=residual_rms * float(np.sqrt(2.0 / tw.size)),
+        n_cycles=win.n_cycles,
+        n_samples=int(tw.size),
+        t_start=win.t_start,
+        t_end=win.t_end,
+        method=method,
+        harmonic_amplitudes=tuple(float(v) for v in amps),
+        harmonic_phases=tuple(float(v) for v in phases),
+    )
+
+
+def whole_cycle_rms(
+    t: Sequence[float] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    frequency: float,
+    *,
+    transient: float | str = "half",
+    n_cycles: int | None = None,
+    remove_mean: bool = False,
+) -> float:
+    """RMS of a signal over whole drive cycles.
+
+    :math:`x_\\mathrm{rms} = \\sqrt{\\frac{1}{nT}\\int_{t_\\mathrm{end}-nT}^{t_\\mathrm{end}} x^2\\,dt}`
+    by the trapezoidal rule, the window of :func:`cycle_window`.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), strictly increasing and uniform.
+    x : array_like, shape (n,)
+        Signal (any unit).
+    frequency : float
+        Drive frequency ``f`` (Hz).
+    transient, n_cycles
+        Window rule, see :func:`cycle_window`.
+    remove_mean : bool, default False
+        Subtract the window mean first (the RMS of the fluctuation; removes a
+        static offset such as the sag under the particles' weight).
+
+    Returns
+    -------
+    float
+        RMS in the unit of ``x``.  For ``A sin(2 pi f t + phi)`` it is ``A / sqrt(2)``.
+    """
+    tt, xx = _as_series(t, x)
+    f = _as_frequency(frequency)
+    win = cycle_window(tt, f, transient=transient, n_cycles=n_cycles, x=xx)
+    edges = np.array([win.t_start, win.t_end])
+    mean_sq = float(_window_means(tt, xx**2, edges)[0])
+    if remove_mean:
+        mean = float(_window_means(tt, xx, edges)[0])
+        mean_sq -= mean**2
+    return float(np.sqrt(max(mean_sq, 0.0)))
+
+
+# --------------------------------------------------------------------------- per cycle
+def cycle_amplitudes(
+    t: Sequence[float] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    frequency: float,
+):
+    """Drive-frequency amplitude, phase, mean and RMS of every whole cycle.
+
+    Cycles are counted back from the last sample: cycle ``j`` (0 = oldest) covers
+    ``[t_end - (M - j) T, t_end - (M - j - 1) T]``, ``M`` the number of whole cycles
+    in the record, so the last cycles are exactly those of a :func:`harmonic_fit`
+    window.  Each cycle's coefficients are one-period Fourier integrals
+    (trapezoid, edges interpolated), so harmonics and the offset do not leak
+    into the amplitude.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), strictly increasing and uniform.
+    x : array_like, shape (n,)
+        Signal (any unit).
+    frequency : float
+        Drive frequency ``f`` (Hz).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per cycle, columns ``cycle`` (0 = oldest), ``t_start`` (s),
+        ``t_end`` (s), ``amplitude`` and ``offset`` (unit of ``x``), ``phase``
+        (rad, lead over ``sin(2 pi f t)``), ``rms`` (unit of ``x``).
+
+    Raises
+    ------
+    sim.errors.InputError
+        Bad arrays or frequency; a record shorter than one cycle.
+    """
+    import pandas as pd
+
+    tt, xx = _as_series(t, x)
+    f = _as_frequency(frequency)
+    period = 1.0 / f
+    t_end = float(tt[-1])
+    m = _whole_cycles(t_end - tt[0], period)
+    if m < 1:
+        raise InputError(
+            f"t spans {t_end - tt[0]!r} s, less than one drive period {period!r} s at frequency = {f!r} Hz; "
+            "valid: a record of at least one whole cycle"
+        )
+    edges = t_end - period * np.arange(m, -1, -1, dtype=float)
+    edges[0] = max(edges[0], float(tt[0]))
+    omega = 2.0 * np.pi * f
+    y = np.column_stack([xx * np.sin(omega * tt), xx * np.cos(omega * tt), xx, xx**2])
+    means = _window_means(tt, y, edges)
+    a, b = 2.0 * means[:, 0], 2.0 * means[:, 1]
+    return pd.DataFrame(
+        {
+            "cycle": np.arange(m),
+            "t_start": edges[:-1],
+            "t_end": edges[1:],
+            "amplitude": np.hypot(a, b),
+            "phase": _wrap_phase(np.arctan2(b, a)),
+            "offset": means[:, 2],
+            "rms": np.sqrt(np.maximum(means[:, 3], 0.0)),
+        }
+    )
+
+
+# --------------------------------------------------------------------------- steady state
+@dataclass(frozen=True)
+class SteadyState:
+    """Result of the steady-state test on per-cycle amplitudes.
+
+    Attributes
+    ----------
+    converged : bool
+        The last ``n_consecutive`` cycles all lie within the tolerance of their mean.
+    start_cycle : int or None
+        First cycle (0 = oldest) from which *every* later cycle lies within the
+        tolerance of the reference; None if not converged.
+    t_start : float
+        Start of ``start_cycle`` (s); NaN if not converged or if times were not given.
+    reference : float
+        Mean amplitude of the last ``n_consecutive`` cycles (unit of the signal).
+    tolerance : float
+        ``rtol * reference + atol`` (unit of the signal).
+    max_deviation : float
+        Largest ``|A_j - reference|`` over the last ``n_consecutive`` cycles.
+    n_cycles : int
+        Cycles examined.
+    """
+
+    converged: bool
+    start_cycle: int | None
+    t_start: float
+    reference: float
+    tolerance: float
+    max_deviation: float
+    n_cycles: int
+
+    def to_row(self) -> dict:
+        """As a flat dict (one pandas row)."""
+        return asdict(self)
+
+
+def steady_state_start(
+    amplitudes: Sequence[float] | np.ndarray,
+    *,
+    rtol: float = 0.01,
+    atol: float = 0.0,
+    n_consecutive: int = 5,
+) -> SteadyState:
+    """Steady-state test on a sequence of per-cycle amplitudes.
+
+    Rule: with :math:`\\bar A` the mean of the last ``n_consecutive`` amplitudes and
+    :math:`\\epsilon = r_\\mathrm{tol}\\bar A + a_\\mathrm{tol}`, the record is
+    *converged* if those ``n_consecutive`` amplitudes all satisfy
+    :math:`|A_j - \\bar A| \\le \\epsilon`; steady state *starts* at the earliest
+    cycle ``k`` with :math:`|A_j - \\bar A| \\le \\epsilon` for every ``j >= k``.
+    Usable online (a simulator stops when ``converged``) and offline (the start
+    cycle bounds the transient of a stored record).
+
+    Parameters
+    ----------
+    amplitudes : array_like, shape (m,)
+        Per-cycle amplitudes, oldest first (e.g. ``cycle_amplitudes(...)["amplitude"]``).
+    rtol : float, default 0.01
+        Relative tolerance, >= 0.
+    atol : float, default 0.0
+        Absolute tolerance (unit of the amplitudes), >= 0; needed when the
+        amplitude may be near zero.
+    n_consecutive : int, default 5
+        Number of consecutive cycles that must agree, >= 2.
+
+    Returns
+    -------
+    SteadyState
+        ``t_start`` is NaN here; :func:`detect_steady_state` fills it in.
+
+    Raises
+    ------
+    sim.errors.InputError
+        Empty or non-finite amplitudes, negative tolerances, ``n_consecutive < 2``,
+        or both tolerances zero.
+    """
+    try:
+        amp = np.asarray(amplitudes, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"amplitudes = {amplitudes!r} is not numeric; valid: a 1-D array of amplitudes") from None
+    if amp.ndim != 1 or amp.size == 0:
+        raise InputError(f"amplitudes has shape {amp.shape}; valid: a non-empty 1-D array")
+    if not np.isfinite(amp).all():
+        i = int(np.argmax(~np.isfinite(amp)))
+        raise InputError(f"amplitudes[{i}] = {amp[i]!r}; valid: finite numbers only")
+    r = _as_tolerance("rtol", rtol)
+    a = _as_tolerance("atol", atol)
+    if r == 0.0 and a == 0.0:
+        raise InputError("rtol = 0 and atol = 0; valid: at least one tolerance > 0")
+    n = _as_count("n_consecutive", n_consecutive, 2)
+    if amp.size < n:
+        return SteadyState(False, None, float("nan"), float("nan"), float("nan"), float("nan"), int(amp.size))
+    ref = float(np.mean(amp[-n:]))
+    tol = r * abs(ref) + a
+    dev = np.abs(amp - ref)
+    max_dev = float(np.max(dev[-n:]))
+    if max_dev > tol:
+        return SteadyState(False, None, float("nan"), ref, tol, max_dev, int(amp.size))
+    outside = np.flatnonzero(dev > tol)
+    start = int(outside[-1] + 1) if outside.size else 0
+    return SteadyState(True, start, float("nan"), ref, tol, max_dev, int(amp.size))
+
+
+def detect_steady_state(
+    t: Sequence[float] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    frequency: float,
+    *,
+    rtol: float = 0.01,
+    atol: float = 0.0,
+    n_consecutive: int = 5,
+) -> SteadyState:
+    """Where a driven response reaches steady state.
+
+    :func:`cycle_amplitudes` followed by :func:`steady_state_start`; the returned
+    ``t_start`` (s) is the start of the first steady cycle, usable as
+    ``transient=state.t_start - t[0]`` in :func:`harmonic_fit`.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), strictly increasing and uniform.
+    x : array_like, shape (n,)
+        Signal (any unit).
+    frequency : float
+        Drive frequency ``f`` (Hz).
+    rtol, atol, n_consecutive
+        See :func:`steady_state_start`.
+
+    Returns
+    -------
+    SteadyState
+    """
+    cycles = cycle_amplitudes(t, x, frequency)
+    state = steady_state_start(cycles["amplitude"].to_numpy(), rtol=rtol, atol=atol, n_consecutive=n_consecutive)
+    if state.converged:
+        t0 = float(cycles["t_start"].iloc[state.start_cycle])
+        state = SteadyState(state.converged, state.start_cycle, t0, state.reference, state.tolerance,
+                            state.max_deviation, state.n_cycles)
+    return state
