@@ -92,14 +92,14 @@ def _as_series(t: object, x: object) -> tuple[np.ndarray, np.ndarray]:
         if bad.any():
             i = int(np.argmax(bad))
             raise InputError(
-                f"{name} has {int(bad.sum())} non-finite values (first at index {i}: {arr[i]!r}); "
+                f"{name} has {int(bad.sum())} non-finite values (first at index {i}: {float(arr[i])!r}); "
                 "valid: finite numbers only"
             )
     dt = np.diff(tt)
     if not (dt > 0).all():
         i = int(np.argmax(~(dt > 0)))
         raise InputError(
-            f"t is not strictly increasing (t[{i}] = {tt[i]!r}, t[{i + 1}] = {tt[i + 1]!r}); "
+            f"t is not strictly increasing (t[{i}] = {float(tt[i])!r}, t[{i + 1}] = {float(tt[i + 1])!r}); "
             "valid: strictly increasing times (s)"
         )
     step = float(np.median(dt))
@@ -107,7 +107,7 @@ def _as_series(t: object, x: object) -> tuple[np.ndarray, np.ndarray]:
     if spread > UNIFORM_RTOL:
         i = int(np.argmax(np.abs(dt - step)))
         raise InputError(
-            f"t is not uniformly sampled (step {dt[i]!r} s at index {i}, median {step!r} s, "
+            f"t is not uniformly sampled (step {float(dt[i])!r} s at index {i}, median {step!r} s, "
             f"relative deviation {spread:.3g}); valid: uniform sampling within {UNIFORM_RTOL:g}"
         )
     return tt, xx
@@ -216,8 +216,9 @@ def cycle_window(
     transient: float | str = "half",
     n_cycles: int | None = None,
     x: Sequence[float] | np.ndarray | None = None,
-    rtol: float = 0.01,
-    n_consecutive: int = 5,
+    steady_rtol: float = 0.01,
+    steady_atol: float = 0.0,
+    steady_n_consecutive: int = 5,
 ) -> CycleWindow:
     """Choose the whole-cycle analysis window of a record.
 
@@ -232,7 +233,7 @@ def cycle_window(
 
         * ``"half"``: discard the first half of the record;
         * ``"steady"``: start at the steady-state cycle found by
-          :func:`detect_steady_state` on ``x`` with ``rtol`` and ``n_consecutive``
+          :func:`detect_steady_state` on ``x`` with the ``steady_*`` tolerances
           (an :class:`~sim.errors.InputError` if the record never settles);
         * ``"none"``: use the whole record;
         * a number ``>= 0``: discard that many seconds from the first sample.
@@ -241,8 +242,9 @@ def cycle_window(
         that fits after the transient.  The window always ends at the last sample.
     x : array_like, shape (n,), optional
         The signal, needed only for ``transient="steady"``.
-    rtol, n_consecutive
-        Passed to :func:`detect_steady_state` for ``transient="steady"``.
+    steady_rtol, steady_atol, steady_n_consecutive
+        ``rtol``, ``atol`` (unit of ``x``) and ``n_consecutive`` of
+        :func:`detect_steady_state`, used only with ``transient="steady"``.
 
     Returns
     -------
@@ -275,11 +277,13 @@ def cycle_window(
         else:
             if x is None:
                 raise InputError("transient = 'steady' needs x; valid: pass the signal x, or another rule")
-            state = detect_steady_state(tt, xx, f, rtol=rtol, n_consecutive=n_consecutive)
+            state = detect_steady_state(tt, xx, f, rtol=steady_rtol, atol=steady_atol,
+                                        n_consecutive=steady_n_consecutive)
             if not state.converged:
                 raise InputError(
-                    f"transient = 'steady' but the record never settles within rtol = {rtol!r} over "
-                    f"{n_consecutive} consecutive cycles; valid: a longer record, a looser rtol, or another rule"
+                    f"transient = 'steady' but the record never settles within steady_rtol = {steady_rtol!r}, "
+                    f"steady_atol = {steady_atol!r} over {steady_n_consecutive} consecutive cycles; "
+                    "valid: a longer record, looser tolerances, or another transient rule"
                 )
             t_from = state.t_start
     else:
@@ -410,6 +414,9 @@ def harmonic_fit(
     harmonics: int = 1,
     offset: bool = True,
     method: str = "lstsq",
+    steady_rtol: float = 0.01,
+    steady_atol: float = 0.0,
+    steady_n_consecutive: int = 5,
 ) -> HarmonicFit:
     """Amplitude and phase of the drive-frequency component over whole cycles.
 
@@ -425,7 +432,7 @@ def harmonic_fit(
         Signal (any unit).
     frequency : float
         Known drive frequency ``f`` (Hz).
-    transient, n_cycles
+    transient, n_cycles, steady_rtol, steady_atol, steady_n_consecutive
         Window rule, see :func:`cycle_window`.
     harmonics : int, default 1
         Number ``H`` of harmonics ``k f`` fitted together, >= 1.  Fitting the
@@ -461,7 +468,8 @@ def harmonic_fit(
             f"harmonics = {harmonics!r} at frequency = {f!r} Hz reaches {H * f!r} Hz, at or above the Nyquist "
             f"frequency {0.5 / step!r} Hz of the sampling; valid: harmonics * frequency < {0.5 / step!r} Hz"
         )
-    win = cycle_window(tt, f, transient=transient, n_cycles=n_cycles, x=xx)
+    win = cycle_window(tt, f, transient=transient, n_cycles=n_cycles, x=xx, steady_rtol=steady_rtol,
+                       steady_atol=steady_atol, steady_n_consecutive=steady_n_consecutive)
     tw, xw = tt[win.start_index:], xx[win.start_index:]
     n_par = 2 * H + (1 if offset else 0)
     if tw.size < n_par + 1:
@@ -523,6 +531,9 @@ def whole_cycle_rms(
     transient: float | str = "half",
     n_cycles: int | None = None,
     remove_mean: bool = False,
+    steady_rtol: float = 0.01,
+    steady_atol: float = 0.0,
+    steady_n_consecutive: int = 5,
 ) -> float:
     """RMS of a signal over whole drive cycles.
 
@@ -537,7 +548,7 @@ def whole_cycle_rms(
         Signal (any unit).
     frequency : float
         Drive frequency ``f`` (Hz).
-    transient, n_cycles
+    transient, n_cycles, steady_rtol, steady_atol, steady_n_consecutive
         Window rule, see :func:`cycle_window`.
     remove_mean : bool, default False
         Subtract the window mean first (the RMS of the fluctuation; removes a
@@ -550,7 +561,8 @@ def whole_cycle_rms(
     """
     tt, xx = _as_series(t, x)
     f = _as_frequency(frequency)
-    win = cycle_window(tt, f, transient=transient, n_cycles=n_cycles, x=xx)
+    win = cycle_window(tt, f, transient=transient, n_cycles=n_cycles, x=xx, steady_rtol=steady_rtol,
+                       steady_atol=steady_atol, steady_n_consecutive=steady_n_consecutive)
     edges = np.array([win.t_start, win.t_end])
     mean_sq = float(_window_means(tt, xx**2, edges)[0])
     if remove_mean:
@@ -711,7 +723,7 @@ def steady_state_start(
         raise InputError(f"amplitudes has shape {amp.shape}; valid: a non-empty 1-D array")
     if not np.isfinite(amp).all():
         i = int(np.argmax(~np.isfinite(amp)))
-        raise InputError(f"amplitudes[{i}] = {amp[i]!r}; valid: finite numbers only")
+        raise InputError(f"amplitudes[{i}] = {float(amp[i])!r}; valid: finite numbers only")
     r = _as_tolerance("rtol", rtol)
     a = _as_tolerance("atol", atol)
     if r == 0.0 and a == 0.0:
