@@ -22,6 +22,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "modes": ("analysis.modes_report", "natural frequencies per configuration: analytic, FE, the paper"),
     "check": ("analysis.check", "CI error bounds against the paper; exits non-zero on a broken bound"),
     "calibrate": ("sim.calibration", "fit the inputs the paper does not state to its reported frequencies"),
+    "campaign": ("rig.campaign.cli", "run or resume a campaign file on local cores or a Dask cluster"),
 }
 
 

@@ -1,0 +1,345 @@
+"""Where points are evaluated: in-process, in local worker processes, or on Dask.
+
+Every executor yields ``(job, outcome)`` pairs as points finish, in whatever
+order they finish; the outcome is the dict of
+:func:`rig.campaign.tasks.evaluate`.  The parent writes each result as it
+arrives, so a kill loses only the points in flight.  Results do not depend on
+the executor: a point's inputs and seed are fixed before it is submitted.
+
+``SerialExecutor``
+    In this process, one point after another (``--workers 1``).
+``ProcessExecutor``
+    ``concurrent.futures.ProcessPoolExecutor`` with the *forkserver* start
+    method (*spawn* where there is none).  Workers ignore SIGINT (the parent
+    handles Ctrl-C), exit by themselves when the parent dies (even by
+    SIGKILL), and import the task's modules at start.  A worker that dies
+    (segfault, out of memory) breaks the pool: the points in flight are
+    retried on a fresh pool, up to ``retries`` times, then recorded as failed.
+``DaskExecutor``
+    ``distributed.Client`` on an existing scheduler (``tcp://HOST:PORT``) or
+    on a ``LocalCluster`` (``"local"``: loopback, one thread per worker
+    process).  Tasks are submitted with Dask's ``retries``; a task whose
+    worker is lost is rescheduled by the scheduler (its ``allowed-failures``
+    setting) and, past that, recorded as failed with the ``KilledWorker``
+    error.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+import threading
+import time
+import traceback
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Iterator, Sequence
+
+from sim.errors import InputError
+
+from .tasks import TaskRef, evaluate, import_modules
+
+
+@dataclass(frozen=True)
+class Job:
+    """One point to evaluate: its key, the task input dict, its seed and a label."""
+
+    key: str
+    point: dict
+    seed: int
+    label: str
+
+
+def failure(exc: BaseException, what: str = "") -> dict:
+    """An outcome recording an error raised outside the task (lost worker, broken pool)."""
+    return {"status": "failed", "parquet": None, "rows": 0,
+            "error": f"{what}{type(exc).__name__}: {exc}",
+            "traceback": "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)),
+            "wall_s": 0.0, "host": None, "pid": None}
+
+
+class Executor:
+    """Base class: ``run(ref, jobs)`` yields ``(job, outcome)``; ``in_flight`` holds running jobs."""
+
+    name = "executor"
+
+    def __init__(self) -> None:
+        self.in_flight: dict[str, Job] = {}
+        self.workers = 1
+        #: called with the oldest job in flight whenever a job starts (progress display)
+        self.on_start = None
+
+    def _started(self, job: Job) -> None:
+        self.in_flight[job.key] = job
+        if self.on_start is not None:
+            self.on_start(next(iter(self.in_flight.values())))
+
+    def describe(self) -> str:
+        return f"{self.name} ({self.workers} worker{'s' if self.workers != 1 else ''})"
+
+    def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:  # pragma: no cover
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class SerialExecutor(Executor):
+    """Evaluate points in this process, in order."""
+
+    name = "serial"
+
+    def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
+        for job in jobs:
+            self.in_flight = {}
+            self._started(job)
+            outcome = evaluate(ref, job.point, job.seed)
+            self.in_flight = {}
+            yield job, outcome
+
+
+# --------------------------------------------------------------------------- local processes
+
+
+def _watch_parent(ppid: int, interval: float) -> None:
+    while True:
+        time.sleep(interval)
+        if os.getppid() != ppid:
+            os._exit(3)
+
+
+def _init_worker(modules: tuple[str, ...]) -> None:
+    """Worker start: ignore SIGINT, exit when orphaned, import the task's modules."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(os.getppid(), 0.5), daemon=True,
+                     name="tmpd-parent-watch").start()
+    import pandas  # noqa: F401  (every result passes through pandas and pyarrow)
+    import pyarrow.parquet  # noqa: F401
+
+    try:
+        import_modules(modules)
+    except InputError:
+        pass  # reported per point by evaluate()
+
+
+def _mp_context():
+    methods = mp.get_all_start_methods()
+    return mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+class ProcessExecutor(Executor):
+    """Local worker processes.
+
+    Parameters
+    ----------
+    workers : int
+        Number of worker processes (>= 1).
+    retries : int
+        Times a point in flight when a worker died is resubmitted.
+    """
+
+    name = "processes"
+
+    def __init__(self, workers: int, retries: int = 2):
+        super().__init__()
+        self.workers = int(workers)
+        self.retries = int(retries)
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _new_pool(self, modules: tuple[str, ...]) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=_mp_context(),
+                                   initializer=_init_worker, initargs=(modules,))
+
+    def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
+        queue = deque(jobs)
+        attempts: dict[str, int] = {}
+        pending: dict = {}
+        window = 2 * self.workers
+        self._pool = self._new_pool(ref.modules)
+        while queue or pending:
+            while queue and len(pending) < window:
+                job = queue.popleft()
+                pending[self._pool.submit(evaluate, ref, job.point, job.seed)] = job
+                self._started(job)
+            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            broken = None
+            for fut in [f for f in pending if f in done]:
+                job = pending.pop(fut)
+                try:
+                    outcome = fut.result()
+                except BrokenProcessPool as exc:
+                    broken = exc
+                    pending[fut] = job  # handled with the others below
+                    continue
+                except Exception as exc:  # pickling errors and the like
+                    outcome = failure(exc)
+                self.in_flight.pop(job.key, None)
+                yield job, outcome
+            if broken is not None:
+                lost = list(pending.values())
+                pending.clear()
+                self._shutdown(kill=True)
+                for job in reversed(lost):
+                    attempts[job.key] = attempts.get(job.key, 0) + 1
+                    if attempts[job.key] <= self.retries:
+                        queue.appendleft(job)
+                for job in lost:
+                    if attempts[job.key] > self.retries:
+                        self.in_flight.pop(job.key, None)
+                        yield job, failure(broken, "worker process died: ")
+                if queue:
+                    self._pool = self._new_pool(ref.modules)
+        self._shutdown(kill=False)
+
+    def _shutdown(self, kill: bool) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        if kill:
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for p in procs:
+                try:
+                    p.terminate()
+                except Exception:
+                    pass
+            for p in procs:
+                try:
+                    p.join(5)
+                except Exception:
+                    pass
+        else:
+            pool.shutdown(wait=True)
+
+    def close(self) -> None:
+        self._shutdown(kill=True)
+        self.in_flight = {}
+
+
+# --------------------------------------------------------------------------- Dask
+
+
+class DaskExecutor(Executor):
+    """Dask distributed: an existing scheduler, or a LocalCluster on loopback.
+
+    Parameters
+    ----------
+    address : str
+        ``"local"`` for a LocalCluster, else a scheduler address such as
+        ``tcp://10.0.0.5:8786``.
+    workers : int or None
+        LocalCluster worker processes (default: all cores); ignored for a
+        remote scheduler.
+    retries : int
+        Dask's ``retries`` for each task.
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str, workers: int | None = None, retries: int = 2):
+        super().__init__()
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        self.address = address
+        self.retries = int(retries)
+        self.cluster = None
+        try:
+            if address == "local":
+                self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                            processes=True, host="127.0.0.1", dashboard_address=None,
+                                            silence_logs=logging.ERROR)
+                self.client = Client(self.cluster)
+            else:
+                if "://" not in address:
+                    raise InputError(f"--scheduler {address!r}: valid: 'local' or an address like tcp://HOST:PORT")
+                self.client = Client(address, timeout="15s")
+        except InputError:
+            raise
+        except (OSError, TimeoutError) as exc:
+            self.close()
+            raise InputError(f"--scheduler {address!r}: cannot connect ({exc})") from None
+        self.workers = max(1, sum(self.client.nthreads().values()))
+        self.scheduler_address = self.client.scheduler.address
+
+    def describe(self) -> str:
+        where = "LocalCluster" if self.cluster is not None else self.scheduler_address
+        return f"dask {where} ({self.workers} thread{'s' if self.workers != 1 else ''})"
+
+    def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
+        from distributed import as_completed
+
+        queue = deque(jobs)
+        window = max(4, 2 * self.workers)
+        pending: dict = {}
+        ac = as_completed()
+
+        def submit(job: Job) -> None:
+            fut = self.client.submit(evaluate, ref, job.point, job.seed, key=f"tmpd-point-{job.key}",
+                                     pure=False, retries=self.retries)
+            pending[fut.key] = (fut, job)
+            self._started(job)
+            ac.add(fut)
+
+        while queue and len(pending) < window:
+            submit(queue.popleft())
+        while pending:
+            fut = next(ac)
+            _, job = pending.pop(fut.key)
+            try:
+                outcome = fut.result()
+            except Exception as exc:  # KilledWorker, lost connection, ...
+                outcome = failure(exc)
+            fut.release()
+            self.in_flight.pop(job.key, None)
+            while queue and len(pending) < window:
+                submit(queue.popleft())
+            yield job, outcome
+
+    def close(self) -> None:
+        client = getattr(self, "client", None)
+        if client is not None:
+            try:
+                client.close()
+            except Exception:
+                pass
+            self.client = None
+        if self.cluster is not None:
+            try:
+                self.cluster.close()
+            except Exception:
+                pass
+            self.cluster = None
+        self.in_flight = {}
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """Choose the executor: Dask when ``scheduler`` is given, else local processes.
+
+    ``workers`` defaults to the cores this process may use; ``1`` runs in this
+    process.
+    """
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise InputError(f"--workers = {workers!r}: valid: an integer >= 1")
+    if scheduler:
+        return DaskExecutor(scheduler, workers)
+    if workers is None:
+        workers = default_workers()
+    return SerialExecutor() if workers == 1 else ProcessExecutor(workers)
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)

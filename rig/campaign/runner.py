@@ -1,0 +1,201 @@
+"""Run a campaign: plan, skip what is stored, evaluate the rest, assemble the table.
+
+Order of one run (:func:`run_campaign`)::
+
+    load + validate the file        (spec.load_campaign: schema, ranges, files, task kind)
+    expand + validate every point   (spec.plan: the task's validate hook)
+    lock OUT, remove stale temp files
+    check every stored point        (store.check: manifest, identity, checksum, Parquet)
+    evaluate the others             (executor; the parent stores each result as it arrives)
+    assemble OUT/<table>.parquet + .csv from the stored results, in point order
+    summary                         (run, skipped, failed, wall time)
+
+The assembled table has one block of rows per successful point, in point
+order; each block is the task's frame with, in front, the columns ``point``
+(position), ``replicate``, ``seed``, ``key`` and the swept values (a column
+the task returns itself is not added again).  Failed points are left out
+and listed in the summary.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+from .executor import Job, make_executor
+from .progress import Progress
+from .spec import Campaign, Point, load_campaign, plan
+from .store import Store, code_version
+
+
+@dataclass
+class Summary:
+    """What a run did; ``to_dict()`` is the ``--json`` output."""
+
+    campaign: str
+    file: str
+    out: str
+    table: str | None
+    csv: str | None
+    quick: bool
+    executor: str
+    workers: int
+    total: int
+    run: int = 0
+    skipped: int = 0
+    failed: int = 0
+    recomputed: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+    failures: list = field(default_factory=list)
+    code_version: dict = field(default_factory=dict)
+    dry_run: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return self.failed == 0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def text(self) -> str:
+        lines = [f"tmpd campaign: {self.campaign}: {self.total} points: run {self.run}, "
+                 f"skipped {self.skipped}, failed {self.failed}, wall {self.wall_s:.2f} s"]
+        if self.table:
+            lines.append(f"tmpd campaign: table {self.table} (+ .csv)")
+        for f in self.failures[:10]:
+            lines.append(f"tmpd campaign: failed point {f['index']} {f['key'][:12]} ({f['label']}): {f['error']}")
+        if len(self.failures) > 10:
+            lines.append(f"tmpd campaign: ... and {len(self.failures) - 10} more failures (see the manifests)")
+        return "\n".join(lines)
+
+
+def assemble(points: list[Point], frames: dict[str, Any]):
+    """The campaign table from per-point frames, in point order (see module docstring)."""
+    import pandas as pd
+
+    blocks = []
+    for p in points:
+        frame = frames.get(p.key)
+        if frame is None:
+            continue
+        front = {"point": p.index, "replicate": p.replicate, "seed": p.seed, "key": p.key}
+        for k, v in p.labels.items():
+            front.setdefault(k, v)
+        block = frame.copy()
+        for pos, (k, v) in enumerate((k, v) for k, v in front.items() if k not in frame.columns):
+            block.insert(pos, k, [v] * len(block))
+        blocks.append(block)
+    if not blocks:
+        return pd.DataFrame({"point": pd.Series(dtype="int64"), "replicate": pd.Series(dtype="int64"),
+                             "seed": pd.Series(dtype="int64"), "key": pd.Series(dtype="object")})
+    return pd.concat(blocks, ignore_index=True, sort=False)
+
+
+def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None = None,
+                 scheduler: str | None = None, out: str | Path | None = None,
+                 stream: IO[str] | None = None, tty: bool | None = None,
+                 dry_run: bool = False) -> Summary:
+    """Run (or resume) the campaign in ``path``.
+
+    Parameters
+    ----------
+    path : path
+        The campaign TOML file.
+    quick : bool
+        Apply the file's ``[quick]`` overrides; the table is ``<name>-quick``.
+    workers : int, optional
+        Local worker processes (default all cores; 1 = in this process), or
+        the LocalCluster's worker count with ``scheduler="local"``.
+    scheduler : str, optional
+        ``"local"`` or ``tcp://HOST:PORT`` to run on Dask.
+    out : path, optional
+        Output directory (default ``./results/<campaign name>``).
+    stream : file, optional
+        Progress output (default ``sys.stderr``); ``tty`` forces bar or lines.
+    dry_run : bool
+        Validate and count stored points, run nothing, write no table.
+
+    Returns
+    -------
+    Summary
+
+    Raises
+    ------
+    InputError
+        For anything wrong in the file or the options, before any point runs.
+    """
+    t0 = time.monotonic()
+    stream = stream if stream is not None else sys.stderr
+    campaign: Campaign = load_campaign(path, quick=quick)
+    pts = plan(campaign)
+    out_dir = Path(out) if out is not None else Path.cwd() / "results" / campaign.name
+    if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):
+        from sim.errors import InputError
+
+        raise InputError(f"--workers = {workers!r}: valid: an integer >= 1")
+    store = Store(out_dir)
+    summary = Summary(campaign=campaign.name, file=str(campaign.path), out=str(out_dir.resolve()),
+                      table=None, csv=None, quick=quick, executor="none", workers=0, total=len(pts),
+                      code_version=code_version(), dry_run=dry_run)
+    with store.lock():
+        store.clean_temps()
+        frames: dict[str, Any] = {}
+        todo: list[Point] = []
+        reasons: dict[str, int] = {}
+        for p in pts:
+            frame, reason = store.check(p)
+            if frame is None:
+                todo.append(p)
+                reasons[reason] = reasons.get(reason, 0) + 1
+            else:
+                frames[p.key] = frame
+        summary.skipped = len(pts) - len(todo)
+        summary.recomputed = {k: v for k, v in reasons.items() if k != "not stored"}
+        if dry_run:
+            summary.wall_s = time.monotonic() - t0
+            return summary
+        progress = Progress(campaign.table_name, len(pts), summary.skipped, stream=stream, tty=tty)
+        by_key = {p.key: p for p in todo}
+        if todo:
+            n_workers = workers
+            if scheduler is None and n_workers is None:
+                from .executor import default_workers
+
+                n_workers = default_workers()
+            if scheduler is None:
+                n_workers = min(n_workers, len(todo))
+            executor = make_executor(n_workers, scheduler)
+            summary.executor = executor.name
+            summary.workers = executor.workers
+            jobs = [Job(p.key, p.task_input(), p.seed, p.label()) for p in todo]
+            executor.on_start = lambda job: progress.set_current(job.label)
+            progress.start(len(todo), executor.describe())
+            try:
+                with executor:
+                    for job, outcome in executor.run(campaign.task, jobs):
+                        point = by_key[job.key]
+                        frame = store.save(campaign.name, campaign.kind.name, point, outcome)
+                        summary.run += 1
+                        if frame is not None:
+                            frames[point.key] = frame
+                        else:
+                            summary.failed += 1
+                            summary.failures.append({"index": point.index, "key": point.key,
+                                                     "label": point.label(), "error": outcome.get("error")})
+                        progress.point_done(point.key, point.label(), "ok" if frame is not None else "failed",
+                                            float(outcome.get("wall_s") or 0.0), None if frame is not None
+                                            else outcome.get("error"))
+                        if executor.in_flight:
+                            progress.set_current(next(iter(executor.in_flight.values())).label)
+                        else:
+                            progress.set_current("")
+            finally:
+                progress.close()
+        table = assemble(pts, frames)
+        pq_path, csv_path = store.write_table(campaign.table_name, table)
+        summary.table, summary.csv = str(pq_path.resolve()), str(csv_path.resolve())
+    summary.failures.sort(key=lambda f: f["index"])
+    summary.wall_s = time.monotonic() - t0
+    return summary
