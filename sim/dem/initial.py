@@ -1,0 +1,115 @@
+"""Initial states: random non-overlapping positions from a seed, settled under gravity to rest.
+
+Placement.  Sites of a hexagonal close-packed lattice with spacing
+``s = d (1 + gap)`` are laid in the cavity (at least ``r`` plus the jitter
+from every wall); ``n`` of them are drawn at random (``numpy`` PCG64 from the
+seed) and each particle is displaced by a uniform jitter in a cube of half
+width ``(s - d) / (2 sqrt 3)``, so no two spheres and no sphere and wall
+overlap.  More particles than sites is an :class:`~sim.errors.InputError`
+that says how many fit.
+
+Settling.  The enclosure is held still and the particles fall under gravity
+with the full contact law, until no particle is faster than
+``numerics.settle_speed`` (checked every 2 ms of simulated time), or an
+error after ``numerics.settle_max_time``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.errors import InputError
+
+from .bodies import DemConfig
+
+#: relative gap between lattice sites, ``s = d (1 + PLACEMENT_GAP)`` (a geometric, not physical, choice)
+PLACEMENT_GAP = 0.04
+
+
+def lattice_sites(config: DemConfig, gap: float = PLACEMENT_GAP) -> tuple[np.ndarray, float]:
+    """HCP sites (m, box coordinates, floor centre at the origin) and the jitter half width (m)."""
+    d = config.particles.diameter
+    r = 0.5 * d
+    s = d * (1.0 + gap)
+    h = (s - d) / (2.0 * math.sqrt(3.0))
+    m = r + h * math.sqrt(3.0)
+    enc = config.enclosure
+    lo = np.array([-0.5 * enc.length + m, -0.5 * enc.width + m, m])
+    hi = np.array([0.5 * enc.length - m, 0.5 * enc.width - m, enc.height - m])
+    if np.any(hi < lo - 1e-15):
+        return np.zeros((0, 3)), h
+    dz = s * math.sqrt(2.0 / 3.0)
+    dy = s * math.sqrt(3.0) / 2.0
+    sites = []
+    nz = int(math.floor((hi[2] - lo[2]) / dz + 1e-9)) + 1
+    for k in range(nz):
+        z = lo[2] + k * dz
+        ox = 0.5 * s if k % 2 else 0.0
+        oy = s * math.sqrt(3.0) / 6.0 if k % 2 else 0.0
+        ny = int(math.floor((hi[1] - lo[1] - oy) / dy + 1e-9)) + 1
+        for jy in range(max(ny, 0)):
+            y = lo[1] + oy + jy * dy
+            ox2 = ox + (0.5 * s if jy % 2 else 0.0)
+            nx = int(math.floor((hi[0] - lo[0] - ox2) / s + 1e-9)) + 1
+            for ix in range(max(nx, 0)):
+                sites.append((lo[0] + ox2 + ix * s, y, z))
+    return np.array(sites, dtype=np.float64).reshape(-1, 3), h
+
+
+def max_particles(config: DemConfig) -> int:
+    """How many particles :func:`random_positions` can place in the enclosure."""
+    return lattice_sites(config)[0].shape[0]
+
+
+def random_positions(config: DemConfig, seed: int, box_pos=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """``particles.count`` random non-overlapping centres (m, lab frame, enclosure at ``box_pos``)."""
+    n = config.particles.count
+    sites, h = lattice_sites(config)
+    if n > sites.shape[0]:
+        raise InputError(f"particles.count = {n} does not fit in the enclosure "
+                         f"{config.enclosure.length:g} x {config.enclosure.width:g} x {config.enclosure.height:g} m "
+                         f"with diameter {config.particles.diameter:g} m; valid: <= {sites.shape[0]}")
+    rng = np.random.default_rng(int(seed))
+    pick = rng.choice(sites.shape[0], size=n, replace=False)
+    x = sites[np.sort(pick)] + rng.uniform(-h, h, size=(n, 3))
+    return x + np.asarray(box_pos, float).reshape(1, 3)
+
+
+@dataclass(frozen=True)
+class SettledBed:
+    """A settled bed: positions (m, enclosure floor centre at the origin) and how it got there."""
+
+    positions: np.ndarray
+    seed: int
+    settle_time: float  # simulated time (s)
+    max_speed: float  # m/s at the end
+    steps: int
+
+
+def settle(config: DemConfig, seed: int | None = None, check_every: float = 2e-3) -> SettledBed:
+    """Random positions from ``seed`` (default ``numerics.seed``), settled under gravity in a still enclosure."""
+    from .state import DemState, advance
+
+    num = config.numerics
+    seed = num.seed if seed is None else int(seed)
+    x0 = random_positions(config, seed)
+    g = math.hypot(*config.gravity)
+    v_imp = num.impact_speed_margin * max(math.sqrt(2.0 * g * config.enclosure.height), 1e-3)
+    dt = config.time_step(v_imp)
+    state = DemState.create(config, x0, dt=dt, impact_speed=v_imp)
+    chunk = max(1, int(round(check_every / dt)))
+    zeros = np.zeros((chunk, 3))
+    t_fall = math.sqrt(2.0 * config.enclosure.height / g) if g > 0 else 0.0
+    while True:
+        advance(state, zeros, zeros)
+        vmax = float(np.sqrt((state.v ** 2).sum(axis=1)).max())
+        if state.time > t_fall and vmax < num.settle_speed:
+            break
+        if state.time > num.settle_max_time:
+            raise InputError(f"settle: the bed is not at rest after {state.time:.3g} s (fastest particle "
+                             f"{vmax:.3g} m/s); valid: numerics.settle_max_time > {state.time:.3g} s or a larger "
+                             f"settle_speed")
+    return SettledBed(positions=state.x.copy(), seed=seed, settle_time=state.time, max_speed=vmax,
+                      steps=state.steps)

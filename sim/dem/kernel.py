@@ -1,0 +1,633 @@
+"""The compiled DEM time loop (paper Eqs. 12-21) and the stored-energy evaluation.
+
+Frame.  Everything is integrated in the **lab frame**: the walls are analytic
+planes that move with the enclosure's reference point ``B(t)`` (given at every
+step) and act on the particles through the contact law with the wall's
+velocity ``V(t)`` in the relative velocity.  The enclosure's acceleration
+never enters (there is no inertial force), the work the walls do
+``sum F_wall . V dt`` is the lab-frame work the coupled beam simulator needs
+to close its own ledger, and gravity stays a constant field.  The box frame
+would need the inertial force ``-m a_box`` and a conversion of its work back
+to the lab frame; the list rebuild and the cells use enclosure coordinates
+(see :mod:`sim.dem.neighbours`), so the lab frame costs nothing there.
+
+Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
+
+    B, V  <- box_pos[s], box_vel[s]                  # enclosure at t_n
+    if two largest box-relative displacements since build > skin: rebuild list
+    F_i   <- m_i g                                   # accumulators
+    for pairs (i<j) in the list with overlap:        # Eqs. 12-18, velocities u = v^(n-1/2) + a^(n-1) dt/2
+        F_i, F_j, T_i, T_j += contact force, torques (Eq. 19)
+    for particles i:
+        for the six walls with overlap: F_i, T_i += wall contact force (wall velocity V)
+        v^(n+1/2) = v^(n-1/2) + F_i/m_i dt ;  w^(n+1/2) = w^(n-1/2) + T_i/I_i dt     # Eq. 20
+        ledger += works with vbar = (v^(n-1/2) + v^(n+1/2))/2, wbar likewise
+        x^(n+1) = x^n + v^(n+1/2) dt                                                # Eq. 21
+        displacement since build, NaN check
+    outputs[s] <- force and moment of the particles on the enclosure, contact counts, ledger
+
+Energy accounting.  ``1/2 m |v^(n+1/2)|^2 - 1/2 m |v^(n-1/2)|^2 = F^n . vbar^n dt``
+holds exactly, so each force's work booked with ``vbar`` (and ``wbar`` for
+torques) adds up to the change of the half-step kinetic energy to round-off.
+Potential energies are evaluated at the half-step positions
+``x^(n-1/2) = x^n - v^(n-1/2) dt/2`` (box at ``B + V dt/2`` of the last step),
+where gravity's work is exact and the Hertz springs' is a trapezoidal rule
+(second order).  The closure residual is therefore the integrator's own error.
+
+Ledger slots (cumulative, J, except ``U_T_*``: the tangential-spring energy held now):
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .contact import contact_force
+from .neighbours import build_all_pairs, build_verlet, pair_constants, transfer_history
+
+# ledger slots
+W_ENC_FC, W_ENC_SW, W_GRAV = 0, 1, 2
+D_N_PP, D_N_FC, D_N_SW = 3, 4, 5
+W_T_PP, W_T_FC, W_T_SW = 6, 7, 8
+GROSS = 9
+U_T_PP, U_T_FC, U_T_SW = 10, 11, 12
+N_LEDGER = 13
+LEDGER_NAMES = ("work_enclosure_floor_ceiling", "work_enclosure_side", "work_gravity",
+                "damping_pp", "damping_floor_ceiling", "damping_side",
+                "tangential_work_pp", "tangential_work_floor_ceiling", "tangential_work_side",
+                "gross_wall_exchange", "tangential_spring_pp", "tangential_spring_floor_ceiling",
+                "tangential_spring_side")
+__doc__ += "\n".join(f"    {i:2d} ``{n}``" for i, n in enumerate(LEDGER_NAMES)) + "\n"
+
+# fpar slots
+F_L, F_W, F_H, F_GX, F_GY, F_GZ, F_MU, F_ALPHA, F_KTR, F_STICK, F_DT, F_SKIN, F_MAXOV, F_CPP = range(14)
+N_FPAR = 14
+# ipar slots
+I_MODEL, I_MODE = 0, 1
+N_IPAR = 2
+# counters
+C_STEPS, C_REBUILDS, C_NPAIRS, C_STATUS, C_BAD_STEP, C_BAD_PARTICLE, C_SUM_PP, C_FORCE_REBUILD, C_SUM_WALL = range(9)
+N_COUNTERS = 9
+# scalars
+S_T0, S_D1, S_D2, S_BAD_VALUE = range(4)
+N_SCAL = 4
+# status codes
+OK, NONFINITE, OVERLAP, LIST_FULL = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, counters, scal,
+             x_build, box_build, nbr_start, nbr_j, nbr_k, nbr_c, nbr_mt, nbr_xi,
+             old_start, old_j, old_xi, cell_head, cell_next, ncell, csize):
+    n = x.shape[0]
+    model = ipar[I_MODEL]
+    if model == 1:
+        npairs = counters[C_NPAIRS]
+        for i in range(n + 1):
+            old_start[i] = nbr_start[i]
+        for a in range(npairs):
+            old_j[a] = nbr_j[a]
+            old_xi[a, 0] = nbr_xi[a, 0]
+            old_xi[a, 1] = nbr_xi[a, 1]
+            old_xi[a, 2] = nbr_xi[a, 2]
+    if ipar[I_MODE] == 1:
+        cnt = build_all_pairs(n, nbr_start, nbr_j)
+    else:
+        cnt = build_verlet(x, radius, bx, by, bz, fpar[F_L], fpar[F_W], fpar[F_H], fpar[F_SKIN], ncell, csize,
+                           cell_head, cell_next, nbr_start, nbr_j)
+    if cnt < 0:
+        return LIST_FULL
+    pair_constants(n, nbr_start, nbr_j, radius, mass, inv_mass, inv_inertia, fpar[F_CPP], fpar[F_ALPHA],
+                   nbr_k, nbr_c, nbr_mt)
+    if model == 1:
+        if counters[C_NPAIRS] > 0 or counters[C_REBUILDS] > 0:
+            transfer_history(n, old_start, old_j, old_xi, nbr_start, nbr_j, nbr_xi)
+        else:
+            for a in range(cnt):
+                nbr_xi[a, 0] = 0.0
+                nbr_xi[a, 1] = 0.0
+                nbr_xi[a, 2] = 0.0
+    counters[C_NPAIRS] = cnt
+    counters[C_REBUILDS] += 1
+    counters[C_FORCE_REBUILD] = 0
+    for i in range(n):
+        x_build[i, 0] = x[i, 0]
+        x_build[i, 1] = x[i, 1]
+        x_build[i, 2] = x[i, 2]
+    box_build[0] = bx
+    box_build[1] = by
+    box_build[2] = bz
+    scal[S_D1] = 0.0
+    scal[S_D2] = 0.0
+    return OK
+
+
+@njit(cache=True)
+def run_steps(box_pos, box_vel,
+              x, v, w, u, uw, x_build, box_build, box_half,
+              radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
+              nbr_start, nbr_j, nbr_k, nbr_c, nbr_mt, nbr_xi, old_start, old_j, old_xi, wall_xi,
+              cell_head, cell_next, ncell, csize, acc,
+              fpar, ipar, counters, scal, ledger,
+              out_force, out_moment, out_contacts, out_ledger):
+    """Advance the particles by ``box_pos.shape[0]`` steps; return a status code (0 = ok).
+
+    Parameters
+    ----------
+    box_pos, box_vel : (s, 3) float64
+        Enclosure reference point (centre of the inner floor) and its velocity at each
+        step's start time ``t_n`` (m, m/s), lab frame.
+    x : (n, 3) float64
+        Positions at ``t_n`` (m), updated in place.
+    v, w : (n, 3) float64
+        Velocities (m/s) and angular velocities (rad/s) at ``t_n - dt/2``, updated.
+    u, uw : (n, 3) float64
+        Their predictions at ``t_n`` (``v + a dt/2``) used in the dashpot and friction.
+    x_build, box_build : float64 arrays
+        Positions and enclosure point at the last list build (m).
+    box_half : (3,) float64
+        Enclosure point at ``t_n - dt/2`` (m); set to ``B + V dt/2`` after each step.
+    radius, mass, inv_mass, inv_inertia : (n,) float64
+        m, kg, 1/kg, 1/(kg m^2).
+    kw, cw, mtw : (n,) float64
+        Wall stiffness (N/m^1.5), wall dashpot ``alpha sqrt(m k)``, tangential mass (kg).
+    nbr_* , old_*, wall_xi, cell_*, ncell, csize, acc :
+        Neighbour list (see :mod:`sim.dem.neighbours`), histories (m) and work arrays.
+    fpar, ipar : float64, int64 arrays
+        Parameters (slots ``F_*``, ``I_*`` of this module; SI).
+    counters, scal, ledger : int64, float64, float64 arrays
+        Counters, scalars and the cumulative energy ledger (J), updated.
+    out_force, out_moment : (s, 3) or (0, 3) float64
+        Per step force (N) and moment about ``B`` (N m) of the particles on the enclosure.
+    out_contacts : (s, 4) or (0, 4) int64
+        Per step contacts: particle-particle, floor, ceiling, side walls.
+    out_ledger : (s, N_LEDGER) or (0, N_LEDGER) float64
+        Ledger after each step (J).
+    """
+    n = x.shape[0]
+    nsteps = box_pos.shape[0]
+    half_l = 0.5 * fpar[F_L]
+    half_w = 0.5 * fpar[F_W]
+    height = fpar[F_H]
+    gx, gy, gz = fpar[F_GX], fpar[F_GY], fpar[F_GZ]
+    mu, alpha, ktr, stick = fpar[F_MU], fpar[F_ALPHA], fpar[F_KTR], fpar[F_STICK]
+    dt = fpar[F_DT]
+    hdt = 0.5 * dt
+    skin = fpar[F_SKIN]
+    maxov = fpar[F_MAXOV]
+    model = ipar[I_MODEL]
+    verlet = ipar[I_MODE] == 0
+    rec_f = out_force.shape[0] > 0
+    rec_m = out_moment.shape[0] > 0
+    rec_c = out_contacts.shape[0] > 0
+    rec_l = out_ledger.shape[0] > 0
+
+    for s in range(nsteps):
+        b0 = box_pos[s, 0]
+        b1 = box_pos[s, 1]
+        b2 = box_pos[s, 2]
+        v0b = box_vel[s, 0]
+        v1b = box_vel[s, 1]
+        v2b = box_vel[s, 2]
+        if counters[C_FORCE_REBUILD] != 0 or (verlet and scal[S_D1] + scal[S_D2] > skin):
+            st = _rebuild(x, radius, mass, inv_mass, inv_inertia, b0, b1, b2, fpar, ipar, counters, scal,
+                          x_build, box_build, nbr_start, nbr_j, nbr_k, nbr_c, nbr_mt, nbr_xi,
+                          old_start, old_j, old_xi, cell_head, cell_next, ncell, csize)
+            if st != OK:
+                counters[C_STATUS] = st
+                counters[C_BAD_STEP] = counters[C_STEPS]
+                return st
+
+        for i in range(n):
+            acc[i, 0] = mass[i] * gx
+            acc[i, 1] = mass[i] * gy
+            acc[i, 2] = mass[i] * gz
+            for q in range(3, 12):
+                acc[i, q] = 0.0
+
+        # ---------------- particle-particle contacts ----------------
+        n_pp = 0
+        ut_pp = 0.0
+        for i in range(n):
+            xi0 = x[i, 0]
+            xi1 = x[i, 1]
+            xi2 = x[i, 2]
+            ri = radius[i]
+            ui0 = u[i, 0]
+            ui1 = u[i, 1]
+            ui2 = u[i, 2]
+            wi0 = uw[i, 0]
+            wi1 = uw[i, 1]
+            wi2 = uw[i, 2]
+            fs0 = 0.0
+            fs1 = 0.0
+            fs2 = 0.0
+            fd0 = 0.0
+            fd1 = 0.0
+            fd2 = 0.0
+            ff0 = 0.0
+            ff1 = 0.0
+            ff2 = 0.0
+            tq0 = 0.0
+            tq1 = 0.0
+            tq2 = 0.0
+            for a in range(nbr_start[i], nbr_start[i + 1]):
+                j = nbr_j[a]
+                d0 = x[j, 0] - xi0
+                d1 = x[j, 1] - xi1
+                d2 = x[j, 2] - xi2
+                rj = radius[j]
+                rs = ri + rj
+                dd = d0 * d0 + d1 * d1 + d2 * d2
+                if dd >= rs * rs:
+                    if model == 1 and (nbr_xi[a, 0] != 0.0 or nbr_xi[a, 1] != 0.0 or nbr_xi[a, 2] != 0.0):
+                        nbr_xi[a, 0] = 0.0
+                        nbr_xi[a, 1] = 0.0
+                        nbr_xi[a, 2] = 0.0
+                    continue
+                dist = math.sqrt(dd)
+                inv = 1.0 / dist
+                nx = d0 * inv
+                ny = d1 * inv
+                nz = d2 * inv
+                delta = rs - dist
+                if delta > maxov * min(ri, rj):
+                    counters[C_STATUS] = OVERLAP
+                    counters[C_BAD_STEP] = counters[C_STEPS]
+                    counters[C_BAD_PARTICLE] = i
+                    scal[S_BAD_VALUE] = delta / min(ri, rj)
+                    return OVERLAP
+                # Eq. 18: u_i - u_j + (r_i w_i + r_j w_j) x n
+                s0 = ri * wi0 + rj * uw[j, 0]
+                s1 = ri * wi1 + rj * uw[j, 1]
+                s2 = ri * wi2 + rj * uw[j, 2]
+                vx = ui0 - u[j, 0] + (s1 * nz - s2 * ny)
+                vy = ui1 - u[j, 1] + (s2 * nx - s0 * nz)
+                vz = ui2 - u[j, 2] + (s0 * ny - s1 * nx)
+                fs, fd, ftx, fty, ftz, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, nbr_k[a], nbr_c[a],
+                                                          nbr_mt[a], mu, ktr, alpha, stick, dt, model, nbr_xi, a)
+                fs0 -= fs * nx
+                fs1 -= fs * ny
+                fs2 -= fs * nz
+                acc[j, 0] += fs * nx
+                acc[j, 1] += fs * ny
+                acc[j, 2] += fs * nz
+                fd0 -= fd * nx
+                fd1 -= fd * ny
+                fd2 -= fd * nz
+                acc[j, 3] += fd * nx
+                acc[j, 4] += fd * ny
+                acc[j, 5] += fd * nz
+                ff0 += ftx
+                ff1 += fty
+                ff2 += ftz
+                acc[j, 6] -= ftx
+                acc[j, 7] -= fty
+                acc[j, 8] -= ftz
+                c0 = ny * ftz - nz * fty
+                c1 = nz * ftx - nx * ftz
+                c2 = nx * fty - ny * ftx
+                tq0 += ri * c0
+                tq1 += ri * c1
+                tq2 += ri * c2
+                acc[j, 9] += rj * c0
+                acc[j, 10] += rj * c1
+                acc[j, 11] += rj * c2
+                ut_pp += ut
+                n_pp += 1
+            acc[i, 0] += fs0
+            acc[i, 1] += fs1
+            acc[i, 2] += fs2
+            acc[i, 3] += fd0
+            acc[i, 4] += fd1
+            acc[i, 5] += fd2
+            acc[i, 6] += ff0
+            acc[i, 7] += ff1
+            acc[i, 8] += ff2
+            acc[i, 9] += tq0
+            acc[i, 10] += tq1
+            acc[i, 11] += tq2
+
+        # ------------- walls, kick, ledger, drift (one pass per particle) -------------
+        n_floor = 0
+        n_ceil = 0
+        n_side = 0
+        ut_fc = 0.0
+        ut_sw = 0.0
+        fb0 = 0.0
+        fb1 = 0.0
+        fb2 = 0.0
+        mb0 = 0.0
+        mb1 = 0.0
+        mb2 = 0.0
+        e_enc_fc = 0.0
+        e_enc_sw = 0.0
+        e_grav = 0.0
+        e_dn_pp = 0.0
+        e_dn_fc = 0.0
+        e_dn_sw = 0.0
+        e_wt_pp = 0.0
+        e_wt_fc = 0.0
+        e_wt_sw = 0.0
+        d1max = 0.0
+        d2max = 0.0
+        db0 = b0 - box_build[0]
+        db1 = b1 - box_build[1]
+        db2 = b2 - box_build[2]
+        for i in range(n):
+            ri = radius[i]
+            l0 = x[i, 0] - b0
+            l1 = x[i, 1] - b1
+            l2 = x[i, 2] - b2
+            ui0 = u[i, 0]
+            ui1 = u[i, 1]
+            ui2 = u[i, 2]
+            wi0 = uw[i, 0]
+            wi1 = uw[i, 1]
+            wi2 = uw[i, 2]
+            # per category wall sums: total force, damping force, tangential force, torque
+            ac0 = 0.0
+            ac1 = 0.0
+            ac2 = 0.0
+            dc0 = 0.0
+            dc1 = 0.0
+            dc2 = 0.0
+            tc0 = 0.0
+            tc1 = 0.0
+            tc2 = 0.0
+            qc0 = 0.0
+            qc1 = 0.0
+            qc2 = 0.0
+            asw0 = 0.0
+            asw1 = 0.0
+            asw2 = 0.0
+            dsw0 = 0.0
+            dsw1 = 0.0
+            dsw2 = 0.0
+            tsw0 = 0.0
+            tsw1 = 0.0
+            tsw2 = 0.0
+            qsw0 = 0.0
+            qsw1 = 0.0
+            qsw2 = 0.0
+            for wall in range(6):
+                axis = wall >> 1
+                upper = wall & 1
+                if axis == 0:
+                    dist = half_l - l0 if upper else l0 + half_l
+                elif axis == 1:
+                    dist = half_w - l1 if upper else l1 + half_w
+                else:
+                    dist = height - l2 if upper else l2
+                delta = ri - dist
+                hrow = 6 * i + wall
+                if delta <= 0.0:
+                    if model == 1 and (wall_xi[hrow, 0] != 0.0 or wall_xi[hrow, 1] != 0.0
+                                       or wall_xi[hrow, 2] != 0.0):
+                        wall_xi[hrow, 0] = 0.0
+                        wall_xi[hrow, 1] = 0.0
+                        wall_xi[hrow, 2] = 0.0
+                    continue
+                if delta > maxov * ri:
+                    counters[C_STATUS] = OVERLAP
+                    counters[C_BAD_STEP] = counters[C_STEPS]
+                    counters[C_BAD_PARTICLE] = i
+                    scal[S_BAD_VALUE] = delta / ri
+                    return OVERLAP
+                sgn = 1.0 if upper else -1.0  # normal from the centre towards the wall
+                nx = sgn if axis == 0 else 0.0
+                ny = sgn if axis == 1 else 0.0
+                nz = sgn if axis == 2 else 0.0
+                vx = ui0 - v0b + ri * (wi1 * nz - wi2 * ny)
+                vy = ui1 - v1b + ri * (wi2 * nx - wi0 * nz)
+                vz = ui2 - v2b + ri * (wi0 * ny - wi1 * nx)
+                fs, fd, ftx, fty, ftz, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, kw[i], cw[i], mtw[i],
+                                                          mu, ktr, alpha, stick, dt, model, wall_xi, hrow)
+                fn = fs + fd
+                f0 = ftx - fn * nx
+                f1 = fty - fn * ny
+                f2 = ftz - fn * nz
+                t0 = ri * (ny * ftz - nz * fty)
+                t1 = ri * (nz * ftx - nx * ftz)
+                t2 = ri * (nx * fty - ny * ftx)
+                # force and moment on the enclosure about B; contact point c - B = l + dist n
+                fb0 -= f0
+                fb1 -= f1
+                fb2 -= f2
+                p0 = l0 + dist * nx
+                p1 = l1 + dist * ny
+                p2 = l2 + dist * nz
+                mb0 -= p1 * f2 - p2 * f1
+                mb1 -= p2 * f0 - p0 * f2
+                mb2 -= p0 * f1 - p1 * f0
+                if axis == 2:
+                    ac0 += f0
+                    ac1 += f1
+                    ac2 += f2
+                    dc0 -= fd * nx
+                    dc1 -= fd * ny
+                    dc2 -= fd * nz
+                    tc0 += ftx
+                    tc1 += fty
+                    tc2 += ftz
+                    qc0 += t0
+                    qc1 += t1
+                    qc2 += t2
+                    ut_fc += ut
+                    if upper:
+                        n_ceil += 1
+                    else:
+                        n_floor += 1
+                else:
+                    asw0 += f0
+                    asw1 += f1
+                    asw2 += f2
+                    dsw0 -= fd * nx
+                    dsw1 -= fd * ny
+                    dsw2 -= fd * nz
+                    tsw0 += ftx
+                    tsw1 += fty
+                    tsw2 += ftz
+                    qsw0 += t0
+                    qsw1 += t1
+                    qsw2 += t2
+                    ut_sw += ut
+                    n_side += 1
+            # kick (Eq. 20)
+            im = inv_mass[i]
+            ii = inv_inertia[i]
+            a0 = (acc[i, 0] + acc[i, 3] + acc[i, 6] + ac0 + asw0) * im
+            a1 = (acc[i, 1] + acc[i, 4] + acc[i, 7] + ac1 + asw1) * im
+            a2 = (acc[i, 2] + acc[i, 5] + acc[i, 8] + ac2 + asw2) * im
+            al0 = (acc[i, 9] + qc0 + qsw0) * ii
+            al1 = (acc[i, 10] + qc1 + qsw1) * ii
+            al2 = (acc[i, 11] + qc2 + qsw2) * ii
+            vo0 = v[i, 0]
+            vo1 = v[i, 1]
+            vo2 = v[i, 2]
+            wo0 = w[i, 0]
+            wo1 = w[i, 1]
+            wo2 = w[i, 2]
+            vn0 = vo0 + a0 * dt
+            vn1 = vo1 + a1 * dt
+            vn2 = vo2 + a2 * dt
+            wn0 = wo0 + al0 * dt
+            wn1 = wo1 + al1 * dt
+            wn2 = wo2 + al2 * dt
+            vb0 = vo0 + a0 * hdt
+            vb1 = vo1 + a1 * hdt
+            vb2 = vo2 + a2 * hdt
+            wb0 = wo0 + al0 * hdt
+            wb1 = wo1 + al1 * hdt
+            wb2 = wo2 + al2 * hdt
+            # ledger: powers with the mean velocities
+            e_grav += mass[i] * (gx * vb0 + gy * vb1 + gz * vb2)
+            e_dn_pp += acc[i, 3] * vb0 + acc[i, 4] * vb1 + acc[i, 5] * vb2
+            e_wt_pp += (acc[i, 6] * vb0 + acc[i, 7] * vb1 + acc[i, 8] * vb2
+                        + acc[i, 9] * wb0 + acc[i, 10] * wb1 + acc[i, 11] * wb2)
+            r0 = vb0 - v0b
+            r1 = vb1 - v1b
+            r2 = vb2 - v2b
+            e_dn_fc += dc0 * r0 + dc1 * r1 + dc2 * r2
+            e_dn_sw += dsw0 * r0 + dsw1 * r1 + dsw2 * r2
+            e_wt_fc += tc0 * r0 + tc1 * r1 + tc2 * r2 + qc0 * wb0 + qc1 * wb1 + qc2 * wb2
+            e_wt_sw += tsw0 * r0 + tsw1 * r1 + tsw2 * r2 + qsw0 * wb0 + qsw1 * wb1 + qsw2 * wb2
+            e_enc_fc += ac0 * v0b + ac1 * v1b + ac2 * v2b
+            e_enc_sw += asw0 * v0b + asw1 * v1b + asw2 * v2b
+            v[i, 0] = vn0
+            v[i, 1] = vn1
+            v[i, 2] = vn2
+            w[i, 0] = wn0
+            w[i, 1] = wn1
+            w[i, 2] = wn2
+            u[i, 0] = vn0 + a0 * hdt
+            u[i, 1] = vn1 + a1 * hdt
+            u[i, 2] = vn2 + a2 * hdt
+            uw[i, 0] = wn0 + al0 * hdt
+            uw[i, 1] = wn1 + al1 * hdt
+            uw[i, 2] = wn2 + al2 * hdt
+            # drift (Eq. 21)
+            xn0 = x[i, 0] + vn0 * dt
+            xn1 = x[i, 1] + vn1 * dt
+            xn2 = x[i, 2] + vn2 * dt
+            x[i, 0] = xn0
+            x[i, 1] = xn1
+            x[i, 2] = xn2
+            chk = xn0 + xn1 + xn2 + vn0 + vn1 + vn2 + wn0 + wn1 + wn2
+            if not (abs(chk) < 1e300):
+                counters[C_STATUS] = NONFINITE
+                counters[C_BAD_STEP] = counters[C_STEPS]
+                counters[C_BAD_PARTICLE] = i
+                scal[S_BAD_VALUE] = chk
+                return NONFINITE
+            e0 = xn0 - x_build[i, 0] - db0
+            e1 = xn1 - x_build[i, 1] - db1
+            e2 = xn2 - x_build[i, 2] - db2
+            dsq = e0 * e0 + e1 * e1 + e2 * e2
+            if dsq > d2max:
+                if dsq > d1max:
+                    d2max = d1max
+                    d1max = dsq
+                else:
+                    d2max = dsq
+
+        p_wall = e_enc_fc + e_enc_sw
+        ledger[W_ENC_FC] += e_enc_fc * dt
+        ledger[W_ENC_SW] += e_enc_sw * dt
+        ledger[W_GRAV] += e_grav * dt
+        ledger[D_N_PP] -= e_dn_pp * dt
+        ledger[D_N_FC] -= e_dn_fc * dt
+        ledger[D_N_SW] -= e_dn_sw * dt
+        ledger[W_T_PP] += e_wt_pp * dt
+        ledger[W_T_FC] += e_wt_fc * dt
+        ledger[W_T_SW] += e_wt_sw * dt
+        ledger[GROSS] += abs(p_wall) * dt
+        ledger[U_T_PP] = ut_pp
+        ledger[U_T_FC] = ut_fc
+        ledger[U_T_SW] = ut_sw
+        scal[S_D1] = math.sqrt(d1max)
+        scal[S_D2] = math.sqrt(d2max)
+        box_half[0] = b0 + v0b * hdt
+        box_half[1] = b1 + v1b * hdt
+        box_half[2] = b2 + v2b * hdt
+        counters[C_STEPS] += 1
+        counters[C_SUM_PP] += n_pp
+        counters[C_SUM_WALL] += n_floor + n_ceil + n_side
+        if rec_f:
+            out_force[s, 0] = fb0
+            out_force[s, 1] = fb1
+            out_force[s, 2] = fb2
+        if rec_m:
+            out_moment[s, 0] = mb0
+            out_moment[s, 1] = mb1
+            out_moment[s, 2] = mb2
+        if rec_c:
+            out_contacts[s, 0] = n_pp
+            out_contacts[s, 1] = n_floor
+            out_contacts[s, 2] = n_ceil
+            out_contacts[s, 3] = n_side
+        if rec_l:
+            for q in range(N_LEDGER):
+                out_ledger[s, q] = ledger[q]
+    return OK
+
+
+@njit(cache=True)
+def stored_energy(x, v, w, radius, mass, inertia, kw, fpar, box_half, out):
+    """Stored energies (J) at the half-step positions ``x - v dt/2``, box at ``box_half``.
+
+    ``out`` (6,): translational and rotational kinetic energy (half-step
+    velocities), gravitational potential ``-m g . x``, Hertz elastic energy
+    ``2/5 k delta^(5/2)`` of particle-particle, floor/ceiling and side-wall
+    contacts.  Pairs are found by brute force (O(n^2), about 30 us for 210
+    particles), independent of the list.
+    """
+    n = x.shape[0]
+    hdt = 0.5 * fpar[F_DT]
+    half_l = 0.5 * fpar[F_L]
+    half_w = 0.5 * fpar[F_W]
+    height = fpar[F_H]
+    gx, gy, gz = fpar[F_GX], fpar[F_GY], fpar[F_GZ]
+    cpp = fpar[F_CPP]
+    ke = 0.0
+    kr = 0.0
+    pe = 0.0
+    u_pp = 0.0
+    u_fc = 0.0
+    u_sw = 0.0
+    for i in range(n):
+        h0 = x[i, 0] - hdt * v[i, 0]
+        h1 = x[i, 1] - hdt * v[i, 1]
+        h2 = x[i, 2] - hdt * v[i, 2]
+        ke += 0.5 * mass[i] * (v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
+        kr += 0.5 * inertia[i] * (w[i, 0] ** 2 + w[i, 1] ** 2 + w[i, 2] ** 2)
+        pe -= mass[i] * (gx * h0 + gy * h1 + gz * h2)
+        ri = radius[i]
+        l0 = h0 - box_half[0]
+        l1 = h1 - box_half[1]
+        l2 = h2 - box_half[2]
+        for dist, side in ((l0 + half_l, 1), (half_l - l0, 1), (l1 + half_w, 1), (half_w - l1, 1),
+                           (l2, 0), (height - l2, 0)):
+            d = ri - dist
+            if d > 0.0:
+                e = 0.4 * kw[i] * d * d * math.sqrt(d)
+                if side:
+                    u_sw += e
+                else:
+                    u_fc += e
+        for j in range(i + 1, n):
+            d0 = x[j, 0] - hdt * v[j, 0] - h0
+            d1 = x[j, 1] - hdt * v[j, 1] - h1
+            d2 = x[j, 2] - hdt * v[j, 2] - h2
+            rs = ri + radius[j]
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd < rs * rs:
+                d = rs - math.sqrt(dd)
+                k = cpp * math.sqrt(ri * radius[j] / rs)
+                u_pp += 0.4 * k * d * d * math.sqrt(d)
+    out[0] = ke
+    out[1] = kr
+    out[2] = pe
+    out[3] = u_pp
+    out[4] = u_fc
+    out[5] = u_sw

@@ -1,0 +1,359 @@
+"""DEM state (all in arrays, copyable, bit-reproducible) and the narrow stepping interface.
+
+::
+
+    state = DemState.create(config, positions, dt=dt, impact_speed=v_max, box_pos=B0, box_vel=V0)
+    res = advance(state, box_pos, box_vel)                 # (s, 3) arrays: enclosure at each substep
+    res = advance_constant_acceleration(state, s, B0, V0, A0)   # the coupled simulator's chunk
+    res.force_mean, res.moment_mean                        # particles on enclosure, averaged (N, N m)
+    res.force, res.moment                                  # per substep, if asked for (record=...)
+    res.ledger_increment                                   # ledger array increment over the chunk (J)
+    state.energy()                                         # stored energies now (J)
+    warm = state.copy()                                    # deep copy, continues identically
+
+The enclosure's reference point ``B`` is the centre of its inner floor; the
+force and moment are those the particles exert on the enclosure (moment about
+``B``), at the substep times ``t_n`` the positions are known at.  Substep
+``k`` of a chunk is at ``state.time + k dt``.  ``dt`` belongs to the state
+(checked once against the stability limit at creation).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.errors import InputError
+
+from . import kernel as K
+from .bodies import DemConfig
+from .contact import FRICTION_MODELS
+from .ledger import Ledger, between
+from .neighbours import cell_grid
+
+NEIGHBOUR_MODES = {"verlet": 0, "brute": 1}
+RECORDABLE = ("force", "moment", "contacts", "ledger")
+
+
+class DemError(RuntimeError):
+    """The DEM run stopped: a non-finite value, an overlap beyond the limit, a full neighbour list.
+
+    The message names the step, the time and the particle.
+    """
+
+
+@dataclass
+class StepResult:
+    """What one call of :func:`advance` returns.
+
+    Attributes
+    ----------
+    steps : int
+        Substeps taken.
+    force_mean, moment_mean : ndarray (3,)
+        Time-averaged force (N) and moment about ``B`` (N m) of the particles on the enclosure.
+    force, moment : ndarray (s, 3) or None
+        Per substep (N, N m), when recorded.
+    contacts : ndarray (s, 4) of int or None
+        Per substep contact counts: particle-particle, floor, ceiling, side walls.
+    ledger : ndarray (s, N_LEDGER) or None
+        Ledger after each substep (J).
+    ledger_increment : ndarray (N_LEDGER,)
+        Ledger change over the chunk (J; the ``U_T_*`` slots are the values at the end).
+    """
+
+    steps: int
+    force_mean: np.ndarray
+    moment_mean: np.ndarray
+    force: np.ndarray | None
+    moment: np.ndarray | None
+    contacts: np.ndarray | None
+    ledger: np.ndarray | None
+    ledger_increment: np.ndarray
+
+
+class DemState:
+    """Particles, neighbour list, histories, counters and ledger of one DEM run, all in arrays.
+
+    Create with :meth:`create`. Attributes ``x, v, w`` are the positions at
+    ``time`` (m) and the velocities, angular velocities at ``time - dt/2``
+    (m/s, rad/s), lab frame.
+    """
+
+    _ARRAYS = ("x", "v", "w", "u", "uw", "x_build", "box_build", "box_half", "radius", "mass", "inv_mass",
+               "inertia", "inv_inertia", "kw", "cw", "mtw", "nbr_start", "nbr_j", "nbr_k", "nbr_c", "nbr_mt",
+               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "cell_head", "cell_next", "ncell", "csize",
+               "acc", "fpar", "ipar", "counters", "scal", "ledger")
+
+    config: DemConfig
+
+    @classmethod
+    def create(cls, config: DemConfig, positions, *, dt: float, impact_speed: float,
+               velocities=None, angular_velocities=None, box_pos=(0.0, 0.0, 0.0), box_vel=(0.0, 0.0, 0.0),
+               time: float = 0.0, neighbour_mode: str = "verlet") -> "DemState":
+        """A new state.
+
+        Parameters
+        ----------
+        config : DemConfig
+        positions : array (n, 3)
+            Particle centres, lab frame (m); ``n`` must equal ``config.particles.count``.
+        dt : float
+            Time step (s), checked against ``dt_limit_fraction`` x the contact time at ``impact_speed``.
+        impact_speed : float
+            Largest expected impact speed (m/s) of the scene.
+        velocities, angular_velocities : array (n, 3), optional
+            At ``time - dt/2`` (m/s, rad/s); zero by default.
+        box_pos, box_vel : 3 floats
+            Enclosure reference point (m) and velocity (m/s) at ``time``.
+        time : float
+            Start time (s).
+        neighbour_mode : str
+            ``"verlet"`` (linked cells + Verlet list) or ``"brute"`` (every pair, for tests).
+        """
+        if neighbour_mode not in NEIGHBOUR_MODES:
+            raise InputError(f"neighbour_mode = {neighbour_mode!r}; valid: 'verlet' or 'brute'")
+        dt = config.check_time_step(dt, impact_speed)
+        p = config.particles
+        x = np.array(positions, dtype=np.float64, order="C")
+        if x.shape != (p.count, 3):
+            raise InputError(f"positions shape = {x.shape}; valid: ({p.count}, 3) for particles.count = {p.count}")
+        if not np.all(np.isfinite(x)):
+            raise InputError("positions: valid: finite numbers (m)")
+        s = cls()
+        s.config = config
+        n = p.count
+        s.x = x
+        s.v = _vec(velocities, n, "velocities")
+        s.w = _vec(angular_velocities, n, "angular_velocities")
+        s.u = s.v.copy()
+        s.uw = s.w.copy()
+        s.radius, s.mass, s.inertia = p.arrays()
+        s.inv_mass = 1.0 / s.mass
+        s.inv_inertia = 1.0 / s.inertia
+        law = config.contact
+        alpha = law.alpha
+        s.kw = law.kn_pw_coeff * np.sqrt(s.radius)
+        s.cw = alpha * np.sqrt(s.mass * s.kw)
+        s.mtw = 1.0 / (s.inv_mass + s.radius ** 2 * s.inv_inertia)
+        enc = config.enclosure
+        num = config.numerics
+        skin = num.skin_fraction * 2.0 * float(s.radius.max())
+        ncell, csize = cell_grid(enc.length, enc.width, enc.height, 2.0 * float(s.radius.max()) + skin)
+        s.ncell, s.csize = ncell, csize
+        if neighbour_mode == "brute":
+            cap = max(1, n * (n - 1) // 2)
+        else:
+            rmin, rmax = float(s.radius.min()), float(s.radius.max())
+            bound = ((2 * rmax + skin + 0.95 * rmin) / (0.95 * rmin)) ** 3
+            cap = int(min(max(1, n * (n - 1) // 2), math.ceil(n * bound / 2) + n))
+        s.nbr_start = np.zeros(n + 1, np.int64)
+        s.nbr_j = np.zeros(cap, np.int64)
+        s.nbr_k = np.zeros(cap)
+        s.nbr_c = np.zeros(cap)
+        s.nbr_mt = np.zeros(cap)
+        s.nbr_xi = np.zeros((cap, 3))
+        s.old_start = np.zeros(n + 1, np.int64)
+        s.old_j = np.zeros(cap, np.int64)
+        s.old_xi = np.zeros((cap, 3))
+        s.wall_xi = np.zeros((6 * n, 3))
+        s.cell_head = np.zeros(int(np.prod(ncell)), np.int64)
+        s.cell_next = np.zeros(n, np.int64)
+        s.acc = np.zeros((n, 12))
+        b = np.array(box_pos, dtype=np.float64).reshape(3)
+        bv = np.array(box_vel, dtype=np.float64).reshape(3)
+        s.x_build = x.copy()
+        s.box_build = b.copy()
+        s.box_half = b - 0.5 * dt * bv
+        f = np.zeros(K.N_FPAR)
+        f[K.F_L], f[K.F_W], f[K.F_H] = enc.length, enc.width, enc.height
+        f[K.F_GX:K.F_GZ + 1] = config.gravity
+        f[K.F_MU] = law.friction
+        f[K.F_ALPHA] = alpha
+        f[K.F_KTR] = law.kt_ratio
+        f[K.F_STICK] = num.stick_fraction
+        f[K.F_DT] = dt
+        f[K.F_SKIN] = skin
+        f[K.F_MAXOV] = num.max_overlap_fraction
+        f[K.F_CPP] = law.kn_pp_coeff
+        s.fpar = f
+        s.ipar = np.zeros(K.N_IPAR, np.int64)
+        s.ipar[K.I_MODEL] = FRICTION_MODELS[law.friction_model]
+        s.ipar[K.I_MODE] = NEIGHBOUR_MODES[neighbour_mode]
+        s.counters = np.zeros(K.N_COUNTERS, np.int64)
+        s.counters[K.C_FORCE_REBUILD] = 1
+        s.scal = np.zeros(K.N_SCAL)
+        s.scal[K.S_T0] = float(time)
+        s.ledger = np.zeros(K.N_LEDGER)
+        s.impact_speed = float(impact_speed)
+        return s
+
+    # -- properties ------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of particles."""
+        return self.x.shape[0]
+
+    @property
+    def dt(self) -> float:
+        """Time step (s)."""
+        return float(self.fpar[K.F_DT])
+
+    @property
+    def steps(self) -> int:
+        """Steps taken since creation."""
+        return int(self.counters[K.C_STEPS])
+
+    @property
+    def time(self) -> float:
+        """Time of the positions (s)."""
+        return float(self.scal[K.S_T0] + self.counters[K.C_STEPS] * self.fpar[K.F_DT])
+
+    @property
+    def rebuilds(self) -> int:
+        """Neighbour-list builds so far."""
+        return int(self.counters[K.C_REBUILDS])
+
+    @property
+    def skin(self) -> float:
+        """Verlet skin (m)."""
+        return float(self.fpar[K.F_SKIN])
+
+    def copy(self) -> "DemState":
+        """A deep copy: advancing it gives bit-identical numbers to advancing ``self``."""
+        s = DemState()
+        s.config = self.config
+        s.impact_speed = self.impact_speed
+        for name in self._ARRAYS:
+            setattr(s, name, getattr(self, name).copy())
+        return s
+
+    def energy_array(self) -> np.ndarray:
+        """Stored energies (J) in :data:`sim.dem.ledger.STORED_NAMES` order, at the half step."""
+        out = np.zeros(6)
+        K.stored_energy(self.x, self.v, self.w, self.radius, self.mass, self.inertia, self.kw, self.fpar,
+                        self.box_half, out)
+        return out
+
+    def energy(self) -> dict:
+        """Stored energies now (J), by kind and partner (see :mod:`sim.dem.ledger`)."""
+        from .ledger import stored_dict
+
+        return stored_dict(self.energy_array(), self.ledger)
+
+    def snapshot(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ledger array, stored energies) now, for :meth:`ledger_since`."""
+        return self.ledger.copy(), self.energy_array()
+
+    def ledger_since(self, snap: tuple[np.ndarray, np.ndarray]) -> Ledger:
+        """The energy :class:`~sim.dem.ledger.Ledger` since ``snap`` (from :meth:`snapshot`)."""
+        return between(snap[0], snap[1], self.ledger, self.energy_array())
+
+
+def _vec(a, n, name) -> np.ndarray:
+    if a is None:
+        return np.zeros((n, 3))
+    arr = np.array(a, dtype=np.float64, order="C")
+    if arr.shape != (n, 3) or not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: shape {arr.shape}; valid: ({n}, 3) finite numbers")
+    return arr
+
+
+_EMPTY3 = np.zeros((0, 3))
+_EMPTY4I = np.zeros((0, 4), np.int64)
+_EMPTYL = np.zeros((0, K.N_LEDGER))
+
+
+def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> StepResult:
+    """Advance ``state`` by ``len(box_pos)`` substeps with the enclosure where given.
+
+    Parameters
+    ----------
+    state : DemState
+        Updated in place.
+    box_pos, box_vel : array (s, 3)
+        Enclosure reference point (m) and velocity (m/s) at substep times ``state.time + k dt``.
+    record : tuple of str
+        Any of ``"force"``, ``"moment"``, ``"contacts"``, ``"ledger"``: per substep outputs.
+
+    Raises
+    ------
+    DemError
+        On a non-finite value, an overlap above ``max_overlap_fraction`` of a radius,
+        or a full neighbour list; the message names the step, the time and the particle.
+    """
+    bp = np.ascontiguousarray(box_pos, dtype=np.float64)
+    bv = np.ascontiguousarray(box_vel, dtype=np.float64)
+    if bp.ndim != 2 or bp.shape[1] != 3 or bv.shape != bp.shape:
+        raise InputError(f"box_pos, box_vel shapes {bp.shape}, {bv.shape}; valid: equal (s, 3)")
+    for r in record:
+        if r not in RECORDABLE:
+            raise InputError(f"record = {r!r}; valid: any of {', '.join(RECORDABLE)}")
+    s = bp.shape[0]
+    force = np.zeros((s, 3))
+    moment = np.zeros((s, 3))
+    contacts = np.zeros((s, 4), np.int64) if "contacts" in record else _EMPTY4I
+    led = np.zeros((s, K.N_LEDGER)) if "ledger" in record else _EMPTYL
+    before = state.ledger.copy()
+    st = K.run_steps(bp, bv, state.x, state.v, state.w, state.u, state.uw, state.x_build, state.box_build,
+                     state.box_half, state.radius, state.mass, state.inv_mass, state.inv_inertia, state.kw,
+                     state.cw, state.mtw, state.nbr_start, state.nbr_j, state.nbr_k, state.nbr_c, state.nbr_mt,
+                     state.nbr_xi, state.old_start, state.old_j, state.old_xi, state.wall_xi, state.cell_head,
+                     state.cell_next, state.ncell, state.csize, state.acc, state.fpar, state.ipar,
+                     state.counters, state.scal, state.ledger, force, moment, contacts, led)
+    if st != K.OK:
+        _raise(state, st)
+    return StepResult(steps=s, force_mean=force.mean(axis=0) if s else np.zeros(3),
+                      moment_mean=moment.mean(axis=0) if s else np.zeros(3),
+                      force=force if "force" in record else None,
+                      moment=moment if "moment" in record else None,
+                      contacts=contacts if "contacts" in record else None,
+                      ledger=led if "ledger" in record else None,
+                      ledger_increment=_increment(before, state.ledger))
+
+
+def _increment(before, after):
+    d = after - before
+    d[K.U_T_PP:K.U_T_SW + 1] = after[K.U_T_PP:K.U_T_SW + 1]
+    return d
+
+
+def constant_acceleration_path(n_steps: int, dt: float, box_pos, box_vel, box_acc):
+    """Enclosure positions and velocities (s, 3) at ``k dt``, ``k < n_steps``, under constant acceleration.
+
+    ``B_k = B0 + V0 t + A t^2 / 2``, ``V_k = V0 + A t`` (m, m/s, m/s^2).
+    """
+    t = (np.arange(n_steps) * dt)[:, None]
+    b0 = np.asarray(box_pos, float).reshape(1, 3)
+    v0 = np.asarray(box_vel, float).reshape(1, 3)
+    a0 = np.asarray(box_acc, float).reshape(1, 3)
+    return b0 + v0 * t + 0.5 * a0 * t * t, v0 + a0 * t
+
+
+def advance_constant_acceleration(state: DemState, n_steps: int, box_pos, box_vel, box_acc,
+                                  record: tuple[str, ...] = ()) -> StepResult:
+    """Advance by ``n_steps`` substeps with the enclosure at constant acceleration over the chunk.
+
+    ``box_pos``, ``box_vel``, ``box_acc`` (m, m/s, m/s^2) are the enclosure's state at
+    ``state.time``; this is the coupled beam simulator's entry point.
+    """
+    bp, bv = constant_acceleration_path(int(n_steps), state.dt, box_pos, box_vel, box_acc)
+    return advance(state, bp, bv, record)
+
+
+def _raise(state: DemState, status: int):
+    step = int(state.counters[K.C_BAD_STEP])
+    t = float(state.scal[K.S_T0] + step * state.dt)
+    i = int(state.counters[K.C_BAD_PARTICLE])
+    val = float(state.scal[K.S_BAD_VALUE])
+    if status == K.NONFINITE:
+        msg = f"non-finite position or velocity of particle {i} at step {step} (t = {t:.9g} s)"
+    elif status == K.OVERLAP:
+        msg = (f"overlap of particle {i} is {val:.3g} of its radius at step {step} (t = {t:.9g} s); limit "
+               f"max_overlap_fraction = {state.fpar[K.F_MAXOV]:g}: the time step is too large for the impacts")
+    elif status == K.LIST_FULL:
+        msg = f"neighbour list capacity {state.nbr_j.shape[0]} exceeded at step {step} (t = {t:.9g} s)"
+    else:  # pragma: no cover
+        msg = f"kernel status {status} at step {step}"
+    raise DemError(msg)
