@@ -1,0 +1,109 @@
+"""The four configurations of the paper (Sec. 3.2, Fig. 6) as segmented beams.
+
+Configuration 1 (``baseline``) and 2 (``pd``) are the primary structure alone:
+host beam with the tip block, the accelerometer and the enclosure at
+``x = L1``.  Configurations 3 (``absorber``) and 4 (``tmpd``) add the TMPD beam
+from ``x = L1`` with the enclosure at its tip ``x = L1 + L2``.  Particles are
+``"absent"``, ``"free"`` (never touching: no modal mass, the same as absent) or
+``"fixed"`` (glued to the floor: a rigid mass in the enclosure).
+
+What Table 1's masses include is the input ``masses.reading``:
+
+``separate``
+    M_t1 is the block alone, M_t2 the empty enclosure; the accelerometer and the
+    particles are added to them.
+``block_includes_accelerometer``
+    M_t1 already holds the accelerometer (its mass is not added again).
+``enclosure_includes_particles``
+    M_t2 holds the particles: the empty enclosure weighs M_t2 minus their mass.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sim.beam import RigidBody, Segment, SegmentedBeam
+from sim.errors import InputError
+from sim.parameters import Inputs
+
+CONFIGURATIONS = ("baseline", "pd", "absorber", "tmpd")
+PARTICLE_STATES = ("absent", "free", "fixed")
+
+
+def particle_mass(inputs: Inputs) -> float:
+    """Total mass of the particles (kg): count × density × π d³/6."""
+    d = inputs["particles.diameter"]
+    return inputs["particles.count"] * inputs["particles.density"] * math.pi * d**3 / 6.0
+
+
+def bed_inertia(inputs: Inputs) -> float:
+    """Pitch inertia of the particle bed glued to the floor about its own centre (kg·m²).
+
+    A uniform slab of the enclosure's inner length and the settled bed height
+    ``h = N V_p / (φ L W)`` at the packing fraction φ; its own spheres' spin
+    inertia (2/5 m r² each) is added.
+    """
+    m = particle_mass(inputs)
+    d = inputs["particles.diameter"]
+    L, W = inputs["enclosure.inner_length"], inputs["enclosure.inner_width"]
+    vol = inputs["particles.count"] * math.pi * d**3 / 6.0
+    h = min(vol / (inputs["particles.packing_fraction"] * L * W), inputs["enclosure.inner_height"])
+    return m * (L**2 + h**2) / 12.0 + 0.4 * m * (d / 2) ** 2
+
+
+@dataclass(frozen=True)
+class Structure:
+    """A configuration as a beam plus what the dynamics need to know about it.
+
+    Attributes
+    ----------
+    config : str  One of :data:`CONFIGURATIONS`.
+    particles : str  One of :data:`PARTICLE_STATES`.
+    beam : SegmentedBeam  The modal model.
+    primary_tip : float  x of the tip of the primary structure, the force/accelerometer point (m).
+    enclosure_x : float  x of the enclosure's node (m).
+    """
+
+    config: str
+    particles: str
+    beam: SegmentedBeam
+    primary_tip: float
+    enclosure_x: float
+
+
+def build(inputs: Inputs, config: str, particles: str = "free") -> Structure:
+    """The segmented beam of a configuration (SI inputs from :func:`sim.parameters.load_inputs`)."""
+    if config not in CONFIGURATIONS:
+        raise InputError(f"config = {config!r}; valid: {', '.join(CONFIGURATIONS)}")
+    if particles not in PARTICLE_STATES:
+        raise InputError(f"particles = {particles!r}; valid: {', '.join(PARTICLE_STATES)}")
+    if config in ("baseline", "absorber") and particles == "fixed":
+        particles = "absent"  # configurations 1 and 3 hold no particles
+    g = inputs.get
+    host = Segment.rectangular(g("host_beam.length"), g("host_beam.width"), g("host_beam.thickness"),
+                               g("host_beam.youngs_modulus"), g("host_beam.density"), "host_beam")
+    reading = g("masses.reading")
+    m_acc = 0.0 if reading == "block_includes_accelerometer" else g("accelerometer.mass")
+    m_p = particle_mass(inputs)
+    m_enc = g("enclosure.mass") - (m_p if reading == "enclosure_includes_particles" else 0.0)
+    if m_enc <= 0:
+        raise InputError(f"enclosure.mass = {g('enclosure.mass'):g} kg is not more than the particles' "
+                         f"{m_p:g} kg under masses.reading = {reading!r}")
+    e1 = g("tip_block.com_offset")
+    block = RigidBody.from_com(g("tip_block.mass"), e1, g("tip_block.rotary_inertia"), "tip_block")
+    block = block + RigidBody.from_com(m_acc, 0.0, 0.0, "accelerometer")
+    on_tmpd = config in ("absorber", "tmpd")
+    e_enc = g("enclosure.com_offset") if on_tmpd else e1  # on the block, the enclosure shares its centre
+    enclosure = RigidBody.from_com(m_enc, e_enc, g("enclosure.rotary_inertia"), "enclosure")
+    if particles == "fixed":
+        enclosure = enclosure + RigidBody.from_com(m_p, e_enc, bed_inertia(inputs), "particles")
+    clamp = g("clamp.rotational_stiffness")
+    L1 = host.length
+    if on_tmpd:
+        tmpd = Segment.rectangular(g("tmpd_beam.length"), g("tmpd_beam.width"), g("tmpd_beam.thickness"),
+                                   g("tmpd_beam.youngs_modulus"), g("tmpd_beam.density"), "tmpd_beam")
+        link = g("tip_block.tmpd_root_offset")
+        beam = SegmentedBeam((host, tmpd), (block, enclosure), clamp, ("host_beam", "tmpd_beam"), (link,))
+        return Structure(config, particles, beam, L1, float(beam.node_x[-1]))
+    beam = SegmentedBeam((host,), (block + enclosure,), clamp, ("host_beam",))
+    return Structure(config, particles, beam, L1, L1)
