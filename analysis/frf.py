@@ -166,6 +166,11 @@ def _grid(frequency: object, amplitude: object) -> tuple[np.ndarray, np.ndarray]
     return f, a
 
 
+def _py(v: object) -> object:
+    """A numpy scalar as the Python scalar it holds (for readable messages and dict keys)."""
+    return v.item() if isinstance(v, np.generic) else v
+
+
 def _level_key(v: float) -> float:
     """Levels compare equal when they agree to 10 significant digits (0.1 + 0.01 == 0.11)."""
     return float(f"{float(v):.10g}")
@@ -224,7 +229,7 @@ def frf_table(
     dup = df.duplicated(subset=[*keys, "frequency"], keep=False)
     if dup.any():
         row = df[dup].iloc[0]
-        ident = ", ".join(f"{k} = {row[k]!r}" for k in [*keys, "frequency"])
+        ident = ", ".join(f"{k} = {_py(row[k])!r}" for k in [*keys, "frequency"])
         raise InputError(
             f"points has {int(dup.sum())} rows sharing keys and frequency (first: {ident}); "
             "valid: one row per curve and frequency (aggregate repeated seeds, or add 'seed' to keys)"
@@ -636,7 +641,7 @@ def peak_table(
     rows = []
     for key_vals, curve in frf.groupby(keys, sort=True, dropna=False) if keys else [((), frf)]:
         key_vals = key_vals if isinstance(key_vals, tuple) else (key_vals,)
-        ident = dict(zip(keys, key_vals))
+        ident = {k: _py(v) for k, v in zip(keys, key_vals)}
         curve = curve.sort_values("frequency")
         fr = curve["frequency"].to_numpy(float)
         am = curve[value].to_numpy(float)
@@ -708,7 +713,7 @@ def frequency_shift(
     elif isinstance(reference, Mapping):
         ref = []
         for _, row in out.iterrows():
-            tup = tuple(row[k] for k in keys)
+            tup = tuple(_py(row[k]) for k in keys)
             if tup in reference:
                 ref.append(float(reference[tup]))
             elif len(tup) == 1 and tup[0] in reference:
@@ -734,7 +739,7 @@ def frequency_shift(
         if "mode" not in out.columns:
             raise InputError("limits are keyed by mode but peaks has no 'mode' column; valid: include 'mode' in keys")
         pos = []
-        for m, fr in zip(out["mode"], out["frequency"]):
+        for m, fr in zip(map(_py, out["mode"]), out["frequency"]):
             if m not in limits:
                 raise InputError(f"limits has no entry for mode {m!r}; valid: a mapping mode -> (f_fixed, f_free) Hz")
             f_fixed, f_free = (float(v) for v in limits[m])
@@ -792,7 +797,7 @@ def shift_trend(
             res = np.nan_to_num(s["resolution"].to_numpy(float), nan=0.0, posinf=np.inf)
             tol = res[1:] + res[:-1]
         rows.append({
-            **dict(zip(keys, key_vals)),
+            **{k: _py(v) for k, v in zip(keys, key_vals)},
             "n_levels": int(x.size),
             "level_min": float(x[0]),
             "level_max": float(x[-1]),
@@ -867,15 +872,16 @@ def suppression_ratio(
         )
     lookup: dict[tuple[float, Hashable], tuple[float, float]] = {}
     for j in np.flatnonzero(base_mask):
-        k = (_level_key(lv[j]), peaks[mode].iloc[j])
+        k = (_level_key(lv[j]), _py(peaks[mode].iloc[j]))
         if k in lookup:
             raise InputError(
-                f"baseline {baseline!r} has two peaks at {level} = {lv[j]!r}, {mode} = {k[1]!r}; valid: one per level and mode"
+                f"baseline {baseline!r} has two peaks at {level} = {float(lv[j])!r}, {mode} = {k[1]!r}; "
+                "valid: one per level and mode"
             )
         lookup[k] = (float(vals[j]), float(peaks["amplitude_error"].iloc[j]) if has_err else float("nan"))
     rows = []
     for j in range(len(peaks)):
-        m = peaks[mode].iloc[j]
+        m = _py(peaks[mode].iloc[j])
         if baseline_mode is None:
             bm = m
         elif isinstance(baseline_mode, Mapping):
@@ -887,12 +893,12 @@ def suppression_ratio(
         k = (_level_key(lv[j]), bm)
         if k not in lookup:
             raise InputError(
-                f"baseline {baseline!r} has no peak at {level} = {lv[j]!r}, {mode} = {bm!r} "
-                f"(needed by {config} = {peaks[config].iloc[j]!r}, {mode} = {m!r}); "
+                f"baseline {baseline!r} has no peak at {level} = {float(lv[j])!r}, {mode} = {_py(bm)!r} "
+                f"(needed by {config} = {_py(peaks[config].iloc[j])!r}, {mode} = {m!r}); "
                 "valid: a baseline peak at every level and mode compared (see baseline_mode)"
             )
         b, be = lookup[k]
-        row = {config: peaks[config].iloc[j], level: float(lv[j]), mode: m, value: float(vals[j]),
+        row = {config: _py(peaks[config].iloc[j]), level: float(lv[j]), mode: m, value: float(vals[j]),
                f"baseline_{value}": b, "ratio": b / float(vals[j])}
         if has_err:
             row["ratio_error"] = float(np.hypot(be, float(peaks["amplitude_error"].iloc[j])))
