@@ -287,6 +287,10 @@ def cycle_window(
                 )
             t_from = state.t_start
     else:
+        if isinstance(transient, (bool, np.bool_)):
+            raise InputError(
+                f"transient = {transient!r}; valid: a duration >= 0 s or one of {', '.join(_TRANSIENT_RULES)}"
+            )
         try:
             skip = float(transient)
         except (TypeError, ValueError):

@@ -220,6 +220,7 @@ def _msg(exc):
         (np.arange(0, 2, 0.01), np.zeros(200), 5.0, {"n_cycles": 0}, ["n_cycles = 0", ">= 1"]),
         (np.arange(0, 2, 0.01), np.zeros(200), 5.0, {"transient": -1.0}, ["transient = -1.0"]),
         (np.arange(0, 2, 0.01), np.zeros(200), 5.0, {"transient": "start"}, ["transient = 'start'", "half"]),
+        (np.arange(0, 2, 0.01), np.zeros(200), 5.0, {"transient": True}, ["transient = True"]),
         (np.arange(0, 2, 0.01), np.zeros(200), 5.0, {"method": "fft"}, ["method = 'fft'", "lstsq"]),
         (np.arange(0, 2, 0.01), np.zeros(200), 5.0, {"harmonics": 0}, ["harmonics = 0"]),
         (np.arange(0, 2, 0.01), np.zeros(200), 5.0, {"harmonics": 10}, ["harmonics = 10", "Nyquist"]),
