@@ -306,7 +306,7 @@ def cycle_window(
     available = _whole_cycles(t_end - t_from, period)
     if available < 1:
         raise InputError(
-            f"t spans {t_end - tt[0]!r} s and leaves {max(t_end - t_from, 0.0)!r} s after the transient "
+            f"t spans {float(t_end - tt[0])!r} s and leaves {max(t_end - t_from, 0.0)!r} s after the transient "
             f"(rule {rule!r}), less than one drive period {period!r} s at frequency = {f!r} Hz; "
             "valid: a record with at least one whole cycle after the transient"
         )
@@ -620,7 +620,7 @@ def cycle_amplitudes(
     m = _whole_cycles(t_end - tt[0], period)
     if m < 1:
         raise InputError(
-            f"t spans {t_end - tt[0]!r} s, less than one drive period {period!r} s at frequency = {f!r} Hz; "
+            f"t spans {float(t_end - tt[0])!r} s, less than one drive period {period!r} s at frequency = {f!r} Hz; "
             "valid: a record of at least one whole cycle"
         )
     edges = t_end - period * np.arange(m, -1, -1, dtype=float)
