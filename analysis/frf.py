@@ -67,6 +67,7 @@ from sim.errors import InputError
 
 __all__ = [
     "PEAK_METHODS",
+    "PEAK_COLUMNS",
     "Peak",
     "frf_table",
     "interpolate_peak",
