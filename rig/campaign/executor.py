@@ -13,8 +13,9 @@ the executor: a point's inputs and seed are fixed before it is submitted.
     method (*spawn* where there is none).  Workers ignore SIGINT (the parent
     handles Ctrl-C), exit by themselves when the parent dies (even by
     SIGKILL), and import the task's modules at start.  A worker that dies
-    (segfault, out of memory) breaks the pool: the points in flight are
-    retried on a fresh pool, up to ``retries`` times, then recorded as failed.
+    (segfault, out of memory) breaks the pool: the points in flight are run
+    again one at a time on a fresh pool, and the one that kills a worker
+    alone is retried ``retries`` times, then recorded as failed.
 ``DaskExecutor``
     ``distributed.Client`` on an existing scheduler (``tcp://HOST:PORT``) or
     on a ``LocalCluster`` (``"local"``: loopback, one thread per worker
@@ -143,12 +144,12 @@ class ProcessExecutor(Executor):
     workers : int
         Number of worker processes (>= 1).
     retries : int
-        Times a point in flight when a worker died is resubmitted.
+        Times a point that killed its worker while running alone is tried again.
     """
 
     name = "processes"
 
-    def __init__(self, workers: int, retries: int = 2):
+    def __init__(self, workers: int, retries: int = 1):
         super().__init__()
         self.workers = int(workers)
         self.retries = int(retries)
@@ -159,44 +160,61 @@ class ProcessExecutor(Executor):
                                    initializer=_init_worker, initargs=(modules,))
 
     def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
+        """Yield ``(job, outcome)`` as points finish.
+
+        When a worker dies, every point then in flight becomes a *suspect*.
+        Suspects run one at a time on a fresh pool, so a further death is the
+        fault of the one point running; that point is tried ``retries`` more
+        times alone, then recorded as failed.  The other points are unaffected.
+        """
         queue = deque(jobs)
-        attempts: dict[str, int] = {}
+        suspects: deque = deque()
+        deaths: dict[str, int] = {}
         pending: dict = {}
         window = 2 * self.workers
         self._pool = self._new_pool(ref.modules)
-        while queue or pending:
-            while queue and len(pending) < window:
-                job = queue.popleft()
-                pending[self._pool.submit(evaluate, ref, job.point, job.seed)] = job
-                self._started(job)
+        while queue or suspects or pending:
+            if suspects:
+                if not pending:
+                    job = suspects.popleft()
+                    pending[self._pool.submit(evaluate, ref, job.point, job.seed)] = job
+                    self._started(job)
+            else:
+                while queue and len(pending) < window:
+                    job = queue.popleft()
+                    pending[self._pool.submit(evaluate, ref, job.point, job.seed)] = job
+                    self._started(job)
+            isolated = len(pending) == 1  # a death now is this job's doing
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             broken = None
             for fut in [f for f in pending if f in done]:
-                job = pending.pop(fut)
                 try:
                     outcome = fut.result()
                 except BrokenProcessPool as exc:
                     broken = exc
-                    pending[fut] = job  # handled with the others below
-                    continue
+                    continue  # handled with the others below
                 except Exception as exc:  # pickling errors and the like
                     outcome = failure(exc)
+                job = pending.pop(fut)
                 self.in_flight.pop(job.key, None)
                 yield job, outcome
-            if broken is not None:
-                lost = list(pending.values())
-                pending.clear()
-                self._shutdown(kill=True)
-                for job in reversed(lost):
-                    attempts[job.key] = attempts.get(job.key, 0) + 1
-                    if attempts[job.key] <= self.retries:
-                        queue.appendleft(job)
-                for job in lost:
-                    if attempts[job.key] > self.retries:
-                        self.in_flight.pop(job.key, None)
-                        yield job, failure(broken, "worker process died: ")
-                if queue:
-                    self._pool = self._new_pool(ref.modules)
+            if broken is None:
+                continue
+            lost = list(pending.values())
+            pending.clear()
+            self._shutdown(kill=True)
+            if isolated and len(lost) == 1:
+                job = lost[0]
+                deaths[job.key] = deaths.get(job.key, 0) + 1
+                if deaths[job.key] > self.retries:
+                    self.in_flight.pop(job.key, None)
+                    yield job, failure(broken, "worker process died: ")
+                else:
+                    suspects.appendleft(job)
+            else:
+                suspects.extend(lost)
+            if queue or suspects:
+                self._pool = self._new_pool(ref.modules)
         self._shutdown(kill=False)
 
     def _shutdown(self, kill: bool) -> None:

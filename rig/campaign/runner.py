@@ -71,26 +71,44 @@ class Summary:
         return "\n".join(lines)
 
 
-def assemble(points: list[Point], frames: dict[str, Any]):
-    """The campaign table from per-point frames, in point order (see module docstring)."""
-    import pandas as pd
+def assemble(points: list[Point], tables: dict[str, Any]):
+    """The campaign table (a DataFrame) from per-point results, in point order.
 
-    blocks = []
+    Parameters
+    ----------
+    points : list of Point
+        Every point of the campaign, in order.
+    tables : dict
+        ``key -> pyarrow.Table`` (or DataFrame) for the points that succeeded.
+    """
+    import numpy as np
+    import pandas as pd
+    import pyarrow as pa
+
+    fronts, rows, bodies = [], [], []
     for p in points:
-        frame = frames.get(p.key)
-        if frame is None:
+        t = tables.get(p.key)
+        if t is None:
             continue
+        if isinstance(t, pd.DataFrame):
+            t = pa.Table.from_pandas(t, preserve_index=False)
         front = {"point": p.index, "replicate": p.replicate, "seed": p.seed, "key": p.key}
         for k, v in p.labels.items():
             front.setdefault(k, v)
-        block = frame.copy()
-        for pos, (k, v) in enumerate((k, v) for k, v in front.items() if k not in frame.columns):
-            block.insert(pos, k, [v] * len(block))
-        blocks.append(block)
-    if not blocks:
+        fronts.append(front)
+        rows.append(t.num_rows)
+        bodies.append(t)
+    if not bodies:
         return pd.DataFrame({"point": pd.Series(dtype="int64"), "replicate": pd.Series(dtype="int64"),
                              "seed": pd.Series(dtype="int64"), "key": pd.Series(dtype="object")})
-    return pd.concat(blocks, ignore_index=True, sort=False)
+    body = pa.concat_tables(bodies, promote_options="permissive").to_pandas()
+    front = pd.DataFrame(fronts)
+    front = front.drop(columns=[c for c in front.columns if c in body.columns])
+    for c in front.columns:  # a swept key with values of mixed kinds: keep them as text
+        if front[c].dtype == object and len({type(v) for v in front[c]}) > 1:
+            front[c] = front[c].map(str)
+    front = front.iloc[np.repeat(np.arange(len(front)), rows)].reset_index(drop=True)
+    return pd.concat([front, body], axis=1)
 
 
 def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None = None,

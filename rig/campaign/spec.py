@@ -61,7 +61,7 @@ from typing import Any
 
 from sim.errors import InputError
 
-from .tasks import TaskKind, TaskRef, check_keys, parse_task_ref, resolve
+from .tasks import TaskKind, TaskRef, check_keys, import_modules, parse_task_ref, resolve
 
 TOP_KEYS = ("campaign", "scene", "sweep", "fidelity", "quick")
 CAMPAIGN_KEYS = ("name", "task", "description", "modules", "seed", "replicates")
@@ -349,6 +349,7 @@ def load_campaign(path: str | Path, *, quick: bool = False) -> Campaign:
     if not isinstance(replicates, int) or isinstance(replicates, bool) or replicates < 1:
         raise InputError(f"campaign.replicates = {replicates!r}: valid: an integer >= 1")
     ref = parse_task_ref(camp["task"], modules)
+    import_modules(modules, field="campaign.modules")
     kind = resolve(ref)
 
     scene = dict(_table(doc, "scene"))
@@ -441,16 +442,13 @@ def points(campaign: Campaign) -> list[Point]:
             value = campaign.sweep[key][i]
             if isinstance(value, dict):
                 labels[key] = i
-                items = value.items()
-                where = f"sweep.{key}[{i}]"
+                items = [(k, v, f"sweep.{key}[{i}].{k}") for k, v in value.items()]
             else:
-                items = [(key, value)]
-                where = f"sweep.{key}"
-            for k, v in items:
+                items = [(key, value, f"sweep.{key}")]
+            for k, v, where in items:
                 labels[k] = v
                 if _is_file_key(k):
-                    inputs[k], ident[k] = files.resolve(where if where.endswith(k) else f"{where}.{k}", v)
-                    labels[k] = inputs[k]
+                    inputs[k], ident[k] = files.resolve(where, v)  # label keeps the path as written
                 else:
                     inputs[k], ident[k] = v, v
         for r in range(campaign.replicates):

@@ -96,11 +96,11 @@ def code_version() -> dict:
 
 
 def read_parquet_bytes(data: bytes):
-    """A DataFrame from Parquet bytes."""
+    """A ``pyarrow.Table`` from Parquet bytes."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    return pq.read_table(pa.BufferReader(data)).to_pandas()
+    return pq.ParquetFile(pa.BufferReader(data)).read(use_threads=False)
 
 
 class Store:
@@ -159,11 +159,11 @@ class Store:
     # ----------------------------------------------------------------- reading
 
     def check(self, point: Point):
-        """The stored frame of ``point`` if valid, else ``None``; with the reason.
+        """The stored result of ``point`` if valid, else ``None``; with the reason.
 
         Returns
         -------
-        (pandas.DataFrame or None, str)
+        (pyarrow.Table or None, str)
             The reason is ``"ok"`` or why the point must be (re)computed.
         """
         mpath = self.manifest_path(point.key)
@@ -191,7 +191,7 @@ class Store:
             frame = read_parquet_bytes(data)
         except Exception:
             return None, "result file unreadable"
-        if len(frame) != manifest.get("rows"):
+        if frame.num_rows != manifest.get("rows"):
             return None, "result row count differs"
         return frame, "ok"
 
@@ -205,7 +205,7 @@ class Store:
     # ----------------------------------------------------------------- writing
 
     def save(self, campaign_name: str, task: str, point: Point, outcome: dict):
-        """Store one outcome of :func:`rig.campaign.tasks.evaluate`; return its frame or ``None``.
+        """Store one outcome of :func:`rig.campaign.tasks.evaluate`; return its table or ``None``.
 
         The Parquet file is written first, the manifest last, each atomically,
         so a kill at any moment leaves either a valid point or one that will
@@ -238,7 +238,7 @@ class Store:
             "status": "ok" if ok else "failed",
             "error": None if ok else outcome.get("error"),
             "traceback": None if ok else outcome.get("traceback"),
-            "rows": int(len(frame)) if ok else 0,
+            "rows": int(frame.num_rows) if ok else 0,
             "parquet": f"{point.key}.parquet" if ok else None,
             "parquet_sha256": sha,
             "wall_s": float(outcome.get("wall_s") or 0.0),
