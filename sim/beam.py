@@ -481,3 +481,30 @@ class Modes:
     def effective_masses(self) -> np.ndarray:
         """Effective modal masses Γ_r² (kg); their sum tends to the total mass."""
         return self.base_participation() ** 2
+
+    def _modal_denominator(self, freq_hz, zeta) -> np.ndarray:
+        w = 2 * np.pi * np.atleast_1d(np.asarray(freq_hz, dtype=float))
+        z = np.broadcast_to(np.asarray(zeta, dtype=float), (self.n,))
+        if np.any(z < 0) or np.any(~np.isfinite(z)):
+            raise InputError(f"zeta = {zeta!r}; valid: finite modal damping ratios >= 0")
+        wr = self.omega[:, None]
+        return wr**2 - w[None, :] ** 2 + 2j * z[:, None] * wr * w[None, :]
+
+    def frf_force(self, x_in: float, x_out: float, freq_hz, zeta) -> np.ndarray:
+        r"""Receptance (m/N): displacement at ``x_out`` per unit harmonic point force at ``x_in``.
+
+        :math:`H(\omega) = \sum_r \phi_r(x_{out})\phi_r(x_{in}) / (\omega_r^2 - \omega^2 + 2 i \zeta_r \omega_r \omega)`
+        (Eq. 10 in steady state, modal damping ``zeta`` scalar or per mode).
+        """
+        num = self.shape([x_out])[:, 0] * self.shape([x_in])[:, 0]
+        return np.sum(num[:, None] / self._modal_denominator(freq_hz, zeta), axis=0)
+
+    def frf_base(self, x_out: float, freq_hz, zeta) -> np.ndarray:
+        r"""Absolute acceleration at ``x_out`` per unit harmonic base acceleration (dimensionless).
+
+        Relative coordinates obey :math:`\ddot\eta_r + 2\zeta\omega_r\dot\eta_r + \omega_r^2\eta_r = -\Gamma_r a_g`
+        (Eqs. 10–11), so :math:`a(x)/a_g = 1 + \sum_r \phi_r(x)\,\omega^2\Gamma_r/(\omega_r^2-\omega^2+2i\zeta\omega_r\omega)`.
+        """
+        w2 = (2 * np.pi * np.atleast_1d(np.asarray(freq_hz, dtype=float))) ** 2
+        num = self.shape([x_out])[:, 0] * self.base_participation()
+        return 1.0 + np.sum(num[:, None] * w2[None, :] / self._modal_denominator(freq_hz, zeta), axis=0)

@@ -36,19 +36,65 @@ def particle_mass(inputs: Inputs) -> float:
     return inputs["particles.count"] * inputs["particles.density"] * math.pi * d**3 / 6.0
 
 
-def bed_inertia(inputs: Inputs) -> float:
-    """Pitch inertia of the particle bed glued to the floor about its own centre (kg·m²).
+def empty_enclosure_mass(inputs: Inputs) -> float:
+    """Mass of the empty enclosure (kg) under the input ``masses.reading``."""
+    m = inputs["enclosure.mass"]
+    if inputs["masses.reading"] == "enclosure_includes_particles":
+        m -= particle_mass(inputs)
+    if m <= 0:
+        raise InputError(f"enclosure.mass = {inputs['enclosure.mass']:g} kg is not more than the particles' "
+                         f"{particle_mass(inputs):g} kg under masses.reading = 'enclosure_includes_particles'")
+    return m
 
-    A uniform slab of the enclosure's inner length and the settled bed height
-    ``h = N V_p / (φ L W)`` at the packing fraction φ; its own spheres' spin
-    inertia (2/5 m r² each) is added.
+
+@dataclass(frozen=True)
+class EnclosureGeometry:
+    """A closed box of uniform wall thickness around the inner dimensions (m, kg·m²)."""
+
+    wall: float
+    outer_length: float
+    outer_height: float
+    inertia_com: float  # pitch inertia about its own centre of mass (kg·m²)
+
+
+def enclosure_geometry(inputs: Inputs) -> EnclosureGeometry:
+    """Wall thickness that gives the empty enclosure its mass at its density, and its pitch inertia.
+
+    Solves ``ρ[(L+2t)(W+2t)(H+2t) − LWH] = m`` for ``t``; the inertia about
+    the width axis through the centre is ``ρ/12 [V_o(L_o²+H_o²) − V_i(L²+H²)]``.
     """
-    m = particle_mass(inputs)
+    from scipy.optimize import brentq
+
+    L, W, H = (inputs[f"enclosure.inner_{k}"] for k in ("length", "width", "height"))
+    rho, m = inputs["enclosure.density"], empty_enclosure_mass(inputs)
+    shell = lambda t: rho * ((L + 2 * t) * (W + 2 * t) * (H + 2 * t) - L * W * H) - m
+    t = brentq(shell, 0.0, max(L, W, H))
+    Lo, Wo, Ho = L + 2 * t, W + 2 * t, H + 2 * t
+    J = rho / 12.0 * (Lo * Wo * Ho * (Lo**2 + Ho**2) - L * W * H * (L**2 + H**2))
+    return EnclosureGeometry(t, Lo, Ho, J)
+
+
+def bed_height(inputs: Inputs) -> float:
+    """Height of the settled bed (m): ``N V_p / (φ L W)`` at the packing fraction φ, at most the inner height."""
     d = inputs["particles.diameter"]
     L, W = inputs["enclosure.inner_length"], inputs["enclosure.inner_width"]
     vol = inputs["particles.count"] * math.pi * d**3 / 6.0
-    h = min(vol / (inputs["particles.packing_fraction"] * L * W), inputs["enclosure.inner_height"])
-    return m * (L**2 + h**2) / 12.0 + 0.4 * m * (d / 2) ** 2
+    return min(vol / (inputs["particles.packing_fraction"] * L * W), inputs["enclosure.inner_height"])
+
+
+def bed_inertia(inputs: Inputs) -> float:
+    """Pitch inertia of the bed glued to the floor (kg·m²), about the beam axis below its centre.
+
+    A uniform slab of the enclosure's inner length and the bed height, plus
+    ``m z²`` for its centre at ``z`` = half the TMPD beam's thickness + the
+    floor's wall + half the bed above the beam axis (the bed swings about the
+    axially rigid beam), plus the spheres' own spin inertia (2/5 m r² each).
+    """
+    m = particle_mass(inputs)
+    d = inputs["particles.diameter"]
+    h = bed_height(inputs)
+    z = 0.5 * inputs["tmpd_beam.thickness"] + enclosure_geometry(inputs).wall + 0.5 * h
+    return m * (inputs["enclosure.inner_length"] ** 2 + h**2) / 12.0 + m * z**2 + 0.4 * m * (d / 2) ** 2
 
 
 @dataclass(frozen=True)
@@ -85,10 +131,7 @@ def build(inputs: Inputs, config: str, particles: str = "free") -> Structure:
     reading = g("masses.reading")
     m_acc = 0.0 if reading == "block_includes_accelerometer" else g("accelerometer.mass")
     m_p = particle_mass(inputs)
-    m_enc = g("enclosure.mass") - (m_p if reading == "enclosure_includes_particles" else 0.0)
-    if m_enc <= 0:
-        raise InputError(f"enclosure.mass = {g('enclosure.mass'):g} kg is not more than the particles' "
-                         f"{m_p:g} kg under masses.reading = {reading!r}")
+    m_enc = empty_enclosure_mass(inputs)
     e1 = g("tip_block.com_offset")
     block = RigidBody.from_com(g("tip_block.mass"), e1, g("tip_block.rotary_inertia"), "tip_block")
     block = block + RigidBody.from_com(m_acc, 0.0, 0.0, "accelerometer")
