@@ -244,7 +244,7 @@ class ContactLaw:
 # ----------------------------------------------------------------------------
 # compiled force law (used by the kernel for particle and wall contacts alike)
 # ----------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"})
 def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, stick, dt,
                   model, hist, h):
     """Force on body i of one contact (Eqs. 12, 16, 17 with Eq. 18's slip).
@@ -290,10 +290,8 @@ def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, 
     fs = k * delta * sd
     vn = vx * nx + vy * ny + vz * nz
     fd = c * math.sqrt(sd) * vn
-    fn = fs + fd
-    if fn < 0.0:
-        fd = -fs
-        fn = 0.0
+    fn = max(fs + fd, 0.0)  # no tension (branch-free: the clip is unpredictable in a resting bed)
+    fd = fn - fs
     tx = vx - vn * nx
     ty = vy - vn * ny
     tz = vz - vn * nz
@@ -303,11 +301,9 @@ def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, 
     ut = 0.0
     if model == 0:
         vt2 = tx * tx + ty * ty + tz * tz
-        if vt2 > 0.0 and mu > 0.0:
-            vt = math.sqrt(vt2)
-            fstop = stick * mt * vt / dt
-            fmax = mu * fn
-            f = (fmax if fmax < fstop else fstop) / vt
+        if vt2 > 0.0:
+            # min(mu F_n, beta m_t |v_t| / dt) / |v_t|, branch-free
+            f = min(mu * fn / math.sqrt(vt2), stick * mt / dt)
             ftx = -f * tx
             fty = -f * ty
             ftz = -f * tz

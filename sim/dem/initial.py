@@ -5,7 +5,8 @@ Placement.  Sites of a hexagonal close-packed lattice with spacing
 from every wall); ``n`` of them are drawn at random (``numpy`` PCG64 from the
 seed) and each particle is displaced by a uniform jitter in a cube of half
 width ``(s - d) / (2 sqrt 3)``, so no two spheres and no sphere and wall
-overlap.  More particles than sites is an :class:`~sim.errors.InputError`
+overlap.  The sites are drawn among the lowest ``1.5 n`` (all of them
+when fewer), so the bed falls a short way and settles quickly.  More particles than sites is an :class:`~sim.errors.InputError`
 that says how many fit.
 
 Settling.  The enclosure is held still and the particles fall under gravity
@@ -26,6 +27,8 @@ from .bodies import DemConfig
 
 #: relative gap between lattice sites, ``s = d (1 + PLACEMENT_GAP)`` (a geometric, not physical, choice)
 PLACEMENT_GAP = 0.04
+#: the random sites are drawn among the lowest ``LOW_SITE_SLACK * n`` lattice sites
+LOW_SITE_SLACK = 1.5
 
 
 def lattice_sites(config: DemConfig, gap: float = PLACEMENT_GAP) -> tuple[np.ndarray, float]:
@@ -72,7 +75,9 @@ def random_positions(config: DemConfig, seed: int, box_pos=(0.0, 0.0, 0.0)) -> n
                          f"{config.enclosure.length:g} x {config.enclosure.width:g} x {config.enclosure.height:g} m "
                          f"with diameter {config.particles.diameter:g} m; valid: <= {sites.shape[0]}")
     rng = np.random.default_rng(int(seed))
-    pick = rng.choice(sites.shape[0], size=n, replace=False)
+    # draw among the lowest sites (a share LOW_SITE_SLACK larger than needed): a short fall settles fast
+    pool = np.argsort(sites[:, 2], kind="stable")[:min(sites.shape[0], int(math.ceil(LOW_SITE_SLACK * n)))]
+    pick = pool[rng.choice(pool.shape[0], size=n, replace=False)]
     x = sites[np.sort(pick)] + rng.uniform(-h, h, size=(n, 3))
     return x + np.asarray(box_pos, float).reshape(1, 3)
 

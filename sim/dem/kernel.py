@@ -122,7 +122,7 @@ def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, cou
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"})
 def run_steps(box_pos, box_vel,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
