@@ -30,7 +30,6 @@ import multiprocessing as mp
 import os
 import signal
 import threading
-import time
 import traceback
 from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -110,18 +109,25 @@ class SerialExecutor(Executor):
 # --------------------------------------------------------------------------- local processes
 
 
-def _watch_parent(ppid: int, interval: float) -> None:
-    while True:
-        time.sleep(interval)
-        if os.getppid() != ppid:
-            os._exit(3)
+def _watch_parent(lifeline) -> None:
+    """Exit this worker when the parent's end of ``lifeline`` closes (the parent died)."""
+    try:
+        lifeline.poll(None)  # readable only at EOF: the parent never writes
+    except (OSError, EOFError):
+        pass
+    os._exit(3)
 
 
-def _init_worker(modules: tuple[str, ...]) -> None:
-    """Worker start: ignore SIGINT, exit when orphaned, import the task's modules."""
+def _init_worker(modules: tuple[str, ...], lifeline) -> None:
+    """Worker start: ignore SIGINT, exit when the parent dies, import the task's modules.
+
+    The parent holds the only write end of the ``lifeline`` pipe; when the
+    parent dies, by SIGKILL or otherwise, the worker sees EOF and exits.
+    (The parent pid is not watched: with *forkserver* a worker's parent is the
+    fork server, which outlives the runner while its workers live.)
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_watch_parent, args=(os.getppid(), 0.5), daemon=True,
-                     name="tmpd-parent-watch").start()
+    threading.Thread(target=_watch_parent, args=(lifeline,), daemon=True, name="tmpd-lifeline").start()
     import pandas  # noqa: F401  (every result passes through pandas and pyarrow)
     import pyarrow.parquet  # noqa: F401
 
@@ -154,10 +160,12 @@ class ProcessExecutor(Executor):
         self.workers = int(workers)
         self.retries = int(retries)
         self._pool: ProcessPoolExecutor | None = None
+        self._ctx = _mp_context()
+        self._lifeline_r, self._lifeline_w = self._ctx.Pipe(duplex=False)
 
     def _new_pool(self, modules: tuple[str, ...]) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=_mp_context(),
-                                   initializer=_init_worker, initargs=(modules,))
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
+                                   initializer=_init_worker, initargs=(modules, self._lifeline_r))
 
     def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
         """Yield ``(job, outcome)`` as points finish.
@@ -240,6 +248,11 @@ class ProcessExecutor(Executor):
     def close(self) -> None:
         self._shutdown(kill=True)
         self.in_flight = {}
+        for conn in (self._lifeline_w, self._lifeline_r):
+            try:
+                conn.close()
+            except OSError:
+                pass
 
 
 # --------------------------------------------------------------------------- Dask
