@@ -55,7 +55,10 @@ rotated with the contact) gives ``F_t = -k_t xi - eta_t v_t``, capped at
 with Mindlin's no-slip stiffness ``k_t = kappa 1.5 k_n delta^(1/2)``, ``kappa =
 2(1 - nu)/(2 - nu)`` (the ratio of Mindlin's to Hertz's tangent stiffness for
 like materials) and ``eta_t = alpha sqrt(m_t k_t / 1.5)`` (the normal
-dashpot's damping ratio).  Its elastic energy ``|F_t + eta_t v_t|^2 / (2 k_t)``
+dashpot's damping ratio).  Because ``k_t`` grows with the overlap, a fixed
+``xi`` would gain energy as the contact is loaded; ``xi`` is scaled by
+``sqrt(k_old/k_t)`` then, so that stiffening stores no energy it was not given
+(softening releases it, booked as friction dissipation).  Its elastic energy ``|F_t + eta_t v_t|^2 / (2 k_t)``
 is held in the contact; what a contact still holds when it slips or separates
 is booked as friction dissipation.
 """
@@ -273,8 +276,9 @@ def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, 
         Time step (s).
     model : int
         0 Coulomb, 1 Mindlin.
-    hist : ndarray (m, 3)
-        Tangential spring displacements (m), Mindlin only; row ``h`` is read and updated.
+    hist : ndarray (m, 4)
+        Tangential spring displacement (m, 3 columns) and the stiffness it was
+        last used with (N/m), Mindlin only; row ``h`` is read and updated.
 
     Returns
     -------
@@ -324,10 +328,17 @@ def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, 
                 hx *= s
                 hy *= s
                 hz *= s
+        kt = kt_ratio * 1.5 * k * sd
+        # a stiffening contact must not create energy: keep 1/2 k_t |xi|^2 (softening releases it)
+        kold = hist[h, 3]
+        if kold > 0.0 and kt > kold:
+            s = math.sqrt(kold / kt)
+            hx *= s
+            hy *= s
+            hz *= s
         hx += tx * dt
         hy += ty * dt
         hz += tz * dt
-        kt = kt_ratio * 1.5 * k * sd
         et = alpha * math.sqrt(mt * kt / 1.5)
         ftx = -kt * hx - et * tx
         fty = -kt * hy - et * ty
@@ -346,5 +357,6 @@ def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, 
         hist[h, 0] = hx
         hist[h, 1] = hy
         hist[h, 2] = hz
+        hist[h, 3] = kt
         ut = 0.5 * kt * (hx * hx + hy * hy + hz * hz)
     return fs, fd, ftx, fty, ftz, ut

@@ -90,6 +90,7 @@ def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, cou
             old_xi[a, 0] = nbr_xi[a, 0]
             old_xi[a, 1] = nbr_xi[a, 1]
             old_xi[a, 2] = nbr_xi[a, 2]
+            old_xi[a, 3] = nbr_xi[a, 3]
     if ipar[I_MODE] == 1:
         cnt = build_all_pairs(n, nbr_start, nbr_j)
     else:
@@ -107,6 +108,7 @@ def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, cou
                 nbr_xi[a, 0] = 0.0
                 nbr_xi[a, 1] = 0.0
                 nbr_xi[a, 2] = 0.0
+                nbr_xi[a, 3] = 0.0
     counters[C_NPAIRS] = cnt
     counters[C_REBUILDS] += 1
     counters[C_FORCE_REBUILD] = 0
@@ -240,10 +242,11 @@ def run_steps(box_pos, box_vel,
                 rs = ri + rj
                 dd = d0 * d0 + d1 * d1 + d2 * d2
                 if dd >= rs * rs:
-                    if model == 1 and (nbr_xi[a, 0] != 0.0 or nbr_xi[a, 1] != 0.0 or nbr_xi[a, 2] != 0.0):
+                    if model == 1 and nbr_xi[a, 3] != 0.0:
                         nbr_xi[a, 0] = 0.0
                         nbr_xi[a, 1] = 0.0
                         nbr_xi[a, 2] = 0.0
+                        nbr_xi[a, 3] = 0.0
                     continue
                 dist = math.sqrt(dd)
                 inv = 1.0 / dist
@@ -382,11 +385,11 @@ def run_steps(box_pos, box_vel,
                 delta = ri - dist
                 hrow = 6 * i + wall
                 if delta <= 0.0:
-                    if model == 1 and (wall_xi[hrow, 0] != 0.0 or wall_xi[hrow, 1] != 0.0
-                                       or wall_xi[hrow, 2] != 0.0):
+                    if model == 1 and wall_xi[hrow, 3] != 0.0:
                         wall_xi[hrow, 0] = 0.0
                         wall_xi[hrow, 1] = 0.0
                         wall_xi[hrow, 2] = 0.0
+                        wall_xi[hrow, 3] = 0.0
                     continue
                 if delta > maxov * ri:
                     counters[C_STATUS] = OVERLAP

@@ -175,10 +175,12 @@ def transfer_history(n, old_start, old_j, old_xi, new_start, new_j, new_xi):
                 new_xi[b, 0] = old_xi[a, 0]
                 new_xi[b, 1] = old_xi[a, 1]
                 new_xi[b, 2] = old_xi[a, 2]
+                new_xi[b, 3] = old_xi[a, 3]
             else:
                 new_xi[b, 0] = 0.0
                 new_xi[b, 1] = 0.0
                 new_xi[b, 2] = 0.0
+                new_xi[b, 3] = 0.0
 
 
 def contacts_reference(x: np.ndarray, radius: np.ndarray) -> set[tuple[int, int]]:
