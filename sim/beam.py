@@ -40,6 +40,12 @@ from scipy.optimize import brentq
 from sim.errors import InputError, require_positive
 
 
+_KRYLOV_TERMS = 24
+_FACT = np.array([float(math.factorial(k)) for k in range(4 * _KRYLOV_TERMS + 4)])
+#: βL up to which a segment uses the Krylov basis (its series converges fast there)
+KRYLOV_MAX_LAMBDA = 6.0
+
+
 @dataclass(frozen=True)
 class Segment:
     """A uniform beam segment.
@@ -79,24 +85,38 @@ class Segment:
         """Wavenumber β (1/m) at circular frequency ``omega`` (rad/s), Eq. 3."""
         return math.sqrt(omega) * (self.rhoA / self.EI) ** 0.25
 
-    def basis(self, xi: np.ndarray, beta: float, n: int) -> np.ndarray:
-        """n-th derivative of the four basis functions at local ``xi`` (m); shape (len(xi), 4)."""
+    def basis(self, xi: np.ndarray, beta: float, n: int, kind: str = "exp") -> np.ndarray:
+        """n-th derivative of the four basis functions at local ``xi`` (m); shape (len(xi), 4).
+
+        ``kind="exp"``: cos βξ, sin βξ, e^{−βξ}, e^{−β(L−ξ)}, bounded for any βL.
+        ``kind="krylov"``: the Krylov–Duncan functions S, T/λ, U/λ², V/λ³ of βξ (λ = βL), which tend
+        to 1, ξ/L, (ξ/L)²/2, (ξ/L)³/6 and stay well conditioned on a segment short against the
+        wavelength; summed as their (all-positive) power series, meant for λ ≤ 6.
+        """
         xi = np.atleast_1d(np.asarray(xi, dtype=float))
         bx = beta * xi
-        ph = n * math.pi / 2
         out = np.empty((xi.size, 4))
+        if kind == "krylov":
+            lam = beta * self.length
+            k4 = np.arange(_KRYLOV_TERMS)[:, None] * 4
+            for j in range(4):
+                i = (j - n) % 4  # d/dx cycles S -> V -> U -> T -> S, each with a factor β
+                p = k4 + i
+                out[:, j] = beta**n * np.sum(bx[None, :] ** p / _FACT[p], axis=0) / lam**j
+            return out
+        ph = n * math.pi / 2
         out[:, 0] = beta**n * np.cos(bx + ph)
         out[:, 1] = beta**n * np.sin(bx + ph)
         out[:, 2] = (-beta) ** n * np.exp(-bx)
         out[:, 3] = beta**n * np.exp(-beta * (self.length - xi))
         return out
 
-    def end_matrices(self, beta: float) -> tuple[np.ndarray, np.ndarray]:
+    def end_matrices(self, beta: float, kind: str = "exp") -> tuple[np.ndarray, np.ndarray]:
         """(A, F): end displacements ``[w0, θ0, wL, θL] = A c`` and nodal forces
         ``[f0, m0, fL, mL] = F c`` with ``f0 = EI w'''(0)``, ``m0 = -EI w''(0)``,
         ``fL = -EI w'''(L)``, ``mL = EI w''(L)`` (forces the nodes apply to the segment)."""
         ends = np.array([0.0, self.length])
-        b = [self.basis(ends, beta, n) for n in range(4)]
+        b = [self.basis(ends, beta, n, kind) for n in range(4)]
         A = np.array([b[0][0], b[1][0], b[0][1], b[1][1]])
         F = self.EI * np.array([b[3][0], -b[2][0], -b[3][1], b[2][1]])
         return A, F
@@ -202,11 +222,16 @@ class SegmentedBeam:
         return sum(s.mass for s in self.segments) + sum(b.mass for b in self.bodies)
 
     # -- boundary-condition matrix (well scaled) -------------------------------------------------
-    def bc_matrix(self, omega: float) -> np.ndarray:
+    def basis_kinds(self, omega: float) -> tuple[str, ...]:
+        """Basis per segment for a search up to ``omega``: Krylov where βL ≤ 6 there, else exponential."""
+        return tuple("krylov" if s.beta(omega) * s.length <= KRYLOV_MAX_LAMBDA else "exp" for s in self.segments)
+
+    def bc_matrix(self, omega: float, kinds: tuple[str, ...] | None = None) -> np.ndarray:
         """The 4n×4n boundary/compatibility matrix at ``omega`` (rad/s), rows scaled to unit max-norm."""
         n = len(self.segments)
         rows = []
-        ends = [s.end_matrices(s.beta(omega)) for s in self.segments]
+        kinds = kinds or self.basis_kinds(omega)
+        ends = [s.end_matrices(s.beta(omega), kd) for s, kd in zip(self.segments, kinds)]
 
         def place(k, r):
             row = np.zeros(4 * n)
@@ -238,19 +263,20 @@ class SegmentedBeam:
         M = np.array(rows)
         return M / np.abs(M).max(axis=1, keepdims=True)
 
-    def scaled_determinant(self, omega: float) -> float:
-        """Determinant of :meth:`bc_matrix` (dimensionless, continuous in ω, no poles)."""
-        return float(np.linalg.det(self.bc_matrix(omega)))
+    def scaled_determinant(self, omega: float, kinds: tuple[str, ...] | None = None) -> float:
+        """Determinant of :meth:`bc_matrix` (dimensionless, continuous in ω for fixed ``kinds``, no poles)."""
+        return float(np.linalg.det(self.bc_matrix(omega, kinds)))
 
     # -- Wittrick–Williams count ---------------------------------------------------------------
-    def dynamic_stiffness(self, omega: float) -> np.ndarray:
+    def dynamic_stiffness(self, omega: float, kinds: tuple[str, ...] | None = None) -> np.ndarray:
         """Assembled dynamic stiffness on the node DOFs (w, θ of nodes 1..n; θ0 first if the clamp is elastic)."""
         n = len(self.segments)
         elastic = not math.isinf(self.clamp_stiffness)
         off = 1 if elastic else 0
         K = np.zeros((off + 2 * n, off + 2 * n))
+        kinds = kinds or self.basis_kinds(omega)
         for k, s in enumerate(self.segments):
-            A, F = s.end_matrices(s.beta(omega))
+            A, F = s.end_matrices(s.beta(omega), kinds[k])
             Ke = np.linalg.solve(A.T, F.T).T  # F A^-1
             Ke = 0.5 * (Ke + Ke.T)
             if k > 0:  # the left end sits across the rigid link from node k
@@ -273,12 +299,12 @@ class SegmentedBeam:
             K[0, 0] += self.clamp_stiffness
         return K
 
-    def count_below(self, omega: float) -> int:
+    def count_below(self, omega: float, kinds: tuple[str, ...] | None = None) -> int:
         """Number of natural frequencies below ``omega`` (rad/s), by Wittrick–Williams."""
         if omega <= 0:
             return 0
         j0 = sum(_clamped_clamped_count(s.beta(omega) * s.length) for s in self.segments)
-        K = self.dynamic_stiffness(omega)
+        K = self.dynamic_stiffness(omega, kinds)
         # scale to unit diagonal magnitude (a congruence: preserves the inertia of K)
         d = 1.0 / np.sqrt(np.maximum(np.abs(np.diag(K)), 1e-300))
         return j0 + int(np.sum(np.linalg.eigvalsh(K * d[:, None] * d[None, :]) < 0))
@@ -288,21 +314,24 @@ class SegmentedBeam:
         """The first ``n_modes`` natural frequencies and mass-normalised mode shapes."""
         if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
             raise InputError(f"n_modes = {n_modes!r}; valid: an integer >= 1")
-        omegas = self._find_roots(int(n_modes))
-        coeffs = [self._null_vector(w) for w in omegas]
-        return Modes(self, np.array(omegas), coeffs)
+        omegas, kinds = self._find_roots(int(n_modes))
+        coeffs = [self._null_vector(w, kinds) for w in omegas]
+        return Modes(self, np.array(omegas), coeffs, kinds)
 
-    def _find_roots(self, n: int) -> list[float]:
+    def _find_roots(self, n: int) -> tuple[list[float], tuple[str, ...]]:
         # an upper bound: start at the lowest segment-only scale and double
         hi = min(s.EI / s.rhoA for s in self.segments) ** 0.5 / max(s.length for s in self.segments) ** 2
         while self.count_below(hi) < n:
             hi *= 2.0
+        kinds = self.basis_kinds(hi)  # fixed for the whole search: the determinant stays continuous
+        count = lambda w: self.count_below(w, kinds)
+        det = lambda w: self.scaled_determinant(w, kinds)
         lo = hi * 1e-6  # βL = 1e-3 of its value at hi: the segment matrices stay well conditioned
-        if self.count_below(lo) != 0:
+        if count(lo) != 0:
             raise InputError(f"modal analysis: a natural frequency lies below {lo:.3g} rad/s; "
                              "check that every stiffness is positive")
         brackets: list[tuple[float, float]] = []
-        stack = [(lo, hi, 0, self.count_below(hi))]
+        stack = [(lo, hi, 0, count(hi))]
         while stack:
             a, b, ja, jb = stack.pop()
             if jb - ja == 0 or ja >= n:
@@ -313,30 +342,30 @@ class SegmentedBeam:
             m = 0.5 * (a + b)
             if (b - a) <= 1e-14 * b:
                 raise RuntimeError(f"modal analysis: {jb - ja} roots within {a:.16g}..{b:.16g} rad/s (repeated root)")
-            jm = self.count_below(m)
+            jm = count(m)
             stack.append((m, b, jm, jb))
             stack.append((a, m, ja, jm))
         brackets.sort()
         roots = []
         for a, b in brackets[:n]:
-            fa, fb = self.scaled_determinant(a), self.scaled_determinant(b)
+            fa, fb = det(a), det(b)
             # shrink until the determinant changes sign (exactly one root inside, by the count)
             for _ in range(200):
                 if fa * fb < 0:
                     break
                 m = 0.5 * (a + b)
-                if self.count_below(m) == self.count_below(a):
-                    a, fa = m, self.scaled_determinant(m)
+                if count(m) == count(a):
+                    a, fa = m, det(m)
                 else:
-                    b, fb = m, self.scaled_determinant(m)
+                    b, fb = m, det(m)
             else:  # pragma: no cover - would mean a double root of the determinant
                 raise RuntimeError(f"modal analysis: no sign change of the determinant in [{a}, {b}] rad/s")
-            roots.append(brentq(self.scaled_determinant, a, b, xtol=1e-15 * b, rtol=4 * np.finfo(float).eps,
+            roots.append(brentq(det, a, b, xtol=1e-15 * b, rtol=4 * np.finfo(float).eps,
                                 maxiter=200))
-        return roots
+        return roots, kinds
 
-    def _null_vector(self, omega: float) -> np.ndarray:
-        _, _, vt = np.linalg.svd(self.bc_matrix(omega))
+    def _null_vector(self, omega: float, kinds: tuple[str, ...]) -> np.ndarray:
+        _, _, vt = np.linalg.svd(self.bc_matrix(omega, kinds))
         return vt[-1]
 
 
@@ -361,8 +390,9 @@ class Modes:
     frequency : ndarray  Natural frequencies (Hz).
     """
 
-    def __init__(self, beam: SegmentedBeam, omega: np.ndarray, coeffs: list[np.ndarray]):
+    def __init__(self, beam: SegmentedBeam, omega: np.ndarray, coeffs: list[np.ndarray], kinds: tuple[str, ...]):
         self.beam = beam
+        self._kinds = kinds
         self.omega = omega
         self.frequency = omega / (2 * np.pi)
         nseg = len(beam.segments)
@@ -397,7 +427,7 @@ class Modes:
                 continue
             beta = s.beta(self.omega[r])
             inside = m & (xi <= s.length * (1 + 1e-12))
-            out[inside] = s.basis(np.minimum(xi[inside], s.length), beta, deriv) @ self._c[r][k]
+            out[inside] = s.basis(np.minimum(xi[inside], s.length), beta, deriv, self._kinds[k]) @ self._c[r][k]
             gap = m & ~inside  # on the rigid link after segment k: w = w_end + (x - x_end) θ_end
             if np.any(gap):
                 w_end, t_end = self._end(r, k, 0), self._end(r, k, 1)
@@ -424,8 +454,8 @@ class Modes:
         total = 0.0
         for k, s in enumerate(self.beam.segments):
             xi, w = self._quad(s, max(s.beta(self.omega[r]), s.beta(self.omega[q])))
-            pr = s.basis(xi, s.beta(self.omega[r]), 0) @ self._c[r][k]
-            pq = s.basis(xi, s.beta(self.omega[q]), 0) @ self._c[q][k]
+            pr = s.basis(xi, s.beta(self.omega[r]), 0, self._kinds[k]) @ self._c[r][k]
+            pq = s.basis(xi, s.beta(self.omega[q]), 0, self._kinds[k]) @ self._c[q][k]
             total += s.rhoA * np.sum(w * pr * pq)
         for k, b in enumerate(self.beam.bodies):
             dr = np.array([self._end(r, k, 0), self._end(r, k, 1)])
@@ -435,7 +465,7 @@ class Modes:
 
     def _end(self, r: int, k: int, deriv: int) -> float:
         s = self.beam.segments[k]
-        return float((s.basis(np.array([s.length]), s.beta(self.omega[r]), deriv) @ self._c[r][k])[0])
+        return float((s.basis(np.array([s.length]), s.beta(self.omega[r]), deriv, self._kinds[k]) @ self._c[r][k])[0])
 
     def mass_matrix(self) -> np.ndarray:
         """Modal mass matrix ``∫ρA φ_r φ_s + Σ bodies`` (identity for exact mass-normalised modes)."""
@@ -447,7 +477,7 @@ class Modes:
         K = np.zeros((n, n))
         for k, s in enumerate(self.beam.segments):
             xi, w = self._quad(s, s.beta(self.omega[-1]))
-            c = np.array([s.basis(xi, s.beta(self.omega[r]), 2) @ self._c[r][k] for r in range(n)])
+            c = np.array([s.basis(xi, s.beta(self.omega[r]), 2, self._kinds[k]) @ self._c[r][k] for r in range(n)])
             K += s.EI * (c * w) @ c.T
         if not math.isinf(self.beam.clamp_stiffness):
             t0 = self.shape([0.0], 1)[:, 0]
@@ -469,7 +499,7 @@ class Modes:
         for r in range(self.n):
             for k, s in enumerate(self.beam.segments):
                 xi, w = self._quad(s, s.beta(self.omega[r]))
-                out[r] += s.rhoA * np.sum(w * (s.basis(xi, s.beta(self.omega[r]), 0) @ self._c[r][k]))
+                out[r] += s.rhoA * np.sum(w * (s.basis(xi, s.beta(self.omega[r]), 0, self._kinds[k]) @ self._c[r][k]))
             for k, b in enumerate(self.beam.bodies):
                 out[r] += b.mass * self._end(r, k, 0) + b.first_moment * self._end(r, k, 1)
         return out
