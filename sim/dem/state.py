@@ -351,7 +351,7 @@ def _raise(state: DemState, status: int):
         msg = f"non-finite position or velocity of particle {i} at step {step} (t = {t:.9g} s)"
     elif status == K.OVERLAP:
         msg = (f"overlap of particle {i} is {val:.3g} of its radius at step {step} (t = {t:.9g} s); limit "
-               f"max_overlap_fraction = {state.fpar[K.F_MAXOV]:g}: the time step is too large for the impacts")
+               f"max_overlap_fraction = {state.fpar[K.F_MAXOV]:g} (an impact too fast for the time step, or bodies placed overlapping); the state is invalid")
     elif status == K.LIST_FULL:
         msg = f"neighbour list capacity {state.nbr_j.shape[0]} exceeded at step {step} (t = {t:.9g} s)"
     else:  # pragma: no cover
