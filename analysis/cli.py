@@ -22,6 +22,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "modes": ("analysis.modes_report", "natural frequencies per configuration: analytic, FE, the paper"),
     "check": ("analysis.check", "CI error bounds against the paper; exits non-zero on a broken bound"),
     "calibrate": ("sim.calibration", "fit the inputs the paper does not state to its reported frequencies"),
+    "shake": ("sim.dem.shake", "shaken-box DEM scene: dissipated power, ledger, effective mass, loss factor"),
+    "bench": ("analysis.bench", "timing benchmarks (bench dem: the DEM engine on the paper's bed)"),
     "campaign": ("rig.campaign.cli", "run or resume a campaign file on local cores or a Dask cluster"),
 }
 
