@@ -180,18 +180,36 @@ class ProcessExecutor(Executor):
         deaths: dict[str, int] = {}
         pending: dict = {}
         window = 2 * self.workers
+        restarts = 0
         self._pool = self._new_pool(ref.modules)
+
+        def submit(source: deque) -> bool:
+            job = source.popleft()
+            try:
+                fut = self._pool.submit(evaluate, ref, job.point, job.seed)
+            except BrokenProcessPool:  # a worker died since the last wait: it is noticed below
+                source.appendleft(job)
+                return False
+            pending[fut] = job
+            self._started(job)
+            return True
+
         while queue or suspects or pending:
             if suspects:
                 if not pending:
-                    job = suspects.popleft()
-                    pending[self._pool.submit(evaluate, ref, job.point, job.seed)] = job
-                    self._started(job)
+                    submit(suspects)
             else:
                 while queue and len(pending) < window:
-                    job = queue.popleft()
-                    pending[self._pool.submit(evaluate, ref, job.point, job.seed)] = job
-                    self._started(job)
+                    if not submit(queue):
+                        break
+            if not pending:  # broken with nothing in flight: the dead worker's job was reported
+                restarts += 1
+                if restarts > 10:
+                    raise RuntimeError("the local process pool keeps breaking before any point runs")
+                self._shutdown(kill=True)
+                self._pool = self._new_pool(ref.modules)
+                continue
+            restarts = 0
             isolated = len(pending) == 1  # a death now is this job's doing
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             broken = None

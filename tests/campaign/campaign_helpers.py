@@ -80,3 +80,16 @@ def subprocess_env() -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(HERE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     return env
+
+
+WARMUPS = {"count": 0}
+
+
+def _warm() -> None:
+    WARMUPS["count"] += 1
+
+
+@register_task("warm", warmup=_warm)
+def warm(point: dict, seed: int) -> dict:
+    """Reports how often this process ran the warmup hook, and its pid."""
+    return {"x": point["x"], "warmups": WARMUPS["count"], "pid": os.getpid()}

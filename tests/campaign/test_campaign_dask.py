@@ -53,3 +53,23 @@ def test_bad_scheduler_address_is_one_line_input_error(files):
     d, f, _ = files
     with pytest.raises(InputError, match=r"--scheduler 'localhost:8786': valid: 'local' or an address like tcp://"):
         run_campaign(f, scheduler="localhost:8786", out=d / "bad", stream=io.StringIO())
+
+
+@pytest.mark.slow
+def test_lost_worker_is_rescheduled_then_recorded(tmp_path):
+    """A point that kills its Dask worker: retried by the scheduler, then failed with KilledWorker; others ok."""
+    from campaign_helpers import write
+
+    f = write(tmp_path / "f.toml", """
+        [campaign]
+        name = "lw"
+        task = "campaign_helpers:flaky"
+        [scene]
+        crash_at = 3
+        [sweep]
+        x = [1, 2, 3, 4]
+        """)
+    s = run_campaign(f, scheduler="local", workers=2, out=tmp_path / "o", stream=io.StringIO())
+    assert (s.run, s.failed) == (4, 1)
+    assert s.failures[0]["index"] == 2 and "KilledWorker" in s.failures[0]["error"]
+    assert pd.read_parquet(s.table)["x"].tolist() == [1, 2, 4]

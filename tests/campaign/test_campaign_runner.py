@@ -146,3 +146,12 @@ def test_progress_lines_when_not_a_tty(tmp_path):
     assert lines[0] == "tmpd campaign: t: 8 points, 0 stored, 8 to run on serial (1 worker)"
     assert lines[1].startswith("tmpd campaign: [1/8] ok ") and "damping_ratio=0.01 frequency_hz=5.0 r=0" in lines[1]
     assert len(lines) == 9
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_warmup_runs_once_per_worker_process(tmp_path, workers):
+    f = write(tmp_path / "w.toml", FLAKY.replace('"flaky"', '"warm"').format(scene=""))
+    t = pd.read_parquet(run_campaign(f, workers=workers, out=tmp_path / "o", **quiet()).table)
+    assert (t["warmups"] == 1).all() and t["pid"].nunique() <= workers
+    if workers == 1:
+        assert t["pid"].unique().tolist() == [os.getpid()]
