@@ -328,7 +328,7 @@ class DaskExecutor(Executor):
         from distributed import as_completed
 
         queue = deque(jobs)
-        window = max(4, 2 * self.workers)
+        window = max(32, 4 * self.workers)  # queued, not running: a kill loses no work on them
         pending: dict = {}
         ac = as_completed()
 

@@ -8,8 +8,7 @@ Layout under the output directory ``OUT``::
     OUT/<table>.parquet, .csv    the assembled campaign table
 
 Each file is written to a temporary file in the same directory, flushed and
-fsynced, then moved into place with :func:`os.replace`, and the directory is
-fsynced.  A point is *valid* only if its manifest parses, has status ``ok``,
+fsynced, then moved into place with :func:`os.replace`.  A point is *valid* only if its manifest parses, has status ``ok``,
 its key, identity and seed equal the expected ones, and its Parquet file
 reads and has the SHA-256 the manifest records.  Anything else (a missing,
 truncated or foreign file, a failed point) is recomputed, never read.
@@ -38,21 +37,13 @@ MANIFEST_FORMAT = "tmpd.campaign.point/1"
 _TMP_PREFIX = ".tmp-"
 
 
-def _fsync_dir(directory: Path) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: temp file in the same directory, fsync, replace."""
+    """Write ``data`` to ``path`` atomically: temp file in the same directory, fsync, replace.
+
+    The directory is not fsynced: after a power failure the newest renames may
+    be missing, which only means those points are recomputed (a kill of the
+    process loses nothing that was replaced).
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=_TMP_PREFIX + path.name + ".", dir=path.parent)
     try:
@@ -67,7 +58,6 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
         except OSError:
             pass
         raise
-    _fsync_dir(path.parent)
 
 
 @lru_cache(maxsize=1)

@@ -155,3 +155,13 @@ def test_warmup_runs_once_per_worker_process(tmp_path, workers):
     assert (t["warmups"] == 1).all() and t["pid"].nunique() <= workers
     if workers == 1:
         assert t["pid"].unique().tolist() == [os.getpid()]
+
+
+def test_example_peak_campaign_validates_and_finds_the_peaks(tmp_path):
+    f = REPO / "data" / "campaigns" / "sdof_peaks.toml"
+    assert len(plan(load_campaign(f))) == 3 * 23 * 2
+    t = pd.read_parquet(run_campaign(f, quick=True, workers=1, out=tmp_path / "o", **quiet()).table)
+    assert len(t) == 6 and t["band"].tolist() == [0, 1] * 3
+    fn = math.sqrt(1388.3) / (2 * math.pi)
+    expected = [fn * math.sqrt(1 - 2 * z * z) for z in t["damping_ratio"]]
+    assert t["peak_frequency_hz"].tolist() == pytest.approx(expected, abs=1e-5)
