@@ -31,7 +31,7 @@ from typing import Any, Iterator
 
 from sim.errors import InputError
 
-from .spec import Point, canonical
+from .spec import Point, canonical, canonical_json
 
 MANIFEST_FORMAT = "tmpd.campaign.point/1"
 _TMP_PREFIX = ".tmp-"
@@ -169,7 +169,7 @@ class Store:
             return None, f"stored as {manifest.get('status')!r}"
         if manifest.get("key") != point.key or manifest.get("seed") != point.seed:
             return None, "manifest of another point"
-        if manifest.get("identity") != canonical(point.identity):
+        if canonical_json(manifest.get("identity")) != canonical_json(point.identity):  # NaN-safe
             return None, "manifest inputs differ"
         try:
             data = self.parquet_path(point.key).read_bytes()

@@ -185,3 +185,29 @@ def test_files_enter_the_key_by_content(tmp_path):
     x, y, z = (points(load_campaign(tmp_path / d / "c.toml"))[0] for d in "xyz")
     assert x.key == y.key != z.key
     assert x.inputs["mode_file"] == str((tmp_path / "x" / "m.csv").resolve())
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=200, deadline=None)
+@given(start=st.floats(-100, 100), span=st.floats(0, 50), step=st.floats(1e-3, 10))
+def test_range_properties(start, span, step):
+    stop = start + span
+    v = expand_range("sweep.f", {"start": start, "stop": stop, "step": step})
+    assert len(v) >= 1 and all(b > a for a, b in zip(v, v[1:]))
+    assert v[0] == pytest.approx(start, abs=1e-9 * max(1, abs(start)))
+    assert v[-1] <= stop + 1e-6 * step + 1e-9 * max(1, abs(stop))
+    assert stop - v[-1] < step * (1 + 1e-6)  # no value of the grid left out
+
+
+def test_nan_input_keeps_its_stored_point(tmp_path):
+    import io
+
+    from rig.campaign.runner import run_campaign
+
+    f = camp(tmp_path, "[campaign]\nname = 'n'\ntask = 'flaky'\nmodules = ['campaign_helpers']\n"
+                       "[sweep]\nx = [nan, 1.0]\n")
+    run_campaign(f, workers=1, out=tmp_path / "o", stream=io.StringIO())
+    assert run_campaign(f, workers=1, out=tmp_path / "o", stream=io.StringIO()).skipped == 2
