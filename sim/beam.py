@@ -450,14 +450,18 @@ class Modes:
         g, wts = np.polynomial.legendre.leggauss(npts)
         return 0.5 * s.length * (g + 1), 0.5 * s.length * wts
 
-    def _mass_products(self, r: int, q: int) -> float:
+    def _mass_products(self, r: int, q: int, segments=None, bodies=None) -> float:
         total = 0.0
         for k, s in enumerate(self.beam.segments):
+            if segments is not None and k not in segments:
+                continue
             xi, w = self._quad(s, max(s.beta(self.omega[r]), s.beta(self.omega[q])))
             pr = s.basis(xi, s.beta(self.omega[r]), 0, self._kinds[k]) @ self._c[r][k]
             pq = s.basis(xi, s.beta(self.omega[q]), 0, self._kinds[k]) @ self._c[q][k]
             total += s.rhoA * np.sum(w * pr * pq)
         for k, b in enumerate(self.beam.bodies):
+            if bodies is not None and k not in bodies:
+                continue
             dr = np.array([self._end(r, k, 0), self._end(r, k, 1)])
             dq = np.array([self._end(q, k, 0), self._end(q, k, 1)])
             total += dr @ b.matrix @ dq
@@ -467,19 +471,27 @@ class Modes:
         s = self.beam.segments[k]
         return float((s.basis(np.array([s.length]), s.beta(self.omega[r]), deriv, self._kinds[k]) @ self._c[r][k])[0])
 
-    def mass_matrix(self) -> np.ndarray:
-        """Modal mass matrix ``∫ρA φ_r φ_s + Σ bodies`` (identity for exact mass-normalised modes)."""
-        return np.array([[self._mass_products(r, q) for q in range(self.n)] for r in range(self.n)])
+    def mass_matrix(self, segments=None, bodies=None) -> np.ndarray:
+        """Modal mass matrix ``∫ρA φ_r φ_s + Σ bodies`` (identity for exact mass-normalised modes).
 
-    def stiffness_matrix(self) -> np.ndarray:
-        """Modal stiffness ``∫EI φ_r'' φ_s'' + k_clamp φ_r'(0) φ_s'(0)`` (diag(ω²) for exact modes)."""
+        ``segments``/``bodies``: indices to include (default all), for the part of a structure.
+        """
+        return np.array([[self._mass_products(r, q, segments, bodies) for q in range(self.n)] for r in range(self.n)])
+
+    def stiffness_matrix(self, segments=None, clamp: bool = True) -> np.ndarray:
+        """Modal stiffness ``∫EI φ_r'' φ_s'' + k_clamp φ_r'(0) φ_s'(0)`` (diag(ω²) for exact modes).
+
+        ``segments``: indices to include (default all); ``clamp``: include the clamp spring.
+        """
         n = self.n
         K = np.zeros((n, n))
         for k, s in enumerate(self.beam.segments):
+            if segments is not None and k not in segments:
+                continue
             xi, w = self._quad(s, s.beta(self.omega[-1]))
             c = np.array([s.basis(xi, s.beta(self.omega[r]), 2, self._kinds[k]) @ self._c[r][k] for r in range(n)])
             K += s.EI * (c * w) @ c.T
-        if not math.isinf(self.beam.clamp_stiffness):
+        if clamp and not math.isinf(self.beam.clamp_stiffness):
             t0 = self.shape([0.0], 1)[:, 0]
             K += self.beam.clamp_stiffness * np.outer(t0, t0)
         return K
