@@ -247,7 +247,7 @@ class ContactLaw:
 # ----------------------------------------------------------------------------
 # compiled force law (used by the kernel for particle and wall contacts alike)
 # ----------------------------------------------------------------------------
-@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
 def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, stick, dt,
                   model, hist, h):
     """Force on body i of one contact (Eqs. 12, 16, 17 with Eq. 18's slip).
@@ -290,73 +290,83 @@ def contact_force(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, kt_ratio, alpha, 
     ut : float
         Elastic energy held in the tangential spring (J); 0 for Coulomb.
     """
+    if model == 0:
+        fs, fd, ftx, fty, ftz = coulomb_contact(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, stick / dt)
+        return fs, fd, ftx, fty, ftz, 0.0
     sd = math.sqrt(delta)
     fs = k * delta * sd
     vn = vx * nx + vy * ny + vz * nz
-    fd = c * math.sqrt(sd) * vn
-    fn = max(fs + fd, 0.0)  # no tension (branch-free: the clip is unpredictable in a resting bed)
+    fn = max(fs + c * math.sqrt(sd) * vn, 0.0)  # no tension
     fd = fn - fs
     tx = vx - vn * nx
     ty = vy - vn * ny
     tz = vz - vn * nz
-    ftx = 0.0
-    fty = 0.0
-    ftz = 0.0
-    ut = 0.0
-    if model == 0:
-        vt2 = tx * tx + ty * ty + tz * tz
-        if vt2 > 0.0:
-            # min(mu F_n, beta m_t |v_t| / dt) / |v_t|, branch-free
-            f = min(mu * fn / math.sqrt(vt2), stick * mt / dt)
-            ftx = -f * tx
-            fty = -f * ty
-            ftz = -f * tz
-    else:
-        # rotate the stored displacement into the current tangent plane, keep its length
-        hx = hist[h, 0]
-        hy = hist[h, 1]
-        hz = hist[h, 2]
-        old2 = hx * hx + hy * hy + hz * hz
-        if old2 > 0.0:
-            hn = hx * nx + hy * ny + hz * nz
-            hx -= hn * nx
-            hy -= hn * ny
-            hz -= hn * nz
-            new2 = hx * hx + hy * hy + hz * hz
-            if new2 > 0.0:
-                s = math.sqrt(old2 / new2)
-                hx *= s
-                hy *= s
-                hz *= s
-        kt = kt_ratio * 1.5 * k * sd
-        # a stiffening contact must not create energy: keep 1/2 k_t |xi|^2 (softening releases it)
-        kold = hist[h, 3]
-        if kold > 0.0 and kt > kold:
-            s = math.sqrt(kold / kt)
+    # rotate the stored displacement into the current tangent plane, keep its length
+    hx = hist[h, 0]
+    hy = hist[h, 1]
+    hz = hist[h, 2]
+    old2 = hx * hx + hy * hy + hz * hz
+    if old2 > 0.0:
+        hn = hx * nx + hy * ny + hz * nz
+        hx -= hn * nx
+        hy -= hn * ny
+        hz -= hn * nz
+        new2 = hx * hx + hy * hy + hz * hz
+        if new2 > 0.0:
+            s = math.sqrt(old2 / new2)
             hx *= s
             hy *= s
             hz *= s
-        hx += tx * dt
-        hy += ty * dt
-        hz += tz * dt
-        et = alpha * math.sqrt(mt * kt / 1.5)
-        ftx = -kt * hx - et * tx
-        fty = -kt * hy - et * ty
-        ftz = -kt * hz - et * tz
-        ft2 = ftx * ftx + fty * fty + ftz * ftz
-        fmax = mu * fn
-        if ft2 > fmax * fmax:
-            s = fmax / math.sqrt(ft2)
-            ftx *= s
-            fty *= s
-            ftz *= s
-            # spring displacement that carries the capped force (dashpot part removed)
-            hx = -(ftx + et * tx) / kt
-            hy = -(fty + et * ty) / kt
-            hz = -(ftz + et * tz) / kt
-        hist[h, 0] = hx
-        hist[h, 1] = hy
-        hist[h, 2] = hz
-        hist[h, 3] = kt
-        ut = 0.5 * kt * (hx * hx + hy * hy + hz * hz)
+    kt = kt_ratio * 1.5 * k * sd
+    # a stiffening contact must not create energy: keep 1/2 k_t |xi|^2 (softening releases it)
+    kold = hist[h, 3]
+    if kold > 0.0 and kt > kold:
+        s = math.sqrt(kold / kt)
+        hx *= s
+        hy *= s
+        hz *= s
+    hx += tx * dt
+    hy += ty * dt
+    hz += tz * dt
+    et = alpha * math.sqrt(mt * kt / 1.5)
+    ftx = -kt * hx - et * tx
+    fty = -kt * hy - et * ty
+    ftz = -kt * hz - et * tz
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
+    fmax = mu * fn
+    if ft2 > fmax * fmax:
+        s = fmax / math.sqrt(ft2)
+        ftx *= s
+        fty *= s
+        ftz *= s
+        # spring displacement that carries the capped force (dashpot part removed)
+        hx = -(ftx + et * tx) / kt
+        hy = -(fty + et * ty) / kt
+        hz = -(ftz + et * tz) / kt
+    hist[h, 0] = hx
+    hist[h, 1] = hy
+    hist[h, 2] = hz
+    hist[h, 3] = kt
+    ut = 0.5 * kt * (hx * hx + hy * hy + hz * hz)
     return fs, fd, ftx, fty, ftz, ut
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def coulomb_contact(nx, ny, nz, delta, vx, vy, vz, k, c, mt, mu, stick_over_dt):
+    """Hertz-Tsuji normal force and regularised Coulomb friction, branch-free (vectorisable).
+
+    Same arguments as :func:`contact_force` (``stick_over_dt = beta / dt``, 1/s);
+    returns ``fs, fd, ftx, fty, ftz`` (N).  With no slip the friction is zero:
+    ``min(mu F_n / |v_t|, beta m_t / dt) v_t`` with ``|v_t|`` floored at 1e-300 m/s.
+    """
+    sd = math.sqrt(delta)
+    fs = k * delta * sd
+    vn = vx * nx + vy * ny + vz * nz
+    fn = max(fs + c * math.sqrt(sd) * vn, 0.0)  # no tension (branch-free: the clip is unpredictable)
+    fd = fn - fs
+    tx = vx - vn * nx
+    ty = vy - vn * ny
+    tz = vz - vn * nz
+    vt = math.sqrt(tx * tx + ty * ty + tz * tz) + 1e-300
+    f = min(mu * fn / vt, stick_over_dt * mt)
+    return fs, fd, -f * tx, -f * ty, -f * tz

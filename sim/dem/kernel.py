@@ -124,7 +124,7 @@ def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, cou
     return OK
 
 
-@njit(cache=True, fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
 def run_steps(box_pos, box_vel,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
@@ -373,7 +373,10 @@ def run_steps(box_pos, box_vel,
             qsw0 = 0.0
             qsw1 = 0.0
             qsw2 = 0.0
-            for wall in range(6):
+            # cheap pre-filter: most particles touch no wall (Mindlin must visit to clear histories)
+            dmin = min(min(l0 + half_l, half_l - l0), min(l1 + half_w, half_w - l1), min(l2, height - l2))
+            nwall = 6 if (dmin < ri or model == 1) else 0
+            for wall in range(nwall):
                 axis = wall >> 1
                 upper = wall & 1
                 if axis == 0:
