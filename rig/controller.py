@@ -36,6 +36,17 @@ After each update (once per drive cycle) the control error in decibels,
   (the window delays the estimate by about :math:`T_w/2`, and an integrating loop with
   delay :math:`d` overshoots unless :math:`\\tau \\gtrsim e\\,d`).
 
+* **anticipation** (:math:`H` cycles, default 16): near a lightly damped resonance the
+  control amplitude keeps building up for several decay times after the drive stopped
+  rising, and an integrating loop that does not wait overshoots.  When the last two
+  estimates show the amplitude already moving toward the target at :math:`\rho` dB/s, the
+  part of the error that this motion covers within :math:`H/f` seconds is not corrected
+  again: :math:`e \to \operatorname{sign}(e)\max(0, |e| - |\rho| H/f)`.  The rule only
+  ever lowers the loop's gain.  It suits couplings whose slowest mode near the drive
+  frequency decays within about :math:`H` cycles (modal damping
+  :math:`\zeta \gtrsim 1/(2\pi H)`, 1 % for the default); lighter damping needs a longer
+  horizon or a slower loop (the tests show the overshoot that appears otherwise).
+
 The drive level changes continuously (exponential ramps between updates), never in
 steps: a step in drive excites the specimen's free response.
 
@@ -74,8 +85,9 @@ __all__ = [
 COMPRESSION_SETTINGS: tuple[float, ...] = (1.0, 3.0, 10.0, 30.0)
 
 #: stated bound on the overshoot of the control amplitude over the target during
-#: convergence (relative), for every setting in COMPRESSION_SETTINGS (tests/rig)
-OVERSHOOT_BOUND = 0.02
+#: convergence (relative), for every setting in COMPRESSION_SETTINGS, at the resonance of a
+#: specimen whose coupled mode has >= 1 % damping (tests/rig/test_controller.py)
+OVERSHOOT_BOUND = 0.01
 
 
 def db(ratio: float) -> float:
@@ -152,6 +164,7 @@ class ControllerSettings:
     pretest_drive : float  Pre-test drive amplitude (V at the amplifier input).
     pretest_cycles : int  Cycles of the pre-test measurement (after two ramp-in cycles).
     preflight_margin : float  A pre-test prediction above this fraction of a limit stops the test.
+    anticipation_cycles : float  Horizon :math:`H` (drive cycles) of the anticipation rule; 0 = off.
     """
 
     compression: float = 10.0
@@ -161,13 +174,13 @@ class ControllerSettings:
     alarm_db: float = 3.0
     abort_db: float = 6.0
     settle_tolerance: float = 0.005
-    settle_confirm: int = 3
+    settle_confirm: int = 6
     max_settle_s: float = 60.0
     startup_db: float = -10.0
     pretest_drive: float = 0.02
     pretest_cycles: int = 4
     preflight_margin: float = 0.95
-    anticipation_cycles: float = 0.0
+    anticipation_cycles: float = 16.0
 
     def __post_init__(self) -> None:
         def pos(name: str, unit: str = "") -> None:
@@ -175,6 +188,8 @@ class ControllerSettings:
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"{name} = {v!r}; valid: a finite number > 0 {unit}".rstrip())
 
+        if not (math.isfinite(self.anticipation_cycles) and self.anticipation_cycles >= 0):
+            raise InputError(f"anticipation_cycles = {self.anticipation_cycles!r}; valid: >= 0 cycles")
         for n, u in (("compression", "dB/s"), ("proportional_band", "dB"), ("loop_windows", ""),
                      ("alarm_db", "dB"), ("abort_db", "dB"), ("settle_tolerance", ""),
                      ("max_settle_s", "s"), ("pretest_drive", "V"), ("preflight_margin", "")):

@@ -66,6 +66,7 @@ __all__ = [
     "Amplifier",
     "Shaker",
     "DiscreteShaker",
+    "DriveFilter",
     "ShakerLedger",
     "load_hardware",
     "default_hardware_path",
@@ -475,8 +476,8 @@ class Shaker:
         # the interconnect orders states shaker first, then specimen
         Cq = np.zeros((2, A.shape[0]))
         Cq[:, 3:] = np.asarray(resp.C)
-        C2 = Cq + np.asarray(resp.D) @ ca
-        D2 = np.asarray(resp.D) @ da
+        C2 = (Cq + np.asarray(resp.D) @ ca)[::-1]     # rows: response, reaction
+        D2 = (np.asarray(resp.D) @ da)[::-1]
         return control.ss(A, B, np.vstack([C, C2]), np.vstack([D, D2]), inputs=["u"],
                           outputs=_OUTPUTS + ["response", "reaction"],
                           states=_STATES + [f"q{j}" for j in range(n)], name="rig")
@@ -484,12 +485,18 @@ class Shaker:
     def tf_voltage_to_accel(self, specimen: Any = None) -> control.TransferFunction:
         """Transfer function drive ``u`` (V, amplifier input) -> table acceleration (m/s^2).
 
-        Bare (``specimen=None``) or with a linear specimen attached (see
-        :meth:`coupled_state_space`).
+        Bare (``specimen=None``): the closed form
+        :math:`g\,Bl\,s^2 / ((Ls + R_t)(ms^2 + cs + k) + Bl^2 s)`.  With a linear specimen
+        attached: ``control.ss2tf`` of :meth:`coupled_state_space` (inspect it; for numbers
+        prefer the state-space model, the polynomial form loses digits at high order).
         """
         if specimen is None:
-            sys = self.state_space()
-            return control.ss2tf(sys[0, 0])
+            e, g = self.exciter, self.amplifier.gain
+            L, Rt, Bl = e.coil_inductance, self.loop_resistance, e.force_factor
+            m, c, k = self.mass, e.suspension_damping, e.suspension_stiffness
+            # g Bl s^2 / ((L s + Rt)(m s^2 + c s + k) + Bl^2 s)
+            den = np.polyadd(np.polymul([L, Rt], [m, c, k]), [Bl * Bl, 0.0])
+            return control.tf([g * Bl, 0.0, 0.0], den, inputs=["u"], outputs=["accel"], name="shaker")
         return control.ss2tf(self.coupled_state_space(specimen)[0, 0])
 
     def frequency_response(self, frequency_hz: Any, specimen: Any = None,
@@ -504,9 +511,14 @@ class Shaker:
         resp = sys[j, 0](2j * np.pi * f)
         return np.asarray(resp).reshape(-1)
 
-    def discretise(self, dt: float, n_sub: int = 1) -> "DiscreteShaker":
-        """Exact zero-order-hold discretisation for the co-simulation (see :class:`DiscreteShaker`)."""
-        return DiscreteShaker(self, dt, n_sub)
+    def discretise(self, dt: float, n_sub: int = 1, drive_filter: "DriveFilter | None" = None,
+                   ledger: bool = True) -> "DiscreteShaker":
+        """Exact zero-order-hold discretisation (``control.c2d``) for the co-simulation.
+
+        ``drive_filter``: the DAC's reconstruction filter ahead of the amplifier (see
+        :class:`DriveFilter`; the test drivers use one, bare ``discretise`` does not).
+        """
+        return DiscreteShaker(self, dt, n_sub, ledger=ledger, drive_filter=drive_filter)
 
 
 @dataclass
@@ -531,13 +543,52 @@ class ShakerLedger:
         return self.source + self.load - self.heat - self.suspension - (stored_now - self.stored0)
 
 
+@dataclass(frozen=True)
+class DriveFilter:
+    """Reconstruction (smoothing) filter between the controller's DAC and the amplifier.
+
+    A Butterworth low-pass of order ``order`` at ``cutoff_fraction`` x the DAC rate (the
+    co-simulation rate ``1/dt``), analog (``scipy.signal.butter(analog=True)``), unity DC gain.
+
+    Why it is modelled: the DAC holds each drive sample for one step.  Below its suspension
+    resonance the shaker is stiffness-controlled (:math:`a/u \propto \omega^2`), but the
+    steps of the staircase reach the table through the mass line
+    (:math:`a/u \to g\,Bl/(R_t m)`), so an unfiltered staircase puts a ripple at the
+    sample rate into the table acceleration that is as large as the signal itself at
+    8 Hz and 2 kHz sampling (ratio about :math:`k\,\Delta t/(m\,\omega)`).  The default
+    (order 4 at 0.1 x the rate) attenuates the staircase by about 80 dB at the sample rate
+    and delays a 12 Hz drive by about 0.15 rad; the loop controls amplitude, not phase.
+    """
+
+    order: int = 4
+    cutoff_fraction: float = 0.1
+
+    def __post_init__(self) -> None:
+        if isinstance(self.order, bool) or int(self.order) != self.order or not (1 <= self.order <= 8):
+            raise InputError(f"drive filter order = {self.order!r}; valid: an integer 1 to 8")
+        if not (0.0 < self.cutoff_fraction < 0.5):
+            raise InputError(f"drive filter cutoff_fraction = {self.cutoff_fraction!r}; valid: between 0 and 0.5 "
+                             "(a fraction of the DAC rate)")
+
+    def state_space(self, rate: float) -> control.StateSpace:
+        """Continuous model, input ``u_dac`` (V), output ``u`` (V), for a DAC at ``rate`` (Hz)."""
+        from scipy import signal
+
+        wc = 2 * np.pi * self.cutoff_fraction * rate
+        A, B, C, D = signal.zpk2ss(*signal.butter(int(self.order), wc, analog=True, output="zpk"))
+        return control.ss(A, B, C, D, inputs=["u_dac"], outputs=["u"], name="drive_filter")
+
+
 class DiscreteShaker:
     """The shaker discretised with an exact zero-order hold, stepped one control step at a time.
 
-    Inputs are held over each substep of length ``dt / n_sub`` (the drive as a DAC outputs
-    it; the load force as the co-simulation passes it).  :meth:`step` advances one control
-    step, checks the limits and returns the table's mean acceleration over each substep
-    (``(v_end - v_start) / h``, which keeps velocity exact for the specimen).
+    Inputs are held over each substep of length ``dt / n_sub``: the drive sample as the DAC
+    outputs it (into the optional :class:`DriveFilter`, whose states are then part of the
+    model) and the load force as the co-simulation passes it.  The discretisation is
+    ``control.c2d(..., method="zoh")`` of the continuous (filter +) shaker, exact for held
+    inputs.  :meth:`step` advances one control step, checks the limits and returns the
+    table's mean acceleration over each substep (``(v_end - v_start) / h``, which keeps
+    velocity increments exact for the specimen).
 
     The energy ledger is exact for the held inputs: each integral of a quadratic form of
     ``[x; u; F]`` over a substep is ``w^T W w`` with ``W`` from Van Loan's block matrix
@@ -545,19 +596,40 @@ class DiscreteShaker:
 
     Attributes
     ----------
-    x : ndarray (3,)  State ``[i, z, v]``.
+    x : ndarray (3,)  Shaker state ``[i, z, v]`` (the filter's states are in ``x_full``).
     frequency_hz : float  Set by the caller for limit messages.
     time_s : float  Advanced by :meth:`step`.
     """
 
-    def __init__(self, shaker: Shaker, dt: float, n_sub: int = 1, ledger: bool = True):
+    def __init__(self, shaker: Shaker, dt: float, n_sub: int = 1, ledger: bool = True,
+                 drive_filter: DriveFilter | None = None):
         self.shaker = shaker
         self.dt = _pos("dt", dt, "s")
-        if int(n_sub) != n_sub or n_sub < 1:
+        if isinstance(n_sub, bool) or int(n_sub) != n_sub or n_sub < 1:
             raise InputError(f"n_sub = {n_sub!r}; valid: an integer >= 1")
         self.n_sub = int(n_sub)
         self.h = self.dt / self.n_sub
-        sysc = shaker.state_space()
+        self.drive_filter = drive_filter
+        sh_c = shaker.state_space()
+        if drive_filter is None:
+            sysc = sh_c
+            nf = 0
+            cf = np.zeros((1, 0))
+        else:
+            filt = drive_filter.state_space(1.0 / self.dt)
+            nf = filt.nstates
+            Af, Bf, Cf = (np.asarray(filt.A), np.asarray(filt.B), np.asarray(filt.C))
+            A0, B0, C0, D0 = (np.asarray(m) for m in (sh_c.A, sh_c.B, sh_c.C, sh_c.D))
+            A = np.block([[Af, np.zeros((nf, 3))], [B0[:, [0]] @ Cf, A0]])
+            B = np.block([[Bf, np.zeros((nf, 1))], [np.zeros((3, 1)), B0[:, [1]]]])
+            C = np.hstack([D0[:, [0]] @ Cf, C0])
+            D = np.hstack([np.zeros((4, 1)), D0[:, [1]]])
+            sysc = control.ss(A, B, C, D, inputs=["u_dac", "F_load"], outputs=_OUTPUTS,
+                              states=[f"f{j}" for j in range(nf)] + _STATES, name="shaker")
+            cf = Cf
+        self.nf = nf
+        self._cf = np.asarray(cf, dtype=float).reshape(-1)
+        self.sysc = sysc
         sysd = control.c2d(sysc, self.h, method="zoh")
         self.Ad = np.asarray(sysd.A, dtype=float)
         self.Bd = np.asarray(sysd.B, dtype=float)
@@ -573,8 +645,8 @@ class DiscreteShaker:
         self._L, self._m, self._k = e.coil_inductance, shaker.mass, e.suspension_stiffness
         self.ledger_on = bool(ledger)
         if self.ledger_on:
-            self._W = self._ledger_matrices(sysc)
-        self.x = np.zeros(3)
+            self._W = self._ledger_matrices()
+        self.x_full = np.zeros(nf + 3)
         self.time_s = 0.0
         self.frequency_hz = math.nan
         self.ledger = ShakerLedger()
@@ -582,18 +654,35 @@ class DiscreteShaker:
         self.x_max = -math.inf
         self.i_peak = 0.0
 
-    def _ledger_matrices(self, sysc: control.StateSpace) -> dict[str, np.ndarray]:
-        A = np.asarray(sysc.A, dtype=float)
-        B = np.asarray(sysc.B, dtype=float)
-        n = 5
+    @property
+    def x(self) -> np.ndarray:
+        """Shaker state ``[i, z, v]`` (A, m, m/s)."""
+        return self.x_full[self.nf:]
+
+    def amplifier_input(self, u_dac: float = 0.0) -> float:
+        """Drive at the amplifier input now (V): the filter output, or ``u_dac`` without a filter."""
+        return float(self._cf @ self.x_full[:self.nf]) if self.nf else float(u_dac)
+
+    def _ledger_matrices(self) -> dict[str, np.ndarray]:
+        A = np.asarray(self.sysc.A, dtype=float)
+        B = np.asarray(self.sysc.B, dtype=float)
+        nx = A.shape[0]
+        nf = self.nf
+        n = nx + 2
         Abar = np.zeros((n, n))
-        Abar[:3, :3], Abar[:3, 3:] = A, B
+        Abar[:nx, :nx], Abar[:nx, nx:] = A, B
         sh = self.shaker
+        ii, iv, iu, iF = nf, nf + 2, nx, nx + 1
         Q = {k: np.zeros((n, n)) for k in ("source", "heat", "suspension", "load")}
-        Q["source"][0, 3] = Q["source"][3, 0] = 0.5 * sh.amplifier.gain
-        Q["heat"][0, 0] = sh.loop_resistance
-        Q["suspension"][2, 2] = sh.exciter.suspension_damping
-        Q["load"][2, 4] = Q["load"][4, 2] = 0.5
+        g = sh.amplifier.gain
+        if nf:   # source power g * (Cf xf) * i
+            Q["source"][ii, :nf] += 0.5 * g * self._cf
+            Q["source"][:nf, ii] += 0.5 * g * self._cf
+        else:
+            Q["source"][ii, iu] = Q["source"][iu, ii] = 0.5 * g
+        Q["heat"][ii, ii] = sh.loop_resistance
+        Q["suspension"][iv, iv] = sh.exciter.suspension_damping
+        Q["load"][iv, iF] = Q["load"][iF, iv] = 0.5
         W = {}
         for k, q in Q.items():
             M = np.zeros((2 * n, 2 * n))
@@ -601,14 +690,16 @@ class DiscreteShaker:
             M[:n, n:] = q
             M[n:, n:] = Abar
             E = expm(M * self.h)
-            W[k] = E[n:, n:].T @ E[:n, n:]
-            W[k] = 0.5 * (W[k] + W[k].T)
+            Wk = E[n:, n:].T @ E[:n, n:]
+            W[k] = 0.5 * (Wk + Wk.T)
         return W
 
     # ---- state
     def reset(self, x: np.ndarray | None = None) -> None:
-        """Zero (or set) the state, time, ledger and peak trackers."""
-        self.x = np.zeros(3) if x is None else np.array(x, dtype=float)
+        """Zero (or set, shaker part ``[i, z, v]``) the state; zero time, ledger and trackers."""
+        self.x_full = np.zeros(self.nf + 3)
+        if x is not None:
+            self.x_full[self.nf:] = np.asarray(x, dtype=float)
         self.time_s = 0.0
         self.ledger = ShakerLedger(stored0=self.stored_energy())
         self.reset_peaks()
@@ -618,35 +709,32 @@ class DiscreteShaker:
         self.x_min, self.x_max, self.i_peak = math.inf, -math.inf, 0.0
 
     def stored_energy(self) -> float:
-        """:math:`\\tfrac12 L i^2 + \\tfrac12 m v^2 + \\tfrac12 k z^2` (J)."""
+        """:math:`\tfrac12 L i^2 + \tfrac12 m v^2 + \tfrac12 k z^2` (J)."""
         i, z, v = self.x
         return 0.5 * (self._L * i * i + self._m * v * v + self._k * z * z)
 
-    def outputs(self, u: float = 0.0, f_load: float = 0.0) -> np.ndarray:
-        """``[accel, vel, disp, current]`` now, for inputs ``u`` (V) and ``f_load`` (N)."""
-        return self.C @ self.x + self.D @ np.array([u, f_load])
+    def outputs(self, u_dac: float = 0.0, f_load: float = 0.0) -> np.ndarray:
+        """``[accel, vel, disp, current]`` now, for inputs ``u_dac`` (V) and ``f_load`` (N)."""
+        return self.C @ self.x_full + self.D @ np.array([u_dac, f_load])
 
     def accel(self, f_load: float = 0.0) -> float:
         """Table acceleration now (m/s^2) for the load force ``f_load`` (N)."""
-        return float(self.C[0] @ self.x + self.D[0, 1] * f_load)
+        return float(self.C[0] @ self.x_full + self.D[0, 1] * f_load)
 
     # ---- stepping
     def step(self, u: float, f_load: float = 0.0) -> np.ndarray:
-        """Advance one control step with drive ``u`` (V) and load force ``f_load`` (N) held.
+        """Advance one control step with drive sample ``u`` (V) and load force ``f_load`` (N) held.
 
         Returns the mean table acceleration over each substep, shape ``(n_sub,)`` (m/s^2).
-        Raises :class:`ShakerLimitError` if the amplifier voltage ``|g u|``, the coil current
-        or the table excursion (static sag included) leave their limits.
+        Raises :class:`ShakerLimitError` if the amplifier voltage (gain x amplifier input),
+        the coil current or the table excursion (static sag included) leave their limits.
         """
-        vout = self._g * u
-        if abs(vout) > self._vmax:
-            raise ShakerLimitError("amplifier voltage", abs(vout), self._vmax, "V",
-                                   self.frequency_hz, self.time_s,
-                                   detail=f"drive {abs(u):.4g} V x gain {self._g:g}")
         w = np.array([u, f_load])
         a = np.empty(self.n_sub)
-        x = self.x
+        x = self.x_full
+        nf = self.nf
         Ad, Bu = self.Ad, self.Bd @ w
+        iv = nf + 2
         for j in range(self.n_sub):
             if self.ledger_on:
                 z = np.concatenate([x, w])
@@ -656,11 +744,17 @@ class DiscreteShaker:
                 L.suspension += z @ self._W["suspension"] @ z
                 L.load += z @ self._W["load"] @ z
             xn = Ad @ x + Bu
-            a[j] = (xn[2] - x[2]) / self.h
+            a[j] = (xn[iv] - x[iv]) / self.h
             x = xn
-        self.x = x
+        self.x_full = x
         self.time_s += self.dt
-        i, z = abs(x[0]), x[1] + self._sag
+        uin = float(self._cf @ x[:nf]) if nf else float(u)
+        vout = self._g * uin
+        if abs(vout) > self._vmax:
+            raise ShakerLimitError("amplifier voltage", abs(vout), self._vmax, "V",
+                                   self.frequency_hz, self.time_s,
+                                   detail=f"drive {abs(uin):.4g} V x gain {self._g:g}")
+        i, z = abs(x[nf]), x[nf + 1] + self._sag
         if i > self.i_peak:
             self.i_peak = i
         if z < self.x_min:

@@ -5,12 +5,14 @@ acquisition samples every ``q``-th step end, see :mod:`rig.sensors`)::
 
     drive       u_k = U(t_k) sin(theta(t_k))               held over the step (a DAC)
     load        F_k' = F_k + (F_k - F_{k-1}) / 2            F_rest extrapolated to mid-step
-    shaker      x_{k+1} = Ad x_k + Bd [u_k, F_k']          exact ZOH; limits checked
+    shaker      x_{k+1} = Ad x_k + Bd [u_k, F_k']          exact ZOH of DAC filter + shaker;
+                                                           limits checked
                 a_j = mean table acceleration of substep j (j = 1..n_sub)
     specimen    step(a_1..a_nsub, dt) -> reaction R_{k+1}, response r_{k+1}
     coupling    F_{k+1} = R_{k+1} + m0 a_nsub              m0 = specimen.instantaneous_mass,
                                                            lumped into the shaker's table
-    sample      table acceleration a(t_{k+1}) = C x_{k+1} + D F_{k+1}; response r_{k+1}
+    sample      table acceleration averaged over the step (what the specimen was given:
+                velocity change / dt) and the response r_{k+1}, both stamped t_{k+1}
                 -> accelerometer, anti-alias filter, decimation
     controller  once per drive cycle: tracking filter over the last whole cycles of the
                 control channel -> AmplitudeLoop.update -> drive ramp until the next update
@@ -50,7 +52,7 @@ import numpy as np
 from rig.controller import (AmplitudeLoop, ControlAbort, ControllerSettings, db, demodulate,
                             last_cycles, track)
 from rig.sensors import SensorSet
-from rig.shaker import DiscreteShaker, RigStop, Shaker, ShakerLimitError
+from rig.shaker import DiscreteShaker, DriveFilter, RigStop, Shaker, ShakerLimitError
 from rig.specimen import Specimen
 from sim.errors import InputError
 
@@ -107,14 +109,15 @@ class _PrescribedStepper:
         pass
 
 
-def _stepper(actuator: Any, specimen: Specimen, dt: float, n_sub: int) -> Any:
+def _stepper(actuator: Any, specimen: Specimen, dt: float, n_sub: int,
+             drive_filter: DriveFilter | None) -> Any:
     if isinstance(actuator, PrescribedBase):
         return actuator.discretise(dt, n_sub)
     if not isinstance(actuator, Shaker):
         raise InputError(f"shaker = {type(actuator).__name__}; valid: a rig.shaker.Shaker or a PrescribedBase")
     sh = actuator.with_load(actuator.added_mass + specimen.instantaneous_mass,
                             payload_mass=actuator.payload_mass + specimen.static_mass)
-    return DiscreteShaker(sh, dt, n_sub, ledger=False)
+    return DiscreteShaker(sh, dt, n_sub, ledger=False, drive_filter=drive_filter)
 
 
 # --------------------------------------------------------------------------- results
@@ -304,7 +307,7 @@ class _CoSim:
                 a_sub = st.step(u[j], 1.5 * F - 0.5 * Fp)
                 res = sp.step(float(a_sub[0]) if single else a_sub, dt)
                 Fp, F = F, res.reaction_force + m0 * a_sub[-1]
-                a_tab[j] = st.accel(F)
+                a_tab[j] = a_sub[0] if single else a_sub.mean()
                 a_rsp[j] = res.response_accel
         except RigStop as err:
             raise err.at(float(f_all[j]), float(tk[j])) from None
@@ -384,7 +387,8 @@ class _Run:
     """Shared machinery of the two drivers."""
 
     def __init__(self, shaker: Any, specimen: Specimen, controller: ControllerSettings | None,
-                 sensors: SensorSet | None, seed: int, dt: float | None, n_sub: int):
+                 sensors: SensorSet | None, seed: int, dt: float | None, n_sub: int,
+                 drive_filter: DriveFilter | None):
         if not isinstance(specimen, Specimen):
             raise InputError(f"specimen = {type(specimen).__name__}; valid: an object with the rig.specimen."
                              "Specimen interface (instantaneous_mass, static_mass, step, get_state, set_state, reset)")
@@ -400,7 +404,7 @@ class _Run:
         self.seed = int(seed)
         self.shaker = shaker
         self.specimen = specimen
-        self.stepper = _stepper(shaker, specimen, self.dt, n_sub)
+        self.stepper = _stepper(shaker, specimen, self.dt, n_sub, drive_filter)
         self.gain = shaker.amplifier.gain if isinstance(shaker, Shaker) else 1.0
         self.sim = _CoSim(self.stepper, specimen, self.sensors, self.dt, n_sub, self.seed)
         self.buf = _Buffers()
@@ -480,7 +484,8 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
                      open_loop_drive: float | None = None,
                      sensors: SensorSet | None = None, seed: int = 0,
                      measure_cycles: int = 10, min_dwell_s: float = 0.0,
-                     dt: float | None = None, n_sub: int = 1) -> SineTestResult:
+                     dt: float | None = None, n_sub: int = 1,
+                     drive_filter: DriveFilter | None = DriveFilter()) -> SineTestResult:
     """Stepped-sine test at ``frequencies_hz`` (in the given order).
 
     Parameters
@@ -499,6 +504,8 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
     min_dwell_s : float  Least time at each point before its measurement (s).
     dt : float  Co-simulation step (s); default the acquisition's sample period.
     n_sub : int  Substeps per step handed to the specimen.
+    drive_filter : DriveFilter or None  The DAC's reconstruction filter ahead of the
+        amplifier (default order 4 at 0.1 x the step rate; see :class:`rig.shaker.DriveFilter`).
 
     Returns
     -------
@@ -516,12 +523,12 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
     if open_loop_drive is not None and not (math.isfinite(open_loop_drive) and open_loop_drive > 0):
         raise InputError(f"open_loop_drive = {open_loop_drive!r} V; valid: > 0 V")
     specimen.reset()
-    run = _Run(shaker, specimen, controller, sensors, seed, dt, n_sub)
+    run = _Run(shaker, specimen, controller, sensors, seed, dt, n_sub, drive_filter)
     fmax = 0.5 * (1.0 / run.dt)
     if np.any(freqs >= 0.1 * fmax):
         raise InputError(f"frequencies_hz up to {freqs.max():g} Hz; valid: below a tenth of the Nyquist "
                          f"frequency {fmax:g} Hz of the co-simulation step")
-    settings = _settings_dict(controller=run.ctl, open_loop_drive=open_loop_drive,
+    settings = _settings_dict(controller=run.ctl, open_loop_drive=open_loop_drive, drive_filter=drive_filter,
                               measure_cycles=measure_cycles, min_dwell_s=min_dwell_s, dt=run.dt,
                               n_sub=n_sub, frequencies_hz=freqs.tolist())
     c = run.ctl
@@ -620,7 +627,7 @@ def run_swept_sine(shaker: Shaker | PrescribedBase, specimen: Specimen, f_start:
                    target: float | Callable[[float], float], rate: float, *, law: str = "log",
                    controller: ControllerSettings | None = None, sensors: SensorSet | None = None,
                    seed: int = 0, log_every_cycles: int = 1, dt: float | None = None,
-                   n_sub: int = 1) -> SineTestResult:
+                   n_sub: int = 1, drive_filter: DriveFilter | None = DriveFilter()) -> SineTestResult:
     """Swept-sine test from ``f_start`` to ``f_stop`` (Hz) with continuous correction.
 
     ``law = "log"``: ``rate`` in oct/min; ``"linear"``: ``rate`` in Hz/s (its sign is set
@@ -641,7 +648,7 @@ def run_swept_sine(shaker: Shaker | PrescribedBase, specimen: Specimen, f_start:
         raise InputError(f"log_every_cycles = {log_every_cycles!r}; valid: an integer >= 1")
     tgt = _target_fn(target)
     specimen.reset()
-    run = _Run(shaker, specimen, controller, sensors, seed, dt, n_sub)
+    run = _Run(shaker, specimen, controller, sensors, seed, dt, n_sub, drive_filter)
     fmax = 0.5 / run.dt
     if max(f_start, f_stop) >= 0.1 * fmax:
         raise InputError(f"sweep up to {max(f_start, f_stop):g} Hz; valid: below a tenth of the Nyquist "
@@ -652,7 +659,7 @@ def run_swept_sine(shaker: Shaker | PrescribedBase, specimen: Specimen, f_start:
         duration = (f_stop - f_start) / r
     else:
         duration = math.log2(f_stop / f_start) / (r / 60.0)
-    settings = _settings_dict(controller=run.ctl, law=law, rate=rate,
+    settings = _settings_dict(controller=run.ctl, law=law, rate=rate, drive_filter=drive_filter,
                               rate_unit="oct/min" if law == "log" else "Hz/s", f_start=f_start,
                               f_stop=f_stop, log_every_cycles=log_every_cycles, dt=run.dt, n_sub=n_sub)
     c = run.ctl
