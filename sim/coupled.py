@@ -96,6 +96,7 @@ class Fidelity:
     min_cycles: int
     duration_cap: float
     steady_window_tau: float
+    stiffness_scale: float = 1.0
 
     def __post_init__(self):
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
@@ -105,7 +106,7 @@ class Fidelity:
         if self.steps_per_cycle < 16:
             raise InputError(f"fidelity.steps_per_cycle = {self.steps_per_cycle}; valid: an integer >= 16")
         for f, hi in (("dem_dt_fraction", 0.1), ("steady_rtol", 1.0), ("duration_cap", 1e5),
-                      ("steady_window_tau", 100.0)):
+                      ("steady_window_tau", 100.0), ("stiffness_scale", 1.0)):
             v = getattr(self, f)
             if not (isinstance(v, (int, float)) and 0 < v <= hi):
                 raise InputError(f"fidelity.{f} = {v!r}; valid: a number in (0, {hi:g}]")
@@ -448,7 +449,12 @@ def _make_dem(scene: Scene, H: float, dem_state):
     from sim.dem.initial import settle
 
     fid = scene.fidelity
-    cfg = DemConfig.from_inputs(scene.inputs, dt_fraction=fid.dem_dt_fraction,
+    inputs = scene.inputs
+    if fid.stiffness_scale != 1.0:  # softened contacts: the common DEM shortcut, a fidelity knob
+        inputs = inputs.replace(note="fidelity.stiffness_scale",
+                                particles__kn_pp_coeff=inputs["particles.kn_pp_coeff"] * fid.stiffness_scale,
+                                particles__kn_pw_coeff=inputs["particles.kn_pw_coeff"] * fid.stiffness_scale)
+    cfg = DemConfig.from_inputs(inputs, dt_fraction=fid.dem_dt_fraction,
                                 dt_limit_fraction=max(0.1, fid.dem_dt_fraction))
     # largest expected impact speed: free fall over the box plus twice the enclosure's speed amplitude
     # in the particles-free linear response (an upper bound for the damped scene)
@@ -462,9 +468,52 @@ def _make_dem(scene: Scene, H: float, dem_state):
         st = DemState.create(cfg, dem_state.x, dt=dt, impact_speed=v_imp, velocities=dem_state.v,
                              angular_velocities=dem_state.w)
     else:
-        bed = settle(cfg, scene.seed)
-        st = DemState.create(cfg, bed.positions, dt=dt, impact_speed=v_imp)
+        # every fidelity starts from the same bed: settled at the paper's stiffness and default numerics
+        bed = settled_positions(DemConfig.from_inputs(scene.inputs), scene.seed)
+        st = DemState.create(cfg, bed, dt=dt, impact_speed=v_imp)
     return st, n_sub
+
+
+def cache_dir() -> Path:
+    """Where settled beds are kept: ``$TMPD_CACHE_DIR`` or ``$XDG_CACHE_HOME/tmpd`` (``~/.cache/tmpd``)."""
+    import os
+
+    env = os.environ.get("TMPD_CACHE_DIR")
+    if env:
+        return Path(env)
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "tmpd"
+
+
+def settled_positions(cfg, seed: int | None) -> np.ndarray:
+    """The settled bed of ``cfg`` from ``seed`` (:func:`sim.dem.initial.settle`), cached on disk.
+
+    The cache key hashes everything the settling depends on (the scene's configuration and the
+    seed); a cached bed is the exact float64 array settling returns, so cached and fresh runs give
+    the same numbers. A cache file that does not load is recomputed.
+    """
+    import hashlib
+    import os
+
+    from sim.dem.initial import settle
+
+    seed = cfg.numerics.seed if seed is None else int(seed)
+    h = hashlib.sha256(repr((cfg, seed)).encode())
+    for src in sorted((Path(__file__).parent / "dem").glob("*.py")):  # a changed engine settles anew
+        h.update(src.read_bytes())
+    key = h.hexdigest()[:20]
+    path = cache_dir() / "beds" / f"{key}.npy"
+    try:
+        x = np.load(path)
+        if x.shape == (cfg.particles.count, 3) and np.all(np.isfinite(x)):
+            return x
+    except (OSError, ValueError):
+        pass
+    x = settle(cfg, seed).positions
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
+    np.save(tmp, x)
+    os.replace(tmp, path)
+    return x
 
 
 def _enclosure_speed_bound(scene: Scene) -> float:

@@ -1,0 +1,117 @@
+"""The modal stepper and the coupled simulator: exactness, order, closed form vs marching, ledgers."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from sim.coupled import Excitation, Fidelity, Scene
+from sim.errors import InputError
+from sim.modal import ModalSystem
+from sim.parameters import load_inputs
+from sim.structure import build
+
+INPUTS = load_inputs()
+
+
+def one_mode():
+    return ModalSystem(build(INPUTS, "baseline"), 1, 0.02)
+
+
+def march(ms, h, T, force):
+    d = ms.discretise(h)
+    eta, etad = np.zeros(ms.n), np.zeros(ms.n)
+    n = int(round(T / h))
+    for k in range(n):
+        ms.step(d, eta, etad, force(k * h), force((k + 1) * h))
+    return eta.copy(), etad.copy()
+
+
+def test_held_force_is_exact():
+    """A constant modal force from rest: η = N/ω² (1 − e^{−ζωt}(cos ω_d t + ζ/√(1−ζ²) sin ω_d t))."""
+    ms = one_mode()
+    w, z, N = ms.omega[0], ms.zeta[0], 0.3
+    T = 0.37
+    eta, _ = march(ms, T / 7, T, lambda t: np.array([N]))
+    wd = w * math.sqrt(1 - z * z)
+    exact = N / w**2 * (1 - math.exp(-z * w * T) * (math.cos(wd * T) + z / math.sqrt(1 - z * z) * math.sin(wd * T)))
+    assert eta[0] == pytest.approx(exact, rel=1e-12)
+
+
+def test_linear_force_is_exact_and_sine_converges_at_second_order():
+    ms = one_mode()
+    w, z = ms.omega[0], ms.zeta[0]
+    rhs = lambda f: (lambda t, y: [y[1], f(t) - 2 * z * w * y[1] - w * w * y[0]])
+    ramp = lambda t: np.array([2.0 * t])
+    T = 0.5
+    ref = solve_ivp(rhs(lambda t: 2.0 * t), (0, T), [0, 0], rtol=1e-12, atol=1e-15).y[:, -1]
+    eta, etad = march(ms, T / 5, T, ramp)
+    np.testing.assert_allclose([eta[0], etad[0]], ref, rtol=1e-9)
+    wf = 1.3 * w
+    ref = solve_ivp(rhs(lambda t: math.sin(wf * t)), (0, T), [0, 0], rtol=1e-12, atol=1e-15).y[0, -1]
+    errs = [abs(march(ms, T / n, T, lambda t: np.array([math.sin(wf * t)]))[0][0] - ref) for n in (50, 100, 200)]
+    assert 3.5 < errs[0] / errs[1] < 4.5 and 3.5 < errs[1] / errs[2] < 4.5  # O(h²)
+
+
+def fast(**kw):
+    return Fidelity.load(**{"steps_per_cycle": 100, **kw})
+
+
+@pytest.mark.parametrize("config", ["baseline", "absorber"])
+@pytest.mark.parametrize("kind,level", [("force", 0.11), ("base", 0.25)])
+def test_time_marching_matches_closed_form(config, kind, level):
+    """Configurations 1 and 3 need no DEM: their closed-form steady state is what marching converges to."""
+    f = 7.0 if config == "baseline" else 5.8
+    scene = Scene(INPUTS, config, Excitation(kind, level, f), fast())
+    closed = scene.steady_state()
+    marched = scene.run(duration=45.0, steady_stop=False)
+    assert marched.method == "modal_march" and closed.method == "closed_form"
+    assert marched.amplitude == pytest.approx(closed.amplitude, rel=2e-3)
+    assert marched.rms_accel_abs == pytest.approx(closed.rms_accel_abs, rel=2e-3)
+    assert abs(marched.ledger["closure_residual"]) < 1e-3 * marched.ledger["work_external"]
+
+
+def test_steady_state_stop_is_not_fooled_by_the_startup_beat():
+    scene = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0), fast())
+    r = scene.run()
+    assert r.steady and r.amplitude == pytest.approx(scene.steady_state().amplitude, rel=0.01)
+
+
+def test_glued_particles_peak_at_the_fixed_frequency():
+    """With the particles glued to the floor the response peaks at the particles-fixed modal frequency."""
+    f_fixed = build(INPUTS, "tmpd", "fixed").beam.modes(2).frequency
+    f = np.linspace(5.0, 11.0, 6001)
+    scene = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 6.0), particles="glued")
+    H = np.abs(scene.modal.receptance(f))
+    peaks = f[1:-1][(H[1:-1] > H[:-2]) & (H[1:-1] > H[2:])]
+    np.testing.assert_allclose(peaks, f_fixed, atol=2 * (f[1] - f[0]))
+
+
+def test_bad_scene_inputs():
+    with pytest.raises(InputError, match="config = 'tmd'"):
+        Scene(INPUTS, "tmd", Excitation("force", 0.1, 6.0))
+    with pytest.raises(InputError, match="excitation amplitude = -0.1 N"):
+        Excitation("force", -0.1, 6.0)
+    with pytest.raises(InputError, match="excitation kind"):
+        Excitation("torque", 0.1, 6.0)
+    with pytest.raises(InputError, match="fidelity: unknown key 'steps'"):
+        Fidelity.load(steps=3)
+    with pytest.raises(InputError, match="fidelity.steps_per_cycle = 4"):
+        Fidelity.load(steps_per_cycle=4)
+    with pytest.raises(InputError, match="no closed form"):
+        Scene(INPUTS, "tmpd", Excitation("force", 0.1, 6.0)).steady_state()
+
+
+def test_coupled_dem_ledger_closes_and_rest_is_weight(tmp_path, monkeypatch):
+    """A short TMPD run with softened contacts: the global ledger (drive = beam + damping + particles)
+    closes within 0.5 % of the drive's work, and the static weight never shows as work."""
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+    fid = fast(stiffness_scale=1e-2, steps_per_cycle=200)
+    scene = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 5.7), fid, seed=3)
+    r = scene.run(duration=0.5, steady_stop=False)
+    led = r.ledger
+    assert r.method == "coupled_dem"
+    assert led["closure_relative"] < 5e-3
+    assert led["dissipation_particles"] >= 0 and led["dissipation_pp"] >= 0
+    # the DEM's wall work is the beam's particle work apart from the weight's offset and the coupling error
+    assert abs(led["work_external"]) > 10 * abs(led["particles_stored_change"])
