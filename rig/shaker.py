@@ -486,7 +486,7 @@ class Shaker:
         """Transfer function drive ``u`` (V, amplifier input) -> table acceleration (m/s^2).
 
         Bare (``specimen=None``): the closed form
-        :math:`g\,Bl\,s^2 / ((Ls + R_t)(ms^2 + cs + k) + Bl^2 s)`.  With a linear specimen
+        :math:`g\\,Bl\\,s^2 / ((Ls + R_t)(ms^2 + cs + k) + Bl^2 s)`.  With a linear specimen
         attached: ``control.ss2tf`` of :meth:`coupled_state_space` (inspect it; for numbers
         prefer the state-space model, the polynomial form loses digits at high order).
         """
@@ -551,11 +551,11 @@ class DriveFilter:
     co-simulation rate ``1/dt``), analog (``scipy.signal.butter(analog=True)``), unity DC gain.
 
     Why it is modelled: the DAC holds each drive sample for one step.  Below its suspension
-    resonance the shaker is stiffness-controlled (:math:`a/u \propto \omega^2`), but the
+    resonance the shaker is stiffness-controlled (:math:`a/u \\propto \\omega^2`), but the
     steps of the staircase reach the table through the mass line
-    (:math:`a/u \to g\,Bl/(R_t m)`), so an unfiltered staircase puts a ripple at the
+    (:math:`a/u \\to g\\,Bl/(R_t m)`), so an unfiltered staircase puts a ripple at the
     sample rate into the table acceleration that is as large as the signal itself at
-    8 Hz and 2 kHz sampling (ratio about :math:`k\,\Delta t/(m\,\omega)`).  The default
+    8 Hz and 2 kHz sampling (ratio about :math:`k\\,\\Delta t/(m\\,\\omega)`).  The default
     (order 4 at 0.1 x the rate) attenuates the staircase by about 80 dB at the sample rate
     and delays a 12 Hz drive by about 0.15 rad; the loop controls amplitude, not phase.
     """
@@ -571,12 +571,41 @@ class DriveFilter:
                              "(a fraction of the DAC rate)")
 
     def state_space(self, rate: float) -> control.StateSpace:
-        """Continuous model, input ``u_dac`` (V), output ``u`` (V), for a DAC at ``rate`` (Hz)."""
-        from scipy import signal
+        """Continuous model, input ``u_dac`` (V), output ``u`` (V), for a DAC at ``rate`` (Hz).
 
+        A cascade of normalised second-order sections (states :math:`y` and
+        :math:`\\dot y/\\omega_c`), so the states stay of the order of the drive: the
+        controllable canonical form of ``scipy.signal`` carries :math:`\\omega_c^n` and spoils
+        the energy integrals.
+        """
+        n = int(self.order)
         wc = 2 * np.pi * self.cutoff_fraction * rate
-        A, B, C, D = signal.zpk2ss(*signal.butter(int(self.order), wc, analog=True, output="zpk"))
-        return control.ss(A, B, C, D, inputs=["u_dac"], outputs=["u"], name="drive_filter")
+        blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for k in range(n // 2):
+            zeta = -math.cos(math.pi * (2 * k + n + 1) / (2 * n))   # Butterworth pole pair damping
+            blocks.append((wc * np.array([[0.0, 1.0], [-1.0, -2.0 * zeta]]),
+                           np.array([0.0, wc]), np.array([1.0, 0.0])))
+        if n % 2:
+            blocks.append((np.array([[-wc]]), np.array([wc]), np.array([1.0])))
+        N = sum(b[0].shape[0] for b in blocks)
+        A = np.zeros((N, N))
+        B = np.zeros((N, 1))
+        j = 0
+        prev_out: tuple[int, np.ndarray] | None = None
+        for Ak, Bk, Ck in blocks:
+            m = Ak.shape[0]
+            A[j:j + m, j:j + m] = Ak
+            if prev_out is None:
+                B[j:j + m, 0] = Bk
+            else:
+                i0, c = prev_out
+                A[j:j + m, i0:i0 + c.size] += np.outer(Bk, c)
+            prev_out = (j, Ck)
+            j += m
+        C = np.zeros((1, N))
+        i0, c = prev_out
+        C[0, i0:i0 + c.size] = c
+        return control.ss(A, B, C, np.zeros((1, 1)), inputs=["u_dac"], outputs=["u"], name="drive_filter")
 
 
 class DiscreteShaker:
