@@ -12,7 +12,11 @@ that says how many fit.
 Settling.  The enclosure is held still and the particles fall under gravity
 with the full contact law, until no particle is faster than
 ``numerics.settle_speed`` (checked every 2 ms of simulated time), or an
-error after ``numerics.settle_max_time``.
+error after ``numerics.settle_max_time``.  After twice the free-fall time
+over the cavity height, every tenth check that fails also quenches the bed (sets
+all velocities to zero): ideal spheres have no rolling resistance, and a lone
+sphere rolling on the floor would otherwise keep the bed "moving" for as long
+as it takes to meet another one.
 """
 from __future__ import annotations
 
@@ -107,11 +111,18 @@ def settle(config: DemConfig, seed: int | None = None, check_every: float = 2e-3
     chunk = max(1, int(round(check_every / dt)))
     zeros = np.zeros((chunk, 3))
     t_fall = math.sqrt(2.0 * config.enclosure.height / g) if g > 0 else 0.0
+    checks = 0
     while True:
         advance(state, zeros, zeros)
         vmax = float(np.sqrt((state.v ** 2).sum(axis=1)).max())
         if state.time > t_fall and vmax < num.settle_speed:
             break
+        checks += 1
+        if state.time > 2.0 * t_fall and checks % 10 == 0:
+            # quench (every 10th check): spheres have no rolling resistance, so a lone roller on the floor would roll
+            # until it meets another; stopping everything lets the bed relax to rest under gravity
+            for a in (state.v, state.w, state.u, state.uw):
+                a[:] = 0.0
         if state.time > num.settle_max_time:
             raise InputError(f"settle: the bed is not at rest after {state.time:.3g} s (fastest particle "
                              f"{vmax:.3g} m/s); valid: numerics.settle_max_time > {state.time:.3g} s or a larger "

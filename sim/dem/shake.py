@@ -25,9 +25,10 @@ complex effective mass at the drive frequency,
 
 where ``F = -F_z`` is the vertical force needed to shake the bed (minus the
 particles' force on the enclosure) and hats are the Fourier components at
-``omega``.  ``P_1`` equals the mean dissipated power in a steady state
-(only the fundamental of the force does work against a sinusoidal motion);
-it is reported as a cross-check.  A bed glued to the floor has ``M' =``
+``omega``.  ``P_1`` is the mean power of the walls over the window (only
+the fundamental of the force does work against a sinusoidal motion), hence
+the mean dissipated power once the bed is in a steady state; it is reported
+as a cross-check of the ledger.  A bed glued to the floor has ``M' =``
 its mass and ``eta = 0``.
 
 CLI: ``tmpd shake --freq HZ (--accel G | --disp MM) --duration S [--seed N]
