@@ -216,7 +216,7 @@ def shake(config, drive: Drive, duration: float, seed: int | None = None, transi
     state = DemState.create(config, positions, dt=dt, impact_speed=v_imp)
     n_steps = int(round(duration / dt))
     period = 1.0 / drive.frequency
-    n_cycles = int(math.floor(n_steps * dt / period + 1e-6))
+    n_cycles = int(math.floor((n_steps + 0.5) * dt / period))
     if n_cycles - transient_cycles < 1:
         raise InputError(f"duration = {duration:g} s; valid: at least {transient_cycles + 1} drive cycles "
                          f"({(transient_cycles + 1) * period:g} s at {drive.frequency:g} Hz)")
