@@ -21,6 +21,7 @@ import sys
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "modes": ("analysis.modes_report", "natural frequencies per configuration: analytic, FE, the paper"),
     "check": ("analysis.check", "CI error bounds against the paper; exits non-zero on a broken bound"),
+    "run": ("rig.scenes", "one scene point: a configuration under a force or base excitation"),
     "calibrate": ("sim.calibration", "fit the inputs the paper does not state to its reported frequencies"),
     "shake": ("sim.dem.shake", "shaken-box DEM scene: dissipated power, ledger, effective mass, loss factor"),
     "bench": ("analysis.bench", "timing benchmarks (bench dem: the DEM engine on the paper's bed)"),

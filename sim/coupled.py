@@ -162,6 +162,7 @@ class RunResult:
     wall_time: float  # s
     ledger: dict = field(default_factory=dict)
     history: dict | None = None  # per-cycle cumulative ledger and amplitudes, when recorded
+    final_state: tuple | None = field(default=None, repr=False)  # ((eta, etad), DemState or None): warm start
 
     def to_row(self) -> dict:
         """A flat dict for a pandas row (SI units in the column names' documentation)."""
@@ -396,10 +397,10 @@ class _Marcher:
         if record:
             history = {"time": [h["time"] for h in hist], "amplitude": amps,
                        **{key: [h[key] for h in hist] for key in hist[0] if key != "time"}} if hist else None
-        self.final_beam_state = (eta.copy(), etad.copy())
         return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if self.dem is not None else "modal_march",
                          amp, phase, math.sqrt(tot[4] / n), math.sqrt(tot[5] / n), amp_e, steady, cycle, t - t0,
-                         time.perf_counter() - t_wall, ledger, history)
+                         time.perf_counter() - t_wall, ledger, history,
+                         ((eta.copy(), etad.copy()), self.dem.copy() if self.dem is not None else None))
 
     def _drive_power(self, t: float, etad: np.ndarray) -> float:
         """Power of the drive on the structure (W): force × tip velocity, or −a_g Σ Γ η̇ (relative frame)."""

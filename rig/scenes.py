@@ -1,0 +1,222 @@
+"""Campaign tasks over the coupled simulator: one scene point, or a peak search in a band.
+
+Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
+``"rig.scenes:scene_peak"``). A point's keys (all SI):
+
+``config``      baseline | pd | absorber | tmpd
+``excitation``  force (A sin 2πft at x = L1, N) | base (G sin 2πft, m/s²)
+``level``       A (N) or G (m/s²)
+``frequency``   f (Hz), scene_point only
+``particles``   free (DEM) | glued (rigid mass on the floor); default free
+``duration``    simulated-time cap (s); default the fidelity's
+``steady_stop`` stop at steady state (default true); false runs the whole duration (Table 3)
+``history``     keep the per-cycle cumulative ledger as rows (Figs. 12–13); default false
+``band``        scene_peak only: ``{mode = k, margin = m}`` (between the particles-fixed and
+                particles-free k-th natural frequencies of the configuration, widened by the
+                fraction m) or ``{low = f1, high = f2}`` in Hz
+``xtol``        scene_peak: frequency resolution (Hz); default 0.005
+``warm_start``  scene_peak: start each run of the search from the previous run's state (default true)
+``inputs``      optional table of input overrides (dotted keys, SI), e.g. the enclosure height of Fig. 15
+``fidelity``    table of fidelity overrides (``data/fidelity.toml`` keys)
+
+Configurations without DEM (1, 3, and glued particles) take the closed-form steady state unless
+``duration`` or ``history`` asks for a time history.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+from rig.campaign.tasks import register_task
+from sim.errors import InputError
+
+_KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
+         "band", "xtol", "warm_start", "inputs", "fidelity", "n_coarse"}
+
+
+def _common(point: dict, peak: bool):
+    from sim.coupled import Excitation, Fidelity
+    from sim.parameters import load_inputs
+
+    unknown = set(point) - _KEYS
+    if unknown:
+        raise InputError(f"scene point: unknown key(s) {', '.join(sorted(unknown))}; valid: {', '.join(sorted(_KEYS))}")
+    for key in ("config", "excitation", "level") + (() if peak else ("frequency",)):
+        if key not in point:
+            raise InputError(f"scene point: missing key {key!r}")
+    inputs = load_inputs()
+    over = point.get("inputs") or {}
+    if over:
+        inputs = inputs.replace(note="campaign point", **{k.replace(".", "__"): v for k, v in over.items()})
+    fid = Fidelity.load(**(point.get("fidelity") or {}))
+    freq = 1.0 if peak else point["frequency"]
+    ex = Excitation(point["excitation"], point["level"], freq)
+    return inputs, fid, ex
+
+
+def _validate_point(point: dict) -> None:
+    from sim.coupled import Scene
+
+    inputs, fid, ex = _common(point, False)
+    Scene(inputs, point["config"], ex, fid, point.get("particles", "free"))
+
+
+def _validate_peak(point: dict) -> None:
+    from sim.coupled import Scene
+
+    inputs, fid, ex = _common(point, True)
+    Scene(inputs, point["config"], ex, fid, point.get("particles", "free"))
+    band = point.get("band")
+    if not isinstance(band, dict) or not (set(band) <= {"mode", "margin"} and "mode" in band or set(band) == {"low", "high"}):
+        raise InputError(f"band = {band!r}; valid: {{mode = k, margin = m}} or {{low = f1, high = f2}} (Hz)")
+
+
+def _warmup() -> None:
+    """Load the DEM kernels' numba cache once per worker process."""
+    import sim.dem  # noqa: F401
+
+
+def _run(scene, point: dict, state=None):
+    if not scene.uses_dem and point.get("duration") is None and not point.get("history", False):
+        return scene.steady_state()
+    return scene.run(duration=point.get("duration"), steady_stop=point.get("steady_stop", True),
+                     record_history=point.get("history", False),
+                     beam_state=state[0] if state else None, dem_state=state[1] if state else None)
+
+
+def _rows(result, extra: dict | None = None):
+    import pandas as pd
+
+    row = result.to_row()
+    row.update(extra or {})
+    if result.history:
+        h = result.history
+        rows = []
+        for i, t in enumerate(h["time"]):
+            r = dict(row)
+            r.update({"cycle": i + 1, "cycle_time": t, "cycle_amplitude": h["amplitude"][i]})
+            r.update({f"cum_{k}": v[i] for k, v in h.items() if k not in ("time", "amplitude")})
+            rows.append(r)
+        return pd.DataFrame(rows)
+    return pd.DataFrame([row])
+
+
+@register_task("scene_point", validate=_validate_point, warmup=_warmup)
+def scene_point(point: dict, seed: int):
+    """One scene point (see the module docstring)."""
+    from sim.coupled import Scene
+
+    inputs, fid, ex = _common(point, False)
+    scene = Scene(inputs, point["config"], ex, fid, point.get("particles", "free"), seed=seed)
+    return _rows(_run(scene, point))
+
+
+def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
+    """The search band (Hz) of a configuration: explicit, or between the particles-fixed and
+    particles-free natural frequency of mode ``band['mode']`` widened by ``band['margin']``."""
+    from sim.structure import build
+
+    if "low" in band:
+        return float(band["low"]), float(band["high"])
+    k = int(band["mode"])
+    margin = float(band.get("margin", 0.02))
+    has_particles = config in ("pd", "tmpd")
+    f_free = build(inputs, config, "free").beam.modes(k).frequency[k - 1]
+    f_fixed = build(inputs, config, "fixed").beam.modes(k).frequency[k - 1] if has_particles else f_free
+    return f_fixed * (1 - margin), f_free * (1 + margin)
+
+
+@register_task("scene_peak", validate=_validate_peak, warmup=_warmup)
+def scene_peak(point: dict, seed: int):
+    """Peak search inside a band (see the module docstring): the run at the peak, plus the search."""
+    from sim.coupled import Excitation, Scene
+    from sim.peaks import golden_peak
+
+    inputs, fid, ex = _common(point, True)
+    lo, hi = band_of(inputs, point["config"], point["band"])
+    warm = point.get("warm_start", True)
+    state = {"s": None}
+
+    def evaluate(f):
+        scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
+                      point.get("particles", "free"), seed=seed)
+        r = _run(scene, point, state["s"] if warm else None)
+        state["s"] = r.final_state
+        return r.amplitude, r
+
+    pk = golden_peak(evaluate, lo, hi, float(point.get("xtol", 0.005)), int(point.get("n_coarse", 5)))
+    best = pk.results[[f for f, _ in pk.evaluations].index(pk.frequency)]
+    return _rows(best, {"peak_frequency": pk.frequency, "peak_amplitude": pk.amplitude,
+                        "peak_resolution": pk.resolution, "peak_at_edge": pk.at_edge, "peak_runs": pk.n_runs,
+                        "band_low": lo, "band_high": hi,
+                        "peak_evaluations": json.dumps([[f, a] for f, a in pk.evaluations]),
+                        "wall_time_search": sum(r.wall_time for r in pk.results)})
+
+
+# -- tmpd run ----------------------------------------------------------------------------------------
+def add_arguments(parser) -> None:
+    parser.add_argument("--config", required=True, choices=("baseline", "pd", "absorber", "tmpd"))
+    drive = parser.add_mutually_exclusive_group(required=True)
+    drive.add_argument("--force", type=float, metavar="A", help="point force amplitude at x = L1 (N), Sec. 4")
+    drive.add_argument("--base-accel", type=float, metavar="G", help="base acceleration amplitude (m/s^2), Sec. 3")
+    parser.add_argument("--freq", type=float, required=True, metavar="F", help="drive frequency (Hz)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="simulated-time cap (s); default the fidelity's duration_cap (20 s)")
+    parser.add_argument("--full-duration", action="store_true", help="do not stop at steady state")
+    parser.add_argument("--particles", choices=("free", "glued"), default="free",
+                        help="free: DEM; glued: rigid mass on the floor (no DEM)")
+    parser.add_argument("--march", action="store_true",
+                        help="march in time even where a closed form exists (configurations 1, 3, glued)")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the particles' initial positions")
+    parser.add_argument("--fidelity", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a data/fidelity.toml entry (repeatable)")
+    parser.add_argument("--json", action="store_true", help="print JSON (keys documented in README)")
+
+
+def _parse_fidelity(items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise InputError(f"--fidelity {item!r}; valid: KEY=VALUE with a data/fidelity.toml key")
+        k, v = item.split("=", 1)
+        try:
+            out[k] = int(v) if v.strip().lstrip("-").isdigit() else float(v)
+        except ValueError:
+            raise InputError(f"--fidelity {k} = {v!r}; valid: a number") from None
+    return out
+
+
+def run(args) -> int:
+    from analysis.jsonio import dumps
+    from sim.coupled import Excitation, Fidelity, Scene
+    from sim.parameters import load_inputs
+
+    kind, level = ("force", args.force) if args.force is not None else ("base", args.base_accel)
+    fid = Fidelity.load(**_parse_fidelity(args.fidelity))
+    ex = Excitation(kind, level, args.freq)
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"--seed = {args.seed}; valid: an integer >= 0")
+    scene = Scene(load_inputs(), args.config, ex, fid, args.particles, seed=args.seed)
+    if not scene.uses_dem and not args.march and args.duration is None and not args.full_duration:
+        r = scene.steady_state()
+    else:
+        r = scene.run(duration=args.duration, steady_stop=not args.full_duration)
+    out = {"config": r.config, "particles": r.particles, "excitation": kind, "level": level,
+           "frequency": args.freq, "seed": r.seed, "method": r.method, "amplitude_m": r.amplitude,
+           "phase_rad": r.phase, "rms_displacement_m": r.rms_displacement, "rms_accel_abs_m_s2": r.rms_accel_abs,
+           "enclosure_amplitude_m": r.enclosure_amplitude, "steady": r.steady, "cycles": r.cycles,
+           "sim_time_s": r.sim_time, "wall_time_s": r.wall_time, "ledger_j": r.ledger,
+           "fidelity": fid.as_dict()}
+    if args.json:
+        print(dumps(out))
+        return 0
+    unit = "N" if kind == "force" else "m/s^2"
+    print(f"{r.config} (particles {r.particles}), {kind} {level:g} {unit} at {args.freq:g} Hz: {r.method}, "
+          f"{'steady' if r.steady else 'not steady'} after {r.cycles} cycles ({r.sim_time:.3g} s simulated, "
+          f"{r.wall_time:.3g} s wall)")
+    print(f"  tip amplitude {1e3 * r.amplitude:.4f} mm, phase {math.degrees(r.phase):.1f} deg, RMS {1e3 * r.rms_displacement:.4f} mm, "
+          f"absolute acceleration RMS {r.rms_accel_abs:.4g} m/s^2; enclosure amplitude {1e3 * r.enclosure_amplitude:.4f} mm")
+    for k, v in r.ledger.items():
+        print(f"  {k:36s} {v:.6g}")
+    print("  fidelity: " + ", ".join(f"{k}={v}" for k, v in fid.as_dict().items()))
+    return 0
