@@ -16,7 +16,13 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 fraction m) or ``{low = f1, high = f2}`` in Hz
 ``xtol``        scene_peak: frequency resolution (Hz); default 0.005
 ``warm_start``  scene_peak: start each run of the search from the previous run's state (default true)
-``inputs``      optional table of input overrides (dotted keys, SI), e.g. the enclosure height of Fig. 15
+``gamma``       optional enclosure aspect ratio height/length at the paper's volume and width (Fig. 14):
+                ``L = sqrt(L0 H0 / γ)``, ``H = sqrt(γ L0 H0)``
+``fill_ratio``  optional v_g / v_gmax through the enclosure height alone (Fig. 15). v_g is the particles'
+                volume over the enclosure's inner volume; v_gmax is its value when the settled bed
+                (packing fraction φ, ``particles.packing_fraction``) just reaches the ceiling, so
+                v_gmax = φ and ``H = N V_p / (fill_ratio φ L W)``
+``inputs``      optional table of input overrides (dotted keys, SI)
 ``fidelity``    table of fidelity overrides (``data/fidelity.toml`` keys)
 
 Configurations without DEM (1, 3, and glued particles) take the closed-form steady state unless
@@ -31,7 +37,27 @@ from rig.campaign.tasks import register_task
 from sim.errors import InputError
 
 _KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
-         "band", "xtol", "warm_start", "inputs", "fidelity", "n_coarse"}
+         "band", "xtol", "warm_start", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio"}
+
+
+def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
+    """Inner length/height (m) for an aspect ratio ``gamma`` (Fig. 14) or a filling ratio (Fig. 15)."""
+    import math as _m
+
+    L0, W, H0 = (inputs[f"enclosure.inner_{k}"] for k in ("length", "width", "height"))
+    if gamma is not None and fill_ratio is not None:
+        raise InputError("gamma and fill_ratio both given; valid: one of them (Fig. 14 or Fig. 15)")
+    if gamma is not None:
+        if not (isinstance(gamma, (int, float)) and 0 < gamma < 100):
+            raise InputError(f"gamma = {gamma!r}; valid: an enclosure height/length ratio in (0, 100)")
+        return {"enclosure.inner_length": _m.sqrt(L0 * H0 / gamma), "enclosure.inner_height": _m.sqrt(gamma * L0 * H0)}
+    if fill_ratio is not None:
+        if not (isinstance(fill_ratio, (int, float)) and 0 < fill_ratio <= 1):
+            raise InputError(f"fill_ratio = {fill_ratio!r}; valid: v_g / v_gmax in (0, 1]")
+        d = inputs["particles.diameter"]
+        vol = inputs["particles.count"] * _m.pi * d**3 / 6
+        return {"enclosure.inner_height": vol / (fill_ratio * inputs["particles.packing_fraction"] * L0 * W)}
+    return {}
 
 
 def _common(point: dict, peak: bool):
@@ -45,7 +71,8 @@ def _common(point: dict, peak: bool):
         if key not in point:
             raise InputError(f"scene point: missing key {key!r}")
     inputs = load_inputs()
-    over = point.get("inputs") or {}
+    over = dict(point.get("inputs") or {})
+    over.update(enclosure_overrides(inputs, point.get("gamma"), point.get("fill_ratio")))
     if over:
         inputs = inputs.replace(note="campaign point", **{k.replace(".", "__"): v for k, v in over.items()})
     fid = Fidelity.load(**(point.get("fidelity") or {}))
