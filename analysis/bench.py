@@ -7,7 +7,8 @@ microseconds per step, particle-steps per second, contacts per step,
 neighbour-list rebuilds per 1000 steps.  The numba compile (or cache load)
 time is measured apart, on a one-step run before the timed ones.  Each level
 first runs one drive cycle untimed (so the bed is in its shaken regime), then
-times ``--steps`` steps (best of ``--repeat``, CPU time of this process).
+times the next cycle (or ``--steps`` steps), best of ``--repeat``, as CPU time
+of this process (``us_per_step_wall`` is the wall-clock figure).
 
 The sub-choice (``dem``) leaves room for other benchmarks (``accuracy``).
 """
@@ -22,14 +23,15 @@ BENCHES = ("dem",)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("which", choices=BENCHES, help="what to benchmark: dem (the DEM engine)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
-    parser.add_argument("--steps", type=int, default=200_000, help="timed steps per level (default 200000)")
-    parser.add_argument("--repeat", type=int, default=3, help="timed repeats per level, best taken (default 3)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="timed steps per level (default: one whole drive cycle)")
+    parser.add_argument("--repeat", type=int, default=2, help="timed repeats per level, best taken (default 2)")
     parser.add_argument("--freq", type=float, default=10.0, help="drive frequency (Hz, default 10)")
     parser.add_argument("--levels", type=float, nargs="+", default=[0.5, 3.0], metavar="G",
                         help="acceleration amplitudes in g (default 0.5 3)")
 
 
-def bench_dem(steps: int = 200_000, repeat: int = 3, freq: float = 10.0, levels=(0.5, 3.0)) -> dict:
+def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0)) -> dict:
     """Time the DEM kernel on the paper's bed; returns the figures (see the module docstring)."""
     import math
     import time
@@ -42,7 +44,7 @@ def bench_dem(steps: int = 200_000, repeat: int = 3, freq: float = 10.0, levels=
     from sim.errors import InputError
     from sim.parameters import load_inputs
 
-    if steps < 1000 or repeat < 1:
+    if (steps is not None and steps < 1000) or repeat < 1:
         raise InputError(f"--steps = {steps}, --repeat = {repeat}; valid: steps >= 1000, repeat >= 1")
     cfg = DemConfig.from_inputs(load_inputs())
     g = math.hypot(*cfg.gravity)
@@ -65,7 +67,8 @@ def bench_dem(steps: int = 200_000, repeat: int = 3, freq: float = 10.0, levels=
         warm = int(round(1.0 / freq / dt))
         bp, bv, _ = drive.path(np.arange(warm) * dt)
         advance(state, bp, bv)
-        bp, bv, _ = drive.path((warm + np.arange(steps)) * dt)
+        n_t = warm if steps is None else int(steps)
+        bp, bv, _ = drive.path((warm + np.arange(n_t)) * dt)
         best = math.inf
         best_wall = math.inf
         for _ in range(repeat):
@@ -76,17 +79,17 @@ def bench_dem(steps: int = 200_000, repeat: int = 3, freq: float = 10.0, levels=
             p1, w1 = time.process_time(), time.perf_counter()
             best = min(best, p1 - p0)
             best_wall = min(best_wall, w1 - w0)
-            contacts = (int(s.counters[6] + s.counters[8]) - c0) / steps
-            pp = (int(s.counters[6]) - int(state.counters[6])) / steps
-            rebuilds = 1000.0 * (s.rebuilds - r0) / steps
-        us = 1e6 * best / steps
+            contacts = (int(s.counters[6] + s.counters[8]) - c0) / n_t
+            pp = (int(s.counters[6]) - int(state.counters[6])) / n_t
+            rebuilds = 1000.0 * (s.rebuilds - r0) / n_t
+        us = 1e6 * best / n_t
         out["levels"].append({
-            "accel_g": level, "dt_s": dt, "steps": steps,
-            "us_per_step": us, "us_per_step_wall": 1e6 * best_wall / steps,
-            "particle_steps_per_s": cfg.particles.count * steps / best,
+            "accel_g": level, "dt_s": dt, "steps": n_t,
+            "us_per_step": us, "us_per_step_wall": 1e6 * best_wall / n_t,
+            "particle_steps_per_s": cfg.particles.count * n_t / best,
             "contacts_per_step": contacts, "pp_contacts_per_step": pp,
             "rebuilds_per_1000_steps": rebuilds,
-            "simulated_s_per_wall_s": steps * dt / best,
+            "simulated_s_per_wall_s": n_t * dt / best,
         })
     return out
 
