@@ -8,11 +8,12 @@ acquisition samples every ``q``-th step end, see :mod:`rig.sensors`)::
     shaker      x_{k+1} = Ad x_k + Bd [u_k, F_k']          exact ZOH of DAC filter + shaker;
                                                            limits checked
                 a_j = mean table acceleration of substep j (j = 1..n_sub)
-    specimen    step(a_1..a_nsub, dt) -> reaction R_{k+1}, response r_{k+1}
+    specimen    step(a_1..a_nsub, dt) -> reaction R_{k+1}, mean response over the step
     coupling    F_{k+1} = R_{k+1} + m0 a_nsub              m0 = specimen.instantaneous_mass,
                                                            lumped into the shaker's table
     sample      table acceleration averaged over the step (what the specimen was given:
-                velocity change / dt) and the response r_{k+1}, both stamped t_{k+1}
+                velocity change / dt) and the response averaged over the same step, both
+                stamped t_{k+1}
                 -> accelerometer, anti-alias filter, decimation
     controller  once per drive cycle: tracking filter over the last whole cycles of the
                 control channel -> AmplitudeLoop.update -> drive ramp until the next update
@@ -522,8 +523,8 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
         raise InputError(f"min_dwell_s = {min_dwell_s!r} s; valid: >= 0 s")
     if open_loop_drive is not None and not (math.isfinite(open_loop_drive) and open_loop_drive > 0):
         raise InputError(f"open_loop_drive = {open_loop_drive!r} V; valid: > 0 V")
-    specimen.reset()
     run = _Run(shaker, specimen, controller, sensors, seed, dt, n_sub, drive_filter)
+    specimen.reset()
     fmax = 0.5 * (1.0 / run.dt)
     if np.any(freqs >= 0.1 * fmax):
         raise InputError(f"frequencies_hz up to {freqs.max():g} Hz; valid: below a tenth of the Nyquist "
@@ -647,8 +648,8 @@ def run_swept_sine(shaker: Shaker | PrescribedBase, specimen: Specimen, f_start:
     if int(log_every_cycles) != log_every_cycles or log_every_cycles < 1:
         raise InputError(f"log_every_cycles = {log_every_cycles!r}; valid: an integer >= 1")
     tgt = _target_fn(target)
-    specimen.reset()
     run = _Run(shaker, specimen, controller, sensors, seed, dt, n_sub, drive_filter)
+    specimen.reset()
     fmax = 0.5 / run.dt
     if max(f_start, f_stop) >= 0.1 * fmax:
         raise InputError(f"sweep up to {max(f_start, f_stop):g} Hz; valid: below a tenth of the Nyquist "

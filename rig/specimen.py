@@ -10,7 +10,10 @@ the table (base) acceleration and the specimen
    table acceleration over its substep: exact velocity increments);
 2. returns :class:`SpecimenStep`: the force it exerts **on the table** at the end of the
    step (N, along the table axis, positive in the direction of positive table motion) and
-   the absolute acceleration of its response channel at the end of the step (m/s^2).
+   the absolute acceleration of its response channel **averaged over the step** (m/s^2;
+   the change of its absolute velocity divided by ``dt``).  The average matches the rig's
+   control channel, which is the table acceleration averaged over the same step (what
+   the specimen was given), so both channels are sampled alike.
 
 It also declares two masses:
 
@@ -49,6 +52,7 @@ from typing import Any, NamedTuple, Protocol, Sequence, runtime_checkable
 
 import control
 import numpy as np
+from scipy.linalg import expm
 
 from sim.errors import InputError
 
@@ -59,7 +63,7 @@ class SpecimenStep(NamedTuple):
     """What a specimen returns per control step.
 
     reaction_force : float  Force of the specimen on the table at the end of the step (N).
-    response_accel : float  Absolute acceleration of the response channel there (m/s^2).
+    response_accel : float  Absolute acceleration of the response channel, mean over the step (m/s^2).
     """
 
     reaction_force: float
@@ -200,32 +204,54 @@ class LinearSpecimen:
         """The continuous model (input ``a_base``; outputs ``reaction``, ``response``)."""
         return self.sys
 
-    def _discrete(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+    def _discrete(self, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """``Ad, Bd`` (ZOH) and the response's mean over a substep: ``r_mean = p @ x_k + q a``."""
         d = self._cache.get(h)
         if d is None:
-            sd = control.c2d(control.ss(self._A, self._B, self._C, self._D), h, method="zoh")
-            d = (np.asarray(sd.A, dtype=float), np.asarray(sd.B, dtype=float)[:, 0])
+            n = self._A.shape[0]
+            # expm([[A, I, 0], [0, 0, I], [0, 0, 0]] h) = [[e^{Ah}, Psi1, Psi2], ...]
+            M = np.zeros((3 * n, 3 * n))
+            M[:n, :n] = self._A
+            M[:n, n:2 * n] = np.eye(n)
+            M[n:2 * n, 2 * n:] = np.eye(n)
+            E = expm(M * h)
+            Ad, Psi1, Psi2 = E[:n, :n], E[:n, n:2 * n], E[:n, 2 * n:]
+            B = self._B[:, 0]
+            Bd = Psi1 @ B
+            cr, dr = self._C[1], self._D[1, 0]
+            p = cr @ Psi1 / h
+            q = float(cr @ Psi2 @ B / h + dr)
+            d = (Ad, Bd, p, q)
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[h] = d
         return d
 
     def step(self, a_base: float | np.ndarray, dt: float) -> SpecimenStep:
-        """Advance ``dt`` under held base acceleration(s); exact (ZOH) for held inputs."""
+        """Advance ``dt`` under held base acceleration(s); exact (ZOH) for held inputs.
+
+        Returns the reaction at the end of the step and the response channel's mean over
+        the step (both exact for the held inputs).
+        """
         if isinstance(a_base, float):
-            Ad, Bd = self._discrete(dt)
-            x = Ad @ self.x + Bd * a_base
+            Ad, Bd, p, q = self._discrete(dt)
+            x0 = self.x
+            r_mean = float(p @ x0 + q * a_base)
+            x = Ad @ x0 + Bd * a_base
             a_last = a_base
         else:
             a = np.atleast_1d(np.asarray(a_base, dtype=float))
-            Ad, Bd = self._discrete(dt / a.size)
+            Ad, Bd, p, q = self._discrete(dt / a.size)
             x = self.x
+            r_sum = 0.0
             for aj in a:
+                r_sum += p @ x + q * aj
                 x = Ad @ x + Bd * aj
+            r_mean = float(r_sum / a.size)
             a_last = float(a[-1])
         self.x = x
-        y = self._C @ x + self._D0 * a_last
-        return SpecimenStep(float(y[0]), float(y[1]))
+        reaction = float(self._C[0] @ x + self._D0[0] * a_last)
+        return SpecimenStep(reaction, r_mean)
 
     def get_state(self) -> np.ndarray:
         return self.x.copy()

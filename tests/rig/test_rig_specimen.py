@@ -51,27 +51,39 @@ def test_reaction_feedthrough_is_minus_instantaneous_mass():
 
 
 def test_zoh_stepping_matches_c2d():
+    """State and reaction at the step ends as control.c2d; the response is the exact mean of
+    the continuous response over each step (checked against a fine ZOH grid)."""
     sp = H.specimen()
     dt = 1 / 2048
     rng = np.random.default_rng(1)
-    a = rng.standard_normal(500)
+    a = rng.standard_normal(300)
     sp.reset()
     out = np.array([sp.step(float(x), dt) for x in a])
     sd = control.c2d(sp.state_space(), dt, "zoh")
-    ref = control.forced_response(sd, np.arange(501) * dt, np.concatenate([a, [a[-1]]]))
-    # step k returns y at t_{k+1} for the input held over step k
-    y = np.asarray(ref.outputs)[:, 1:] + np.asarray(sd.D)[:, [0]] * (a - np.concatenate([a[1:], [a[-1]]]))
-    assert np.allclose(out.T, y, rtol=1e-9, atol=1e-12)
+    ref = control.forced_response(sd, np.arange(301) * dt, np.concatenate([a, [a[-1]]]))
+    # reaction at t_{k+1} for the input held over step k
+    reac = np.asarray(ref.outputs)[0, 1:] + np.asarray(sd.D)[0, 0] * (a - np.concatenate([a[1:], [a[-1]]]))
+    assert np.allclose(out[:, 0], reac, rtol=1e-9, atol=1e-12)
+    # response mean over each step, from 64 sub-samples per step (midpoint rule, O(1/64^2))
+    q = 64
+    fine = control.c2d(sp.state_space(), dt / q, "zoh")
+    af = np.repeat(a, q)
+    tf = np.arange(af.size + 1) * dt / q
+    yf = control.forced_response(fine, tf, np.concatenate([af, [af[-1]]])).outputs[1]
+    # value at the middle of each sub-interval ~ average of its two ends for the held input
+    mid = 0.5 * (yf[:-1] + yf[1:]) + 0.5 * np.asarray(fine.D)[1, 0] * (af - np.concatenate([af[1:], [af[-1]]]))
+    mean = mid.reshape(-1, q).mean(axis=1)
+    assert np.allclose(out[:, 1], mean, rtol=0, atol=1e-4 * np.abs(mean).max())
 
 
 def test_substeps_equal_smaller_steps():
     a = np.array([0.3, -0.1, 0.7, 0.2])
     s1, s2 = H.specimen(), H.specimen()
     r1 = s1.step(a, 4e-3)
-    for x in a:
-        r2 = s2.step(float(x), 1e-3)
+    r2 = [s2.step(float(x), 1e-3) for x in a]
     assert np.allclose(s1.get_state(), s2.get_state(), rtol=1e-12, atol=1e-15)
-    assert r1.reaction_force == pytest.approx(r2.reaction_force, rel=1e-12)
+    assert r1.reaction_force == pytest.approx(r2[-1].reaction_force, rel=1e-12)
+    assert r1.response_accel == pytest.approx(np.mean([r.response_accel for r in r2]), rel=1e-12)
     assert isinstance(r1, SpecimenStep)
 
 
