@@ -32,7 +32,8 @@ from __future__ import annotations
 import math
 import time
 import tomllib
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
+from typing import NamedTuple
 from pathlib import Path
 
 import numpy as np
@@ -272,113 +273,187 @@ class Scene:
         marcher = _Marcher(self, dem_state, beam_state)
         return marcher.run(cap, steady_stop, record_history, progress)
 
+    def stepper(self, H: float, dem_state=None, beam_state=None, base_velocity: float = 0.0) -> "CoupledStepper":
+        """A :class:`CoupledStepper` with macro step ``H`` (s), for an external controller."""
+        if not (H > 0 and math.isfinite(H)):
+            raise InputError(f"macro step H = {H!r} s; valid: a finite number > 0 s")
+        return CoupledStepper(self, H, dem_state, beam_state, base_velocity)
 
-class _Marcher:
-    """The time loop of :meth:`Scene.run` (see the module docstring for its order)."""
 
-    def __init__(self, scene: Scene, dem_state, beam_state):
+class CoupledStepper:
+    """The state of a scene in time and one macro step of the loop (module docstring).
+
+    The narrow interface an external controller uses (the rig's shaker co-simulation)::
+
+        st = scene.stepper(H)                  # macro step H (s), from rest
+        out = st.step(a0=a, a1=a)              # base acceleration (m/s^2) at both ends of the step
+        out.reaction_force, out.tip_accel_abs  # force of the structure on the base (N), tip (m/s^2)
+
+    Parameters
+    ----------
+    scene : Scene
+    H : float  Macro step (s); the DEM takes ``n_sub`` substeps of ``H / n_sub`` inside it.
+    dem_state, beam_state : optional  Warm start.
+    base_velocity : float  Initial base velocity (m/s) (a zero-mean harmonic base motion starts
+        with ``-G/ω``).
+    """
+
+    def __init__(self, scene: "Scene", H: float, dem_state=None, beam_state=None, base_velocity: float = 0.0):
         self.s = scene
-        fid = scene.fidelity
-        ex = scene.excitation
-        self.T = 1.0 / ex.frequency
-        self.H = self.T / fid.steps_per_cycle
-        self.disc = scene.modal.discretise(self.H)
+        self.H = H
         m = scene.modal
+        self.disc = m.discretise(H)
         self.eta = np.zeros(m.n) if beam_state is None else np.array(beam_state[0], float)
         self.etad = np.zeros(m.n) if beam_state is None else np.array(beam_state[1], float)
-        self.dem = None
         self.m_p = particle_mass(scene.inputs) if scene.uses_dem else 0.0
-        self.g = scene.inputs["gravity"]
+        self.grav = scene.inputs["gravity"]
+        self.dem, self.n_sub = (None, 0)
         if scene.uses_dem:
-            self.dem, self.n_sub = _make_dem(scene, self.H, dem_state)
+            self.dem, self.n_sub = _make_dem(scene, H, dem_state)
+        self.t = 0.0
+        self.gb, self.gv = 0.0, float(base_velocity)  # base displacement (m) and velocity (m/s)
+        self.Fp = -self.m_p * self.grav  # particles' force on the enclosure (N, vertical); at rest: their weight
+        self.Np = 0.0  # its dynamic part F_p + m_p g, held over the last step
+        # Ledger accumulators (J): drive work, damping, particles' work on the beam
+        self.W_ext = self.E_damp = self.W_pb = 0.0
+        self.E0_beam = m.energy(self.eta, self.etad)
+        self.dem_snap = self.dem.snapshot() if self.dem is not None else None
+        self.z_e0 = self.enclosure_z()
+        self.t0 = self.t
+
+    def enclosure_z(self) -> float:
+        """Absolute vertical displacement of the enclosure node (m)."""
+        return float(self.s.modal.phi_enc @ self.eta) + self.gb
+
+    def modal_drive(self, force: float, a_base: float) -> np.ndarray:
+        m = self.s.modal
+        return m.phi_tip * force - m.gamma * a_base
+
+    def step(self, force0: float = 0.0, force1: float = 0.0, a0: float = 0.0, a1: float = 0.0) -> "StepOutput":
+        """One macro step with the point force at x = L1 going linearly from ``force0`` to ``force1`` (N)
+        and the base acceleration from ``a0`` to ``a1`` (m/s²)."""
+        m, H = self.s.modal, self.H
+        eta, etad = self.eta, self.etad
+        N0, N1 = self.modal_drive(force0, a0), self.modal_drive(force1, a1)
+        P_ext0 = force0 * float(m.phi_tip @ etad) - a0 * float(m.gamma @ etad)
+        P_d0 = m.damping_power(etad)
+        if self.dem is not None:
+            from sim.dem import advance_constant_acceleration
+
+            z_e = self.enclosure_z()
+            v_e = float(m.phi_enc @ etad) + self.gv
+            a_e = float(m.phi_enc @ (N0 + m.phi_enc * self.Np - 2 * m.zeta * m.omega * etad - m.omega**2 * eta)) + a0
+            res = advance_constant_acceleration(self.dem, self.n_sub, (0.0, 0.0, z_e), (0.0, 0.0, v_e),
+                                                (0.0, 0.0, a_e))
+            self.Fp = float(res.force_mean[2])
+            self.Np = self.Fp + self.m_p * self.grav
+        w_e0 = float(m.phi_enc @ eta)
+        Nh = m.phi_enc * self.Np
+        m.step(self.disc, eta, etad, N0 + Nh, N1 + Nh)
+        self.W_pb += self.Np * (float(m.phi_enc @ eta) - w_e0)
+        P_ext1 = force1 * float(m.phi_tip @ etad) - a1 * float(m.gamma @ etad)
+        self.W_ext += 0.5 * H * (P_ext0 + P_ext1)
+        self.E_damp += 0.5 * H * (P_d0 + m.damping_power(etad))
+        # base motion, exact for a linear acceleration over the step
+        self.gb += self.gv * H + (2 * a0 + a1) * H * H / 6.0
+        self.gv += 0.5 * (a0 + a1) * H
+        self.t += H
+        etadd = N1 + Nh - 2 * m.zeta * m.omega * etad - m.omega**2 * eta
+        tip_rel = float(m.phi_tip @ etadd)
+        # force of the structure on the base: -(M a_g + Σ Γ η̈) from the beam and bodies, plus the
+        # particles' dynamic force, which the enclosure passes down to the clamp
+        reaction = -(self.s.structure.beam.total_mass * a1 + float(m.gamma @ etadd)) + self.Np
+        return StepOutput(float(m.phi_tip @ eta), float(m.phi_enc @ eta), tip_rel + a1, reaction)
+
+    def ledger(self) -> dict:
+        """The run's energies so far (J); see README for the keys."""
+        s, m = self.s, self.s.modal
+        eta, etad = self.eta, self.etad
+        E_beam = m.energy(eta, etad)
+        E_primary = 0.5 * float(etad @ s._M_primary @ etad + eta @ s._K_primary @ eta)
+        out = {"time": self.t - self.t0, "work_external": self.W_ext, "dissipation_structural": self.E_damp,
+               "energy_beam": E_beam, "energy_primary": E_primary, "energy_tmpd_beam": E_beam - E_primary,
+               "energy_beam_change": E_beam - self.E0_beam, "work_particles_on_beam": self.W_pb}
+        if self.dem is not None:
+            led = self.dem.ledger_since(self.dem_snap)
+            stored_rel = led.stored_change - self.m_p * self.grav * (self.enclosure_z() - self.z_e0)
+            d, fr = led.damping, led.friction
+            out.update({
+                "dissipation_pp": d["pp"] + fr["pp"],
+                "dissipation_floor_ceiling_impact": d["floor_ceiling"],
+                "dissipation_wall_friction": fr["floor_ceiling"] + fr["side"] + d["side"],
+                "dissipation_particles": led.dissipated,
+                "particles_stored_change": stored_rel,
+                "work_walls_on_particles": led.work_enclosure,
+                "dem_residual": led.residual,
+            })
+            dissipated = self.E_damp + led.dissipated
+            stored = (E_beam - self.E0_beam) + stored_rel
+        else:
+            dissipated, stored = self.E_damp, E_beam - self.E0_beam
+        out["closure_residual"] = self.W_ext - stored - dissipated
+        out["closure_relative"] = abs(out["closure_residual"]) / abs(self.W_ext) if self.W_ext else 0.0
+        return out
+
+    def final_state(self) -> tuple:
+        return (self.eta.copy(), self.etad.copy()), (self.dem.copy() if self.dem is not None else None)
+
+
+class StepOutput(NamedTuple):
+    """What one macro step gives: the primary tip's and the enclosure's relative displacement (m), the
+    tip's absolute acceleration (m/s²) and the force of the structure on the base (N), at the step's end."""
+
+    tip: float
+    enclosure: float
+    tip_accel_abs: float
+    reaction_force: float
+
+
+class _Marcher:
+    """The prescribed-excitation time loop of :meth:`Scene.run`: a :class:`CoupledStepper` driven by a
+    harmonic force or base acceleration, with per-cycle Fourier sums and the steady-state test."""
+
+    def __init__(self, scene: "Scene", dem_state, beam_state):
+        self.s = scene
+        fid, ex = scene.fidelity, scene.excitation
+        self.T = 1.0 / ex.frequency
+        H = self.T / fid.steps_per_cycle
+        v0 = float(ex.base_motion(0.0)[1]) if ex.kind == "base" else 0.0
+        self.st = CoupledStepper(scene, H, dem_state, beam_state, base_velocity=v0)
         # steady-state window: the last `window` per-cycle amplitudes must agree; it spans at least
         # steady_window_tau decay times of the slowest mode (linear damping: a conservative bound, the
         # particles only add damping), so a slow beat of the transient cannot pass for steady state
-        tau = float(np.max(1.0 / (scene.modal.zeta * scene.modal.omega))) if np.all(scene.modal.zeta > 0) else math.inf
-        self.window = max(fid.steady_cycles, int(math.ceil(fid.steady_window_tau * tau * ex.frequency)))
-
-    def modal_force(self, t: float) -> np.ndarray:
-        ex, m = self.s.excitation, self.s.modal
-        if ex.kind == "force":
-            return m.phi_tip * ex.value(t)
-        return -m.gamma * ex.value(t)
+        z = scene.modal.zeta
+        tau = float(np.max(1.0 / (z * scene.modal.omega))) if np.all(z > 0) else math.inf
+        self.window = max(fid.steady_cycles, int(math.ceil(min(fid.steady_window_tau * tau, 1e6) * ex.frequency)))
 
     def run(self, cap: float, steady_stop: bool, record: bool, progress) -> RunResult:
-        s, m, fid, ex = self.s, self.s.modal, self.s.fidelity, self.s.excitation
+        s, fid, ex, st = self.s, self.s.fidelity, self.s.excitation, self.st
         t_wall = time.perf_counter()
-        H, n_per = self.H, fid.steps_per_cycle
+        n_per = fid.steps_per_cycle
+        H = st.H
         w = ex.omega
         n_cycles_cap = max(1, int(math.floor(cap / self.T + 1e-9)))
-        eta, etad = self.eta, self.etad
-        phi_t, phi_e = m.phi_tip, m.phi_enc
-        # ledger accumulators (J)
-        W_ext = E_damp = W_pb = 0.0
-        E0_beam = m.energy(eta, etad)
-        dem_snap = self.dem.snapshot() if self.dem is not None else None
-        t0 = self.dem.time if self.dem is not None else 0.0
-        z_e0_total = None
-        Fp = -self.m_p * self.g  # particle force on the enclosure (N, vertical); at rest: their weight
-        sin_t = np.sin(w * (t0 + H * np.arange(1, n_per + 1)))
-        cos_t = np.cos(w * (t0 + H * np.arange(1, n_per + 1)))
-        amps, amps_e, hist = [], [], []
-        win_s = win_c = win_se = win_ce = 0.0
-        win_x2 = win_a2 = 0.0
-        per_cycle = []  # (s, c, se, ce, x2, a2) per cycle
+        k_idx = np.arange(1, n_per + 1)
+        sin_t, cos_t = np.sin(w * H * k_idx), np.cos(w * H * k_idx)
+        drive = ex.value(H * np.arange(n_per + 1))  # one period of the drive, exact at every step end
+        amps, hist, per_cycle = [], [], []
         steady = False
-        t = self.t = t0
-        N0 = self.modal_force(t)
-        P_ext0 = self._drive_power(t, etad)
-        P_d0 = m.damping_power(etad)
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
-            cs = cc = cse = cce = x2 = a2 = 0.0
+            xs = np.empty(n_per)
+            xe = np.empty(n_per)
+            aa = np.empty(n_per)
             for k in range(n_per):
-                t1 = t + H
-                N1 = self.modal_force(t1)
-                Np = 0.0
-                if self.dem is not None:
-                    z_e, v_e = float(phi_e @ eta), float(phi_e @ etad)
-                    a_e = float(phi_e @ (N0 + phi_e * (Fp + self.m_p * self.g) - 2 * m.zeta * m.omega * etad
-                                         - m.omega**2 * eta))
-                    if ex.kind == "base":
-                        gb, gv = ex.base_motion(t)
-                        z_e, v_e, a_e = z_e + float(gb), v_e + float(gv), a_e + float(ex.value(t))
-                    if z_e0_total is None:
-                        z_e0_total = z_e
-                    from sim.dem import advance_constant_acceleration
-
-                    res = advance_constant_acceleration(self.dem, self.n_sub, (0.0, 0.0, z_e), (0.0, 0.0, v_e),
-                                                        (0.0, 0.0, a_e))
-                    Fp = float(res.force_mean[2])
-                    Np = Fp + self.m_p * self.g
-                w_e0 = float(phi_e @ eta)
-                Nh = phi_e * Np
-                m.step(self.disc, eta, etad, N0 + Nh, N1 + Nh)
-                W_pb += Np * (float(phi_e @ eta) - w_e0)
-                P_ext1 = self._drive_power(t1, etad)
-                P_d1 = m.damping_power(etad)
-                W_ext += 0.5 * H * (P_ext0 + P_ext1)
-                E_damp += 0.5 * H * (P_d0 + P_d1)
-                P_ext0, P_d0 = P_ext1, P_d1
-                N0 = N1
-                t = t1
-                self.t = t
-                x = float(phi_t @ eta)
-                xe = float(phi_e @ eta)
-                acc_rel = float(phi_t @ (N1 + Nh - 2 * m.zeta * m.omega * etad - m.omega**2 * eta))
-                a_abs = acc_rel + (float(ex.value(t1)) if ex.kind == "base" else 0.0)
-                cs += x * sin_t[k]
-                cc += x * cos_t[k]
-                cse += xe * sin_t[k]
-                cce += xe * cos_t[k]
-                x2 += x * x
-                a2 += a_abs * a_abs
-            per_cycle.append((cs, cc, cse, cce, x2, a2))
-            amps.append(2.0 / n_per * math.hypot(cs, cc))
+                d0, d1 = drive[k], drive[k + 1]
+                out = st.step(d0, d1, 0.0, 0.0) if ex.kind == "force" else st.step(0.0, 0.0, d0, d1)
+                xs[k], xe[k], aa[k] = out.tip, out.enclosure, out.tip_accel_abs
+            per_cycle.append((xs @ sin_t, xs @ cos_t, xe @ sin_t, xe @ cos_t, xs @ xs, aa @ aa))
+            amps.append(2.0 / n_per * math.hypot(per_cycle[-1][0], per_cycle[-1][1]))
             if record:
-                hist.append(self._ledger(W_ext, E_damp, W_pb, E0_beam, dem_snap, z_e0_total, t - t0))
+                hist.append(st.ledger())
             if progress is not None:
-                progress(cycle, t - t0, amps[-1])
+                progress(cycle, st.t - st.t0, amps[-1])
             k = self.window
             if steady_stop and cycle >= max(fid.min_cycles, k):
                 last = np.array(amps[-k:])
@@ -389,59 +464,15 @@ class _Marcher:
         tot = np.sum(np.array(per_cycle[-k:]), axis=0)
         n = k * n_per
         amp = 2.0 / n * math.hypot(tot[0], tot[1])
-        # x = a sin(wt + p): sum x sin = a n/2 cos p, sum x cos = a n/2 sin p
-        phase = math.atan2(tot[1], tot[0])
+        phase = math.atan2(tot[1], tot[0])  # x = a sin(wt + p): Σ x sin = a n/2 cos p, Σ x cos = a n/2 sin p
         amp_e = 2.0 / n * math.hypot(tot[2], tot[3])
-        ledger = self._ledger(W_ext, E_damp, W_pb, E0_beam, dem_snap, z_e0_total, t - t0)
         history = None
-        if record:
+        if record and hist:
             history = {"time": [h["time"] for h in hist], "amplitude": amps,
-                       **{key: [h[key] for h in hist] for key in hist[0] if key != "time"}} if hist else None
-        return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if self.dem is not None else "modal_march",
-                         amp, phase, math.sqrt(tot[4] / n), math.sqrt(tot[5] / n), amp_e, steady, cycle, t - t0,
-                         time.perf_counter() - t_wall, ledger, history,
-                         ((eta.copy(), etad.copy()), self.dem.copy() if self.dem is not None else None))
-
-    def _drive_power(self, t: float, etad: np.ndarray) -> float:
-        """Power of the drive on the structure (W): force × tip velocity, or −a_g Σ Γ η̇ (relative frame)."""
-        ex, m = self.s.excitation, self.s.modal
-        if ex.kind == "force":
-            return float(ex.value(t)) * float(m.phi_tip @ etad)
-        return -float(ex.value(t)) * float(m.gamma @ etad)
-
-    def _ledger(self, W_ext, E_damp, W_pb, E0_beam, dem_snap, z_e0, elapsed) -> dict:
-        s, m = self.s, self.s.modal
-        eta, etad = self.eta, self.etad
-        E_beam = m.energy(eta, etad)
-        E_primary = 0.5 * float(etad @ s._M_primary @ etad + eta @ s._K_primary @ eta)
-        out = {"time": elapsed, "work_external": W_ext, "dissipation_structural": E_damp,
-               "energy_beam": E_beam, "energy_primary": E_primary, "energy_tmpd_beam": E_beam - E_primary,
-               "energy_beam_change": E_beam - E0_beam, "work_particles_on_beam": W_pb}
-        if self.dem is not None:
-            led = self.dem.ledger_since(dem_snap)
-            z_now = float(m.phi_enc @ eta)
-            if s.excitation.kind == "base":
-                z_now += float(s.excitation.base_motion(self.t)[0])
-            dz = z_now - (z_e0 if z_e0 is not None else z_now)
-            stored_rel = led.stored_change - self.m_p * self.g * dz  # gravity relative to the floor
-            d = led.damping
-            fr = led.friction
-            out.update({
-                "dissipation_pp": d["pp"] + fr["pp"],
-                "dissipation_floor_ceiling_impact": d["floor_ceiling"],
-                "dissipation_wall_friction": fr["floor_ceiling"] + fr["side"] + d["side"],
-                "dissipation_particles": led.dissipated,
-                "particles_stored_change": stored_rel,
-                "work_walls_on_particles": led.work_enclosure,
-                "dem_residual": led.residual,
-            })
-            dissipated = E_damp + led.dissipated
-            stored = (E_beam - E0_beam) + stored_rel
-        else:
-            dissipated, stored = E_damp, E_beam - E0_beam
-        out["closure_residual"] = W_ext - stored - dissipated
-        out["closure_relative"] = abs(out["closure_residual"]) / W_ext if W_ext > 0 else 0.0
-        return out
+                       **{key: [h[key] for h in hist] for key in hist[0] if key != "time"}}
+        return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if st.dem is not None else "modal_march",
+                         amp, phase, math.sqrt(tot[4] / n), math.sqrt(tot[5] / n), amp_e, steady, cycle,
+                         st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state())
 
 
 def _make_dem(scene: Scene, H: float, dem_state):
