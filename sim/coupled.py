@@ -97,7 +97,8 @@ class Fidelity:
     min_cycles: int
     duration_cap: float
     steady_window_tau: float
-    stiffness_scale: float = 1.0
+    stiffness_scale: float
+    skin_fraction: float
 
     def __post_init__(self):
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
@@ -107,7 +108,7 @@ class Fidelity:
         if self.steps_per_cycle < 16:
             raise InputError(f"fidelity.steps_per_cycle = {self.steps_per_cycle}; valid: an integer >= 16")
         for f, hi in (("dem_dt_fraction", 0.1), ("steady_rtol", 1.0), ("duration_cap", 1e5),
-                      ("steady_window_tau", 100.0), ("stiffness_scale", 1.0)):
+                      ("steady_window_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0)):
             v = getattr(self, f)
             if not (isinstance(v, (int, float)) and 0 < v <= hi):
                 raise InputError(f"fidelity.{f} = {v!r}; valid: a number in (0, {hi:g}]")
@@ -487,7 +488,7 @@ def _make_dem(scene: Scene, H: float, dem_state):
                                 particles__kn_pp_coeff=inputs["particles.kn_pp_coeff"] * fid.stiffness_scale,
                                 particles__kn_pw_coeff=inputs["particles.kn_pw_coeff"] * fid.stiffness_scale)
     cfg = DemConfig.from_inputs(inputs, dt_fraction=fid.dem_dt_fraction,
-                                dt_limit_fraction=max(0.1, fid.dem_dt_fraction))
+                                dt_limit_fraction=max(0.1, fid.dem_dt_fraction), skin_fraction=fid.skin_fraction)
     # largest expected impact speed: free fall over the box plus twice the enclosure's speed amplitude
     # in the particles-free linear response (an upper bound for the damped scene)
     v_enc = _enclosure_speed_bound(scene)
