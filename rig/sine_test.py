@@ -95,8 +95,8 @@ class _PrescribedStepper:
         self.time_s = 0.0
         self.frequency_hz = math.nan
         self.x = np.zeros(3)
-        self.i_peak = 0.0
-        self.x_min = self.x_max = 0.0
+        self.i_peak = math.nan          # no coil, no stroke: logged as NaN
+        self.x_min = self.x_max = math.nan
 
     def step(self, u: float, f_load: float = 0.0) -> np.ndarray:
         self.a = self.g * u
@@ -134,8 +134,10 @@ class PointLog:
     control_phase : phase of the control channel re the drive (rad).
     drive_voltage : drive amplitude at the amplifier input (V).
     amplifier_voltage : amplifier output (open-circuit) amplitude, gain x drive (V).
-    current_peak : largest |coil current| in the window (A; model value).
-    displacement_pp : table displacement peak-to-peak in the window (m; model value).
+    current_peak : largest |coil current| in the window (A; model value; NaN for PrescribedBase).
+    displacement_pp : table displacement peak-to-peak in the window (m; model value; NaN for
+        PrescribedBase).  Measured since the last reset of the trackers: for a sweep row, since
+        the previous row.
     response_amplitude, response_phase : response channel, amplitude (m/s^2) and phase
         re the control channel (rad).
     response_rms : RMS of the response channel over the window's whole cycles (m/s^2).
@@ -146,7 +148,8 @@ class PointLog:
     alarm : control error outside the alarm band.
     overshoot : largest relative excursion of the control amplitude past the target, on
         the far side from where the point started (>= 0; NaN in open loop or a sweep).
-    t_start, t_end : test time at the start of the point and end of the window (s).
+    t_start, t_end : test time at the start of the point (a sweep row: of its window) and at
+        the end of the window (s).
     cycles : whole cycles in the measurement window.
     """
 
@@ -328,11 +331,13 @@ def _whole_cycle_rms(y: np.ndarray, th: np.ndarray) -> float:
 
 
 def _measure(buf: _Buffers, n_cycles: float, target: float, stepper: Any, gain: float,
-             t_start: float, ttc: float, converged: bool, alarm_db: float,
+             t_start: float | None, ttc: float, converged: bool, alarm_db: float,
              overshoot: float = math.nan) -> PointLog:
     t, th, c, r, u, f = buf.arrays()
     i = last_cycles(th, n_cycles)
     t, th, c, r, u, f = (a[i:] for a in (t, th, c, r, u, f))
+    if t_start is None:
+        t_start = float(t[0])
     ec = demodulate(c, th)
     er = demodulate(r, th)
     eu = demodulate(u, th, with_offset=False)
@@ -406,7 +411,7 @@ class _Run:
         self.shaker = shaker
         self.specimen = specimen
         self.stepper = _stepper(shaker, specimen, self.dt, n_sub, drive_filter)
-        self.gain = shaker.amplifier.gain if isinstance(shaker, Shaker) else 1.0
+        self.gain = shaker.amplifier.gain if isinstance(shaker, Shaker) else math.nan
         self.sim = _CoSim(self.stepper, specimen, self.sensors, self.dt, n_sub, self.seed)
         self.buf = _Buffers()
         self.trace: dict[str, list[float]] = {k: [] for k in ("t", "f", "amplitude", "drive", "error")}
@@ -735,7 +740,7 @@ def run_swept_sine(shaker: Shaker | PrescribedBase, specimen: Specimen, f_start:
             cycles_since_log += 1
             if cycles_since_log >= log_every_cycles:
                 cycles_since_log = 0
-                pt = _measure(run.buf, c.tracking_cycles, T, run.stepper, run.gain, t_sw0,
+                pt = _measure(run.buf, c.tracking_cycles, T, run.stepper, run.gain, None,
                               ttc_first if first else math.nan, True, c.alarm_db)
                 first = False
                 run.points.append(pt)
