@@ -26,9 +26,9 @@ After each update (once per drive cycle) the control error in decibels,
 
 .. math::  \\frac{d\\,U_{dB}}{dt} = \\operatorname{clip}\\big(e/\\tau,\\; -r,\\; +r\\big)
 
-* **compression** :math:`r` (dB/s) is the largest rate of change of the drive level, as
-  analog and digital sine controllers state their compression (or "compressor speed")
-  in dB/s;
+* **compression** :math:`r` (dB/s) is the largest rate of change of the drive level, in
+  dB/s, the unit in which sine controllers commonly state compression (a loop speed, not
+  a loop time constant; the time constant follows below);
 * inside the proportional band :math:`|e| < r\\tau` the loop is linear in dB with the
   **loop time constant** :math:`\\tau = \\max(\\text{band}/r,\\; k_w T_w)`: the band
   (default 1 dB) makes a slow compression slow for small errors too, and the floor of
@@ -39,12 +39,12 @@ After each update (once per drive cycle) the control error in decibels,
 * **anticipation** (:math:`H` cycles, default 16): near a lightly damped resonance the
   control amplitude keeps building up for several decay times after the drive stopped
   rising, and an integrating loop that does not wait overshoots.  When the last two
-  estimates show the amplitude already moving toward the target at :math:`\rho` dB/s, the
+  estimates show the amplitude already moving toward the target at :math:`\\rho` dB/s, the
   part of the error that this motion covers within :math:`H/f` seconds is not corrected
-  again: :math:`e \to \operatorname{sign}(e)\max(0, |e| - |\rho| H/f)`.  The rule only
+  again: :math:`e \\to \\operatorname{sign}(e)\\max(0, |e| - |\\rho| H/f)`.  The rule only
   ever lowers the loop's gain.  It suits couplings whose slowest mode near the drive
   frequency decays within about :math:`H` cycles (modal damping
-  :math:`\zeta \gtrsim 1/(2\pi H)`, 1 % for the default); lighter damping needs a longer
+  :math:`\\zeta \\gtrsim 1/(2\\pi H)`, 1 % for the default); lighter damping needs a longer
   horizon or a slower loop (the tests show the overshoot that appears otherwise).
 
 The drive level changes continuously (exponential ramps between updates), never in
@@ -55,8 +55,10 @@ Tolerance bands
 As commercial controllers define them, symmetric bands in dB about the target of the
 control channel: **alarm** (default :math:`\\pm 3` dB: logged, the test goes on) and
 **abort** (default :math:`\\pm 6` dB: the test stops with :class:`ControlAbort`).  They are
-checked once the loop has locked (first time within the settle tolerance); before, during
-start-up, they are not.
+checked once the loop has locked (first time within the settle tolerance), never during
+the start-up; in a stepped sine only over each point's measurement (a new step starts off
+target by design, and a point that cannot settle within ``max_settle_s`` while outside the
+abort band aborts too); in a sweep at every update after the lock.
 """
 from __future__ import annotations
 

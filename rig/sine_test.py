@@ -31,7 +31,10 @@ loop still active.  Before the first point: a **pre-flight** stroke check of the
 profile (kinematics: a peak excursion :math:`A/\\omega^2` plus the static sag) and a
 low-level **pre-test** at the first frequency, whose linear extrapolation to the target
 predicts the drive, amplifier voltage and current; a prediction beyond a limit stops the
-test before the first point.
+test before the first point.  The pre-test lasts a few cycles, so at a lightly damped
+resonance it sees the table before the specimen's response has built up and can
+under-predict; the limit then trips during the first point's start-up (still reported at
+the first point, with no point logged).
 
 Swept sine: linear (Hz/s) or logarithmic (oct/min) sweep, phase-continuous, with the loop
 correcting once per cycle; a row is logged every ``log_every_cycles`` cycles.
@@ -39,7 +42,8 @@ correcting once per cycle; a row is logged every ``log_every_cycles`` cycles.
 A hardware limit (:class:`rig.shaker.ShakerLimitError`) or the abort band
 (:class:`rig.controller.ControlAbort`) ends a test: the driver returns the points measured
 so far and the failure (limit, frequency, value) in :attr:`SineTestResult.failure`; it
-never raises for them.
+never raises for them.  A specimen may raise :class:`rig.shaker.RigStop` itself to end a
+test the same way; any other exception propagates.
 """
 from __future__ import annotations
 
