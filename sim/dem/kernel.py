@@ -38,9 +38,33 @@ Ledger slots (cumulative, J, except ``U_T_*``: the tangential-spring energy held
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 from numba import njit
+
+
+def _drop_stale_cache() -> None:
+    """Numba keys a cached function on its own file only: the compiled loop inlines the
+    contact law and calls the list builders, so a change in ``contact.py`` or
+    ``neighbours.py`` must discard this module's cache too (else a stale kernel runs)."""
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256(b"".join((here / f).read_bytes() for f in ("contact.py", "neighbours.py"))).hexdigest()
+    cache = here / "__pycache__"
+    stamp = cache / "kernel.deps.sha256"
+    try:
+        if stamp.exists() and stamp.read_text() == digest:
+            return
+        for f in cache.glob("kernel.*.nb[ic]"):
+            f.unlink()
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:  # a read-only install: nothing cached can be stale there
+        pass
+
+
+_drop_stale_cache()
 
 from .contact import contact_force
 from .neighbours import build_all_pairs, build_verlet, pair_constants, transfer_history
@@ -491,15 +515,16 @@ def run_steps(box_pos, box_vel,
             e_dn_pp += acc[i, 3] * vb0 + acc[i, 4] * vb1 + acc[i, 5] * vb2
             e_wt_pp += (acc[i, 6] * vb0 + acc[i, 7] * vb1 + acc[i, 8] * vb2
                         + acc[i, 9] * wb0 + acc[i, 10] * wb1 + acc[i, 11] * wb2)
-            r0 = vb0 - v0b
-            r1 = vb1 - v1b
-            r2 = vb2 - v2b
-            e_dn_fc += dc0 * r0 + dc1 * r1 + dc2 * r2
-            e_dn_sw += dsw0 * r0 + dsw1 * r1 + dsw2 * r2
-            e_wt_fc += tc0 * r0 + tc1 * r1 + tc2 * r2 + qc0 * wb0 + qc1 * wb1 + qc2 * wb2
-            e_wt_sw += tsw0 * r0 + tsw1 * r1 + tsw2 * r2 + qsw0 * wb0 + qsw1 * wb1 + qsw2 * wb2
-            e_enc_fc += ac0 * v0b + ac1 * v1b + ac2 * v2b
-            e_enc_sw += asw0 * v0b + asw1 * v1b + asw2 * v2b
+            if nwall:
+                r0 = vb0 - v0b
+                r1 = vb1 - v1b
+                r2 = vb2 - v2b
+                e_dn_fc += dc0 * r0 + dc1 * r1 + dc2 * r2
+                e_dn_sw += dsw0 * r0 + dsw1 * r1 + dsw2 * r2
+                e_wt_fc += tc0 * r0 + tc1 * r1 + tc2 * r2 + qc0 * wb0 + qc1 * wb1 + qc2 * wb2
+                e_wt_sw += tsw0 * r0 + tsw1 * r1 + tsw2 * r2 + qsw0 * wb0 + qsw1 * wb1 + qsw2 * wb2
+                e_enc_fc += ac0 * v0b + ac1 * v1b + ac2 * v2b
+                e_enc_sw += asw0 * v0b + asw1 * v1b + asw2 * v2b
             v[i, 0] = vn0
             v[i, 1] = vn1
             v[i, 2] = vn2
