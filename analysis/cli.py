@@ -26,6 +26,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "shake": ("sim.dem.shake", "shaken-box DEM scene: dissipated power, ledger, effective mass, loss factor"),
     "bench": ("analysis.bench", "timing benchmarks (bench dem: the DEM engine on the paper's bed)"),
     "campaign": ("rig.campaign.cli", "run or resume a campaign file on local cores or a Dask cluster"),
+    "report": ("analysis.report", "PDF comparison of stored results with the paper, figure by figure (never simulates)"),
+    "replicate": ("analysis.replicate", "run every replica campaign (resumes), then write reports/tmpd-replica[-quick].pdf"),
 }
 
 

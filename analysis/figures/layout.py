@@ -1,0 +1,230 @@
+"""Page mechanics of the PDF report: titled A4 landscape pages, captions, tables, missing pages.
+
+A :class:`Book` wraps :class:`matplotlib.backends.backend_pdf.PdfPages`.  Every page is
+opened with :meth:`Book.page` (a context manager yielding the figure and the rectangle
+left for the content, in figure fractions) and records a :class:`PageInfo`: its number,
+title, kind and the titles of its axes, so a caller (and the test suite) can check what
+the PDF holds without a PDF reader.
+
+Only the Agg-based PDF backend is used; nothing here opens a window.
+"""
+from __future__ import annotations
+
+import contextlib
+import textwrap
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Iterator, Sequence
+
+#: A4 landscape (inches)
+PAGE_SIZE = (11.69, 8.27)
+#: left and right page margins (figure fraction)
+LEFT, RIGHT = 0.055, 0.965
+#: top of the content area (below the title and subtitle)
+CONTENT_TOP = 0.885
+#: caption font size (pt) and the characters per caption line at that size
+CAPTION_PT = 8.5
+CAPTION_CHARS = 175
+#: colours of pass / fail / neutral / note cells
+GOOD, BAD, WARN, HEAD = "#d9f2d9", "#f7d4d4", "#fff2cc", "#e6e6e6"
+
+
+@dataclass
+class PageInfo:
+    """What one page holds: number (1-based), title, kind, axes titles, notes."""
+
+    number: int
+    title: str
+    kind: str  # "text", "table", "figure" or "missing"
+    figures: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class Book:
+    """A multi-page PDF being written.
+
+    Parameters
+    ----------
+    path : path
+        The PDF to write (its folder is created).
+    footer : str
+        Text printed at the bottom of every page, before the page number.
+    metadata : dict, optional
+        PDF document information (Title, Author, Subject, Keywords).
+    """
+
+    def __init__(self, path: str | Path, footer: str = "", metadata: dict | None = None):
+        import matplotlib
+
+        matplotlib.use("Agg", force=True)
+        matplotlib.rcParams["axes.formatter.useoffset"] = False
+        from matplotlib.backends.backend_pdf import PdfPages
+
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.footer = footer
+        self.pages: list[PageInfo] = []
+        self._pdf = PdfPages(self.path, metadata=metadata or {})
+
+    def close(self) -> None:
+        self._pdf.close()
+
+    def __enter__(self) -> "Book":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @contextlib.contextmanager
+    def page(self, title: str, caption: str | Sequence[str] = "", *, kind: str = "figure",
+             subtitle: str = "") -> Iterator[tuple[object, tuple[float, float, float, float]]]:
+        """Open one page; yields ``(figure, (left, bottom, right, top))`` of the content area.
+
+        The caption (a string or a list of paragraphs) is wrapped at the page width and set
+        at the bottom; the content area ends above it.  On exit the page is saved and the
+        titles of every visible axes are recorded in :attr:`pages`.
+        """
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=PAGE_SIZE)
+        number = len(self.pages) + 1
+        fig.text(LEFT, 0.955, title, fontsize=15, fontweight="bold", va="top", ha="left")
+        if subtitle:
+            fig.text(LEFT, 0.918, subtitle, fontsize=9, va="top", ha="left", color="#333333")
+        lines = wrap(caption)
+        line_h = CAPTION_PT * 1.32 / 72 / PAGE_SIZE[1]
+        cap_top = 0.035 + line_h * len(lines)
+        if lines:
+            fig.text(LEFT, cap_top, "\n".join(lines), fontsize=CAPTION_PT, va="top", ha="left",
+                     linespacing=1.25)
+        fig.text(LEFT, 0.012, self.footer, fontsize=7, color="#666666", ha="left", va="bottom")
+        fig.text(RIGHT, 0.012, f"page {number}", fontsize=7, color="#666666", ha="right", va="bottom")
+        info = PageInfo(number, title, kind)
+        bottom = cap_top + (0.035 if lines else 0.04)
+        yield fig, (LEFT, bottom, RIGHT, CONTENT_TOP if not subtitle else CONTENT_TOP - 0.01)
+        for ax in fig.axes:
+            for loc in ("center", "left", "right"):
+                t = ax.get_title(loc=loc)
+                if t and ax.get_visible():
+                    info.figures.append(t)
+        self._pdf.savefig(fig)
+        plt.close(fig)
+        self.pages.append(info)
+
+    def note(self, text: str) -> None:
+        """Attach a note to the last page written (kept in :attr:`pages`, not printed)."""
+        if self.pages:
+            self.pages[-1].notes.append(text)
+
+
+def wrap(text: str | Sequence[str], width: int = CAPTION_CHARS) -> list[str]:
+    """Paragraphs wrapped to ``width`` characters, a blank line between paragraphs."""
+    paras = [text] if isinstance(text, str) else list(text)
+    out: list[str] = []
+    for p in paras:
+        if not p:
+            continue
+        if out:
+            out.append("")
+        out.extend(textwrap.wrap(p, width) or [""])
+    return out
+
+
+def _fit(text: str, chars: int) -> str:
+    text = str(text)
+    return text if len(text) <= chars else text[: max(chars - 1, 1)] + "\u2026"
+
+
+def draw_table(fig, rect: tuple[float, float, float, float], header: Sequence[str],
+               rows: Sequence[Sequence[object]], *, widths: Sequence[float] | None = None,
+               fontsize: float = 7.5, colours: Sequence[Sequence[str | None]] | None = None,
+               row_height: float | None = None, title: str = "", align: Sequence[str] | None = None,
+               wrap_lines: dict[int, int] | None = None):
+    """Draw a table in ``rect`` (left, bottom, right, top), anchored at its top.
+
+    Cell text longer than its column is cut with an ellipsis, or, for the columns of
+    ``wrap_lines`` (column -> lines), wrapped onto up to that many lines first.  ``colours``
+    gives a face colour per cell (None: white).  Returns the axes.
+    """
+    left, bottom, right, top = rect
+    ax = fig.add_axes((left, bottom, right - left, top - bottom))
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=10, loc="left", fontweight="bold")
+    n_col = len(header)
+    widths = list(widths) if widths is not None else [1.0] * n_col
+    tot = float(sum(widths))
+    widths = [w / tot for w in widths]
+    width_in = (right - left) * PAGE_SIZE[0]
+    chars = [max(4, int(w * width_in * 72 / (fontsize * 0.56))) for w in widths]
+    wrap_lines = wrap_lines or {}
+
+    def cell(c, j):
+        n = wrap_lines.get(j, 1)
+        if n <= 1:
+            return _fit(c, chars[j])
+        parts = textwrap.wrap(str(c), chars[j]) or [""]
+        if len(parts) > n:
+            parts = parts[: n - 1] + [_fit(" ".join(parts[n - 1:]), chars[j])]
+        return "\n".join(parts)
+
+    text = [[cell(c, j) for j, c in enumerate(r)] for r in rows]
+    height_in = (top - bottom) * PAGE_SIZE[1]
+    rh = row_height if row_height is not None else fontsize * 1.75 / 72
+    frac = min(1.0, rh * (len(rows) + 1) / height_in)
+    tab = ax.table(cellText=text or [[""] * n_col], colLabels=[_fit(h, chars[j]) for j, h in enumerate(header)],
+                   colWidths=widths, bbox=(0, 1 - frac, 1, frac), cellLoc="left")
+    tab.auto_set_font_size(False)
+    tab.set_fontsize(fontsize)
+    for (i, j), cell in tab.get_celld().items():
+        cell.set_linewidth(0.3)
+        cell.PAD = 0.03
+        if i == 0:
+            cell.set_facecolor(HEAD)
+            cell.set_text_props(fontweight="bold")
+        elif colours is not None and i - 1 < len(colours) and colours[i - 1][j]:
+            cell.set_facecolor(colours[i - 1][j])
+        if align is not None and i > 0 and align[j] == "right":
+            cell.set_text_props(ha="right")
+            cell._loc = "right"
+    return ax
+
+
+def paginate(rows: Sequence, per_page: int) -> list[Sequence]:
+    """Split rows into chunks of at most ``per_page`` (at least one chunk, maybe empty)."""
+    if not rows:
+        return [rows]
+    return [rows[i: i + per_page] for i in range(0, len(rows), per_page)]
+
+
+def text_block(fig, rect: tuple[float, float, float, float], lines: Sequence[str], *, fontsize: float = 9,
+               family: str | None = None, title: str = "", width: int | None = None):
+    """Set wrapped lines of text at the top of ``rect``; returns the axes."""
+    left, bottom, right, top = rect
+    ax = fig.add_axes((left, bottom, right - left, top - bottom))
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=10, loc="left", fontweight="bold")
+    if width is None:
+        width = int((right - left) * PAGE_SIZE[0] * 72 / (fontsize * (0.62 if family == "monospace" else 0.55)))
+    out: list[str] = []
+    for ln in lines:
+        out.extend(textwrap.wrap(ln, width, subsequent_indent="   ") or [""])
+    ax.text(0, 1, "\n".join(out), fontsize=fontsize, va="top", ha="left", family=family,
+            transform=ax.transAxes, linespacing=1.3)
+    return ax
+
+
+def missing_page(book: Book, title: str, what: str, commands: Sequence[str], why: Sequence[str] = ()) -> None:
+    """A page that says which result is missing and the command that produces it (no figure)."""
+    cap = ("No figure is drawn on this page: the report shows only stored results and never "
+           "re-simulates or substitutes a placeholder.")
+    with book.page(title, cap, kind="missing") as (fig, rect):
+        lines = [f"Missing: {what}", ""] + list(why) + ["", "Produce it with:"]
+        lines += [f"    {c}" for c in commands]
+        lines += ["", "then rebuild this report (tmpd report RESULTS... -o reports/NAME.pdf)."]
+        text_block(fig, rect, lines, fontsize=11, family="monospace")
+    book.note(f"missing: {what}")

@@ -1,0 +1,973 @@
+"""Every page of the comparison report, in order (:data:`PAGES`).
+
+Each page function takes the :class:`~analysis.figures.layout.Book` and the report's
+:class:`~analysis.report.Context` (stored tables, modal results, the paper's numbers, the
+replica's derived values) and writes one or more pages.  A page whose campaign is not
+stored is the missing-campaign page instead: it names the campaign and the command that
+produces it, and draws nothing.
+
+Units on the pages: displacement in mm, frequency in Hz, force in N, energy in J (or mJ
+where marked), ratios dimensionless.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block
+
+#: line style per configuration (the paper's Fig. 10 legend: dashed, solid, dashed, dash-dot)
+STYLE = {
+    "baseline": dict(color="#333333", ls="--", marker="o", label="1 baseline (empty enclosure)"),
+    "pd": dict(color="#1f77b4", ls="-", marker="s", label="2 PD (particles at the host tip)"),
+    "absorber": dict(color="#2ca02c", ls=(0, (5, 2)), marker="^", label="3 undamped absorber"),
+    "tmpd": dict(color="#d62728", ls="-.", marker="D", label="4 TMPD"),
+}
+#: Figs. 14-15 markers per force level (the paper's: triangle 0.20 N, cross 0.24 N, circle 0.30 N)
+LEVEL_MARK = {0.20: ("^", "#1f77b4"), 0.24: ("x", "#d62728"), 0.30: ("o", "#2ca02c")}
+KIND_COLOUR = {"stated": None, "assumed": WARN, "calibrated": "#dbe9f7", "override": BAD}
+
+
+def _fmt(v, digits: int = 4) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    if math.isnan(x):
+        return "-"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if x == 0:
+        return "0"
+    if 1e-3 <= abs(x) < 1e5:
+        return f"{x:.{digits}g}"
+    return f"{x:.{max(digits - 1, 1)}e}"
+
+
+def _pct(v, digits: int = 2) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:+.{digits}f} %"
+
+
+def _rel_colour(rel) -> str | None:
+    if rel is None or (isinstance(rel, float) and math.isnan(rel)):
+        return None
+    a = abs(rel)
+    return GOOD if a <= 0.05 else (WARN if a <= 0.25 else BAD)
+
+
+def _grid(fig, rect, nrows, ncols, **kw):
+    """A grid of axes inside ``rect``, leaving room for tick labels, axis labels and titles."""
+    left, bottom, right, top = rect
+    return fig.add_gridspec(nrows, ncols, left=left + 0.035, right=right - 0.01, bottom=bottom + 0.075,
+                            top=top - 0.03, **kw)
+
+
+def _plain_log(ax, axis: str = "y") -> None:
+    """Log axis with plain numbers (0.01, 0.1, 1) and no minor labels."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    a = ax.yaxis if axis == "y" else ax.xaxis
+    a.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    a.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    a.set_minor_formatter(NullFormatter())
+
+
+def _vmark(ax, x, text, colour, y=0.98) -> None:
+    """A dotted vertical line with its label written down from the top inside the axes."""
+    ax.axvline(x, color=colour, ls=":", lw=1)
+    ax.text(x, y, " " + text, rotation=90, fontsize=6.5, color=colour, va="top", ha="right",
+            transform=ax.get_xaxis_transform())
+
+
+def _level_style(level: float):
+    for k, v in LEVEL_MARK.items():
+        if math.isclose(k, level, rel_tol=1e-6):
+            return v
+    return ("s", "#7f7f7f")
+
+
+def _quick_tag(ctx, name: str) -> str:
+    t = ctx.rs.get(name)
+    if t is None:
+        return ""
+    note = ctx.note(name)
+    return (f"Table {t.path.name} ({t.n_points} points). Fidelity: {note}." if note
+            else f"Table {t.path.name} ({t.n_points} points), full fidelity (data/fidelity.toml defaults).")
+
+
+def _missing(book, ctx, name: str, title: str, extra=()) -> None:
+    from analysis.report import CAMPAIGNS, campaign_command
+
+    why = [ctx.rs.missing.get(name, "not stored"), *extra,
+           "Searched: " + ", ".join(str(d) for d in ctx.rs.dirs)]
+    missing_page(book, title, f"campaign {name}: {CAMPAIGNS[name]}",
+                 [campaign_command(name), f"or the full campaign: {campaign_command(name, quick=False)}"], why)
+
+
+# ----------------------------------------------------------------------------------------- title, inputs
+def title_page(book, ctx) -> None:
+    from analysis.report import CAMPAIGNS, campaign_command
+
+    cv = ctx.code_version
+    commit = (cv.get("git_commit") or "unknown") + (" (working tree modified)" if cv.get("git_dirty") else "")
+    total = sum(t.compute_s for t in ctx.rs.tables.values() if not math.isnan(t.compute_s))
+    d = ctx.defaults
+    cap = [
+        "What to look at: which campaigns are stored, from which code, at what fidelity. A --quick table uses "
+        "coarse grids, softened contacts (stiffness_scale < 1), fewer steps per cycle and short duration caps, so "
+        "its differences from the paper are partly numerical; every figure page repeats the fidelity it used. "
+        "Compute time is the sum of the stored points' wall times (the whole peak search for peak campaigns), "
+        "not the elapsed time of a run on several workers.",
+        "Full-fidelity defaults (data/fidelity.toml): " + ", ".join(f"{k} = {v:g}" if isinstance(v, (int, float))
+                                                                    else f"{k} = {v}" for k, v in d.items()) + ".",
+    ]
+    with book.page("Replica of the TMPD paper: comparison report", cap, kind="text",
+                   subtitle="'On Vibration Suppression and Energy Dissipation Using Tuned Mass Particle Damper': "
+                            "the replica (tmpd) beside the paper, figure by figure and number by number") as (fig, rect):
+        left, bottom, right, top = rect
+        lines = [
+            f"tmpd version {cv.get('package') or '?'}; git commit {commit}",
+            f"report date {ctx.date}; results from {', '.join(str(p) for p in ctx.rs.dirs)}"
+            + ("; -quick tables preferred" if ctx.prefer_quick else "; full tables preferred over -quick"),
+            f"campaigns stored: {len(ctx.rs.tables)} of {len(CAMPAIGNS)}; summed compute time {total:.0f} s "
+            f"({total / 3600:.2f} h)",
+            "inputs: data/inputs.toml (stated), data/assumed.toml (assumed), data/calibrated.toml (calibrated; "
+            "the next pages list every value)",
+        ]
+        text_block(fig, (left, top - 0.15, right, top), lines, fontsize=10)
+        header = ["campaign", "what it replicates", "table", "points", "seed", "compute (s)", "fidelity (non-default)",
+                  "results from commit"]
+        rows, col = [], []
+        for name, what in CAMPAIGNS.items():
+            t = ctx.rs.get(name)
+            if t is None:
+                rows.append([name, what, "missing", "-", "-", "-", f"produce: {campaign_command(name)}", "-"])
+                col.append([None, None, BAD, None, None, None, None, None])
+                continue
+            commits = ", ".join(f"{c['commit']} ({c['points']})" for c in t.commits) or "-"
+            rows.append([name, what, t.path.name, str(t.n_points), _fmt(t.seed), f"{t.compute_s:.0f}",
+                         ctx.note(name) or "defaults", commits])
+            col.append([None, None, WARN if t.quick else GOOD, None, None, None, WARN if t.quick else None, None])
+        draw_table(fig, (left, bottom, right, top - 0.17), header, rows, widths=[0.55, 3.4, 1.15, 0.45, 0.4, 0.65, 3.4, 1.3],
+                   fontsize=7, colours=col, row_height=0.3, title="Campaigns")
+        book.note("campaign table")
+
+
+def _display(value, unit: str):
+    """A value in a readable unit: m -> mm, kg -> g, Pa -> GPa."""
+    conv = {"m": ("mm", 1e3), "kg": ("g", 1e3), "Pa": ("GPa", 1e-9)}
+    u, f = conv.get(unit, (unit, 1.0))
+    if isinstance(value, (tuple, list)):
+        return ", ".join(_fmt(v * f) for v in value), u
+    if isinstance(value, str):
+        return value, ""
+    return _fmt(value * f, 6), u
+
+
+def inputs_pages(book, ctx) -> None:
+    entries = ctx.inputs.entries()
+    rows, col = [], []
+    for e in entries:
+        v, u = _display(e.value, e.unit)
+        rows.append([e.key, v, u, e.kind, e.note])
+        c = KIND_COLOUR.get(e.kind)
+        col.append([None, None, None, c, None])
+    counts = {k: sum(e.kind == k for e in entries) for k in ("stated", "assumed", "calibrated")}
+    cap = (f"Every input of the model: {counts['stated']} stated by the paper (white), {counts['assumed']} assumed "
+           f"where it is silent (yellow; plausible ranges in data/assumed.toml) and {counts['calibrated']} fitted by "
+           "tmpd calibrate to the paper's natural frequencies and the Fig. 10 baseline peak (blue). Values in mm, g, "
+           "GPa where the unit is a length, mass or modulus, else SI. The source column quotes the paper or gives "
+           "the reason for an assumption.")
+    chunks = paginate(list(zip(rows, col)), 27)
+    for i, chunk in enumerate(chunks):
+        title = "Inputs: stated, assumed and calibrated" + (" (continued)" if i else "")
+        with book.page(title, cap, kind="table") as (fig, rect):
+            draw_table(fig, rect, ["input", "value", "unit", "kind", "source (stated) or reason (assumed, calibrated)"],
+                       [r for r, _ in chunk], widths=[1.6, 1.6, 0.55, 0.65, 6.6], fontsize=7,
+                       colours=[c for _, c in chunk], row_height=0.205)
+
+
+# ----------------------------------------------------------------------------------------- modal
+def modal_page(book, ctx) -> None:
+    from sim.structure import build
+
+    m = ctx.modal
+    rows, col = [], []
+    worst_fe = 0.0
+    for r in m["configurations"]:
+        label = f"{r['config']} ({r['particles']})"
+        for md in r["modes"]:
+            worst_fe = max(worst_fe, abs(md["fe_rel_diff"]))
+            rows.append([label if md["mode"] == 1 else "", str(md["mode"]), f"{md['analytic_hz']:.4f}",
+                         f"{md['fe_hz']:.4f}", f"{md['fe_rel_diff']:+.1e}",
+                         "-" if md["paper_hz"] is None else f"{md['paper_hz']:.2f}", _pct(md["rel_error"])])
+            col.append([None] * 6 + [_rel_colour(md["rel_error"] and md["rel_error"] * 5)])
+    fe1, fe2 = m["paper_fe_hz"]
+    absorber = next(r for r in m["configurations"] if r["config"] == "absorber")
+    a1, a2 = (absorber["modes"][i]["analytic_hz"] for i in (0, 1))
+    errs = [md["rel_error"] for r in m["configurations"] for md in r["modes"] if md["rel_error"] is not None]
+    cap = [
+        f"What to look at: the last column, the calibrated model against the paper's frequencies (worst "
+        f"{100 * max(map(abs, errs)):.2f} %; cells green within 1 %). These residuals are what the calibration "
+        "cannot fit (next page), not a numerical error: the replica's exact analytic modes and its FE model agree "
+        f"within {worst_fe:.1e} on every mode shown.",
+        f"The paper's own FE (Fig. 2b) gives {fe1:.2f} / {fe2:.2f} Hz for the absorber, {100 * (fe1 / a1 - 1):+.1f} % / "
+        f"{100 * (fe2 / a2 - 1):+.1f} % from the replica's {a1:.3f} / {a2:.3f} Hz and 1.0 % / 1.7 % from its own "
+        "analytic result; the paper does not describe that FE model, so the replica cannot say which choice "
+        "(mesh, block, clamp) moves it. The particles-fixed rows hold the particles as a rigid mass on the floor.",
+    ]
+    with book.page("Modal results vs the paper (Sec. 2.1, Fig. 2, Sec. 4.1)", cap, kind="figure") as (fig, rect):
+        left, bottom, right, top = rect
+        mid = left + 0.55 * (right - left)
+        ax = draw_table(fig, (left, bottom, mid - 0.02, top), ["configuration (particles)", "mode", "analytic Hz",
+                                                               "FE Hz", "FE/analytic-1", "paper Hz", "model/paper-1"],
+                        rows, widths=[1.7, 0.5, 0.9, 0.9, 0.9, 0.75, 1.0], fontsize=7.5, colours=col,
+                        row_height=0.25, title="Natural frequencies (analytic, FE, paper)",
+                        align=["left"] + ["right"] * 6)
+        ax2 = fig.add_axes((mid + 0.07, bottom + 0.08, right - mid - 0.08, top - bottom - 0.14))
+        s = build(ctx.inputs, "absorber", "absent")
+        modes = s.beam.modes(2)
+        x = np.linspace(0.0, float(s.beam.node_x[-1]), 600)
+        w = modes.shape(x)
+        for r, ls in zip(range(2), ("-", "--")):
+            wr = w[r] / np.max(np.abs(w[r]))
+            if wr[-1] < 0:
+                wr = -wr
+            ax2.plot(1e3 * x, wr, ls=ls, lw=1.6, label=f"mode {r + 1}: {modes.frequency[r]:.3f} Hz "
+                                                        f"(paper {(5.93, 10.30)[r]:.2f} Hz)")
+        L1 = s.primary_tip
+        ax2.axvline(1e3 * L1, color="grey", lw=0.8, ls=":")
+        ax2.axvline(1e3 * float(s.beam.segment_start[1]), color="grey", lw=0.8, ls=":")
+        ax2.text(1e3 * L1, -1.05, " x = L1 (block)", fontsize=7, color="grey", va="bottom")
+        ax2.axhline(0, color="k", lw=0.5)
+        ax2.set_xlabel("x along the beam (mm)")
+        ax2.set_ylabel("mode shape w(x) / max |w| (-)")
+        ax2.set_title("Fig. 2 equivalent: first two mode shapes of the absorber (analytic)", fontsize=9)
+        ax2.legend(fontsize=7.5, loc="upper left")
+        ax2.grid(alpha=0.3)
+        ax2.set_ylim(-1.1, 1.15)
+
+
+def calibration_page(book, ctx) -> None:
+    cal = ctx.calibration
+    readings = cal.get("readings", {}) if cal else {}
+    if not readings:
+        missing_page(book, "Calibration readings and residuals", "data/calibrated.toml [calibration] table",
+                     ["tmpd calibrate"], ["The report shows the calibration the project stores; there is none."])
+        return
+    chosen = cal.get("chosen")
+    data_hz = cal.get("data_hz", [])
+    names = cal.get("data", [])
+    rows, col = [], []
+    for name, r in readings.items():
+        mark = " (chosen)" if name == chosen else ""
+        rows.append([name + mark, r.get("description", ""), f"{100 * r['rms_error']:.2f} %",
+                     f"{100 * r['max_error']:.2f} %", "yes" if r.get("plausible") else "no",
+                     ", ".join(r.get("at_bound", [])) or "-", "; ".join(r.get("problems", [])) or "-"])
+        c = GOOD if name == chosen else None
+        col.append([c, c, None, None, GOOD if r.get("plausible") else BAD, None, None])
+    dmp = cal.get("damping", {})
+    val = cal.get("validation", {})
+    cap = [
+        "What to look at: the six readings of what the paper leaves unstated, each fitted to the four integrated-system "
+        f"frequencies ({', '.join(f'{v:g}' for v in data_hz)} Hz). The kept reading ({chosen}) is the most accurate "
+        f"plausible one: rms {100 * cal.get('rms_error', float('nan')):.2f} %, max {100 * cal.get('max_error', float('nan')):.2f} %. "
+        "That residual is the floor for every frequency comparison in this report.",
+        f"Damping: zeta = {dmp.get('zeta', float('nan')):.5f} pins the baseline's Fig. 10 peak to "
+        f"{1e3 * dmp.get('model_peak_m', float('nan')):.2f} mm at {dmp.get('peak_frequency_hz', float('nan')):.3f} Hz, "
+        "so the baseline peak of Fig. 10 is matched by construction, not predicted. "
+        f"Not fitted: the PD's first mode lies at {val.get('pd_fixed_f1_hz', float('nan')):.3f} Hz (particles fixed) to "
+        f"{val.get('pd_free_f1_hz', float('nan')):.3f} Hz (free); the paper's PD peak is "
+        f"{val.get('sec4_pd_peak_frequency_hz', float('nan')):.2f} Hz.",
+    ]
+    with book.page("Calibration readings and residuals", cap, kind="figure") as (fig, rect):
+        left, bottom, right, top = rect
+        split = bottom + 0.52 * (top - bottom)
+        draw_table(fig, (left, split, right, top), ["reading", "description", "rms error", "max error", "plausible",
+                                                    "at a bound", "problems"], rows,
+                   widths=[1.75, 3.9, 0.7, 0.7, 0.65, 1.9, 2.5], fontsize=7, colours=col, row_height=0.24,
+                   title="Readings tested by tmpd calibrate (data/calibrated.toml)")
+        ax = fig.add_axes((left + 0.05, bottom + 0.04, right - left - 0.35, split - bottom - 0.1))
+        n = len(readings)
+        width = 0.8 / max(len(data_hz), 1)
+        for j, (key, f0) in enumerate(zip(names, data_hz)):
+            errs = [100 * (r["model_hz"][j] / f0 - 1) for r in readings.values()]
+            ax.bar(np.arange(n) + (j - (len(data_hz) - 1) / 2) * width, errs, width,
+                   label=f"{key.replace('modal.', '')} ({f0:g} Hz)")
+        ax.axhline(0, color="k", lw=0.6)
+        ax.set_xticks(np.arange(n))
+        ax.set_xticklabels([k + ("*" if k == chosen else "") for k in readings], fontsize=7, rotation=12)
+        ax.set_ylabel("model / paper - 1 (%)")
+        ax.set_title("Residual of each reading per fitted frequency (* kept)", fontsize=9)
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+        ax.grid(alpha=0.3, axis="y")
+
+
+# ----------------------------------------------------------------------------------------- Sec. 3
+def _col(df, *names):
+    for n in names:
+        if n in df.columns:
+            return n
+    return None
+
+
+def sec3_pages(book, ctx) -> None:
+    t = ctx.rs.get("sec3")
+    title = "Sec. 3 frequency responses (Figs. 7-9) and the control loop"
+    if t is None:
+        _missing(book, ctx, "sec3", title,
+                 ["The Sec. 3 rig campaign (shaker + sine controller, configurations 1-4 at G = 0.15, 0.25, "
+                  "0.30 m/s^2, 4-12 Hz) is built under issue 6; its figures (the RMS absolute tip acceleration vs "
+                  "frequency, rig beside ideal base) and the control-loop performance page need its table."])
+        return
+    df = t.runs
+    fcol = _col(df, "frequency", "frequency_hz")
+    vcol = _col(df, "rms_accel_abs", "response_rms", "rms")
+    lcol = _col(df, "level", "base_accel", "target")
+    if fcol is None or vcol is None or lcol is None or "config" not in df.columns:
+        missing_page(book, title, f"columns of {t.path.name}",
+                     ["tmpd campaign data/campaigns/sec3.toml --quick"],
+                     [f"The table lacks a frequency, an RMS response or a level column; it has: "
+                      f"{', '.join(df.columns[:40])}"])
+        return
+    variant = _col(df, "actuator", "rig", "drive", "source", "variant")
+    levels = sorted(df[lcol].dropna().unique())[:3]
+    cap = [
+        "What to look at: the RMS of the primary structure's absolute tip acceleration against frequency, as in the "
+        "paper's Figs. 7-9 (one row per base-acceleration level G). Left: configuration 1 (no damper) and 2 (PD); "
+        "right: 3 (absorber, no particles) and 4 (TMPD). Where the table holds both the virtual rig (shaker, loop, "
+        "sensors) and the ideal prescribed base, the rig is solid and the ideal dashed. The paper's experimental "
+        "curves are not available as numbers, so no experiment is drawn.", _quick_tag(ctx, "sec3")]
+    with book.page("Sec. 3 frequency responses (Figs. 7-9)", cap) as (fig, rect):
+        gs = _grid(fig, rect, len(levels), 2, hspace=0.45, wspace=0.18)
+        for i, lv in enumerate(levels):
+            for j, (cfgs, tag) in enumerate(((("baseline", "pd"), "(a) PD"), (("absorber", "tmpd"), "(b) TMPD"))):
+                ax = fig.add_subplot(gs[i, j])
+                for cfg in cfgs:
+                    sel = df[(df["config"] == cfg) & np.isclose(df[lcol].astype(float), lv)]
+                    groups = sel.groupby(variant) if variant else [(None, sel)]
+                    for k, (var, g) in enumerate(groups):
+                        g = g.groupby(fcol, as_index=False)[vcol].mean().sort_values(fcol)
+                        st = STYLE[cfg]
+                        ax.plot(g[fcol], g[vcol], color=st["color"], ls="-" if k == 0 else "--", lw=1.2,
+                                label=f"{st['label']}" + (f" ({var})" if var is not None else ""))
+                ax.set_yscale("log")
+                _plain_log(ax)
+                ax.set_title(f"{tag}, G = {lv:g} m/s^2", fontsize=9)
+                ax.set_xlabel("frequency (Hz)", fontsize=8)
+                ax.set_ylabel("RMS tip acceleration (m/s^2)", fontsize=8)
+                ax.tick_params(labelsize=7)
+                ax.grid(alpha=0.3)
+                if i == 0:
+                    ax.legend(fontsize=6.5)
+    ecol = _col(df, "control_error")
+    if ecol is None:
+        missing_page(book, "Sec. 3 control-loop performance", f"column control_error in {t.path.name}",
+                     ["tmpd campaign data/campaigns/sec3.toml --quick"], ["The rig campaign table has no control_error."])
+        return
+    err = df[ecol].astype(float)
+    cap = [f"What to look at: the relative deviation of the achieved control (base) acceleration from its target at "
+           f"every measured point; the issue's bound is +/-2 %. Worst |error| {100 * np.nanmax(np.abs(err)):.2f} % over "
+           f"{int(err.notna().sum())} points.", _quick_tag(ctx, "sec3")]
+    with book.page("Sec. 3 control-loop performance", cap) as (fig, rect):
+        ax = fig.add_axes((rect[0] + 0.04, rect[1] + 0.05, rect[2] - rect[0] - 0.3, rect[3] - rect[1] - 0.1))
+        for cfg, g in df.groupby("config"):
+            st = STYLE.get(cfg, {})
+            ax.plot(g[fcol], 100 * g[ecol].astype(float), ls="none", marker=st.get("marker", "o"), ms=3,
+                    color=st.get("color"), label=st.get("label", cfg))
+        ax.axhspan(-2, 2, color="#d9f2d9", alpha=0.6, label="+/-2 % (issue 6)")
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel("control error (%)")
+        ax.set_title("Achieved base acceleration / target - 1", fontsize=9)
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+        ax.grid(alpha=0.3)
+
+
+# ----------------------------------------------------------------------------------------- Fig. 10
+def fig10_page(book, ctx) -> None:
+    from analysis.report import fig10_curves, fig10_peaks
+
+    title = "Fig. 10: frequency responses of the four configurations, A = 0.11 N"
+    t = ctx.rs.get("fig10")
+    if t is None:
+        _missing(book, ctx, "fig10", title)
+        return
+    curves = fig10_curves(t)
+    peaks = fig10_peaks(curves)
+    paper = ctx.paper
+    pv = {"baseline": paper["sec4.fig10_baseline_peak"].value, "pd": paper["sec4.fig10_pd_peak"].value,
+          "tmpd": paper["sec4.fig10_tmpd_peak"].value}
+    pred = {"pd": paper["sec4.fig10_pd_reduction"].value, "tmpd": paper["sec4.fig10_tmpd_reduction"].value}
+    rows, col, diffs = [], [], []
+    base = peaks.get("baseline")
+    for cfg in ("baseline", "pd", "absorber", "tmpd"):
+        p = peaks.get(cfg)
+        if p is None:
+            continue
+        paper_mm = pv.get(cfg)
+        rel = None if paper_mm is None else p.amplitude / paper_mm - 1
+        red = None if base is None or cfg == "baseline" else 1 - p.amplitude / base.amplitude
+        rows.append([STYLE[cfg]["label"].split(" (")[0], f"{1e3 * p.amplitude:.3f}", f"{p.frequency:.3f}",
+                     "-" if paper_mm is None else f"{1e3 * paper_mm:.2f}", _pct(rel, 1),
+                     "-" if red is None else f"{100 * red:.1f} %",
+                     "-" if cfg not in pred else f"{100 * pred[cfg]:.2f} %"])
+        col.append([None] * 4 + [_rel_colour(rel), None, None])
+        if rel is not None:
+            diffs.append(f"{cfg} {1e3 * p.amplitude:.2f} mm vs {1e3 * paper_mm:.2f} mm ({100 * rel:+.1f} %)")
+    nf = {cfg: len(f) for cfg, (f, _) in curves.items()}
+    cap = [
+        "What to look at: the height of each configuration's largest peak against the paper's (short horizontal bars, "
+        "labelled): the TMPD's should be far below the PD's, and both below the baseline's. The markers are the "
+        "replica's grid points; the peak is refined between them (sub-grid SDOF fit, analysis.frf.find_peak), so on a "
+        f"coarse grid it can sit above the highest marker. Grid points per curve: {', '.join(f'{k} {v}' for k, v in nf.items())}.",
+        "Differences: " + "; ".join(diffs) + ". The baseline is matched by construction (zeta is calibrated to 11.25 mm). "
+        "For the PD and TMPD the likely reasons are, first, reduced fidelity where marked below (softened contacts change "
+        "the bed's impact dynamics; a duration cap short of steady state changes the amplitude), then the unstated "
+        "particle inputs (density, Poisson's ratio, the damping mass of Eq. 16) and the modelling choices of the DEM.",
+        _quick_tag(ctx, "fig10"),
+    ]
+    with book.page(title, cap) as (fig, rect):
+        left, bottom, right, top = rect
+        ax = fig.add_axes((left + 0.04, bottom + 0.07, 0.48, top - bottom - 0.1))
+        for cfg in ("baseline", "pd", "absorber", "tmpd"):
+            if cfg not in curves:
+                continue
+            f, a = curves[cfg]
+            st = STYLE[cfg]
+            ax.plot(f, 1e3 * a, color=st["color"], ls=st["ls"], marker=st["marker"], ms=3.5, lw=1.3, label=st["label"])
+            p = peaks.get(cfg)
+            if p is not None and not p.at_edge:
+                ax.plot([p.frequency], [1e3 * p.amplitude], marker="*", ms=9, color=st["color"], ls="none")
+            if cfg in pv:
+                fc = paper["sec4.pd_peak_frequency"].value if cfg == "pd" else (p.frequency if p else 7.0)
+                ax.plot([fc - 0.35, fc + 0.35], [1e3 * pv[cfg]] * 2, color=st["color"], lw=3, alpha=0.45)
+                ax.annotate(f"paper {1e3 * pv[cfg]:.2f} mm", (fc + 0.38, 1e3 * pv[cfg]), fontsize=7,
+                            color=st["color"], va="center")
+        ax.plot([], [], marker="*", ms=9, color="k", ls="none", label="replica peak (refined)")
+        ax.plot([], [], lw=3, alpha=0.45, color="k", label="paper's peak amplitude (Sec. 4.1)")
+        ax.set_xlabel("drive frequency f (Hz)")
+        ax.set_ylabel("tip displacement amplitude at x = L1 (mm)")
+        ax.set_title("Fig. 10: tip amplitude vs frequency, A = 0.11 N", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+        draw_table(fig, (left + 0.58, bottom + 0.25, right, top), ["config.", "peak mm", "at Hz", "paper mm",
+                                                                    "diff", "reduction", "paper red."],
+                   rows, widths=[0.95, 0.75, 0.65, 0.8, 0.75, 0.8, 0.85], fontsize=7.5, colours=col, row_height=0.3,
+                   title="Largest peak per configuration", align=["left"] + ["right"] * 6)
+
+
+# ----------------------------------------------------------------------------------------- Fig. 11
+def fig11_page(book, ctx) -> None:
+    from analysis.frf import frequency_shift, shift_trend
+    from analysis.report import fig11_ratios, peak_rows
+
+    title = "Fig. 11: suppression ratio sigma_r0/sigma_r per force level"
+    t = ctx.rs.get("fig11")
+    if t is None:
+        _missing(book, ctx, "fig11", title)
+        return
+    r = fig11_ratios(t)
+    rep = ctx.replica
+    pp = ctx.paper
+
+    def said(key, unit="N"):
+        v = rep.get(key)
+        return (f"{v.value:.3g} {unit}" if v is not None and v.value is not None else "not computed") + \
+            f" (paper {pp[key].value:g} {unit})"
+
+    cap = [
+        "What to look at: the ratio of the baseline's peak to each configuration's peak (1: no suppression). The "
+        "paper's TMPD curve lies above the PD's at every level, and the PD peaks at 0.11 N; the dotted lines mark the "
+        "levels the paper names. Both TMPD modes are compared with the baseline's only resonance (baseline_mode = 1; "
+        "the paper does not say). Open markers: the peak search ended on its band's edge.",
+        f"Replica vs paper: PD optimum {said('sec4.pd_optimum_force')}; TMPD optimum mode 1 "
+        f"{said('sec4.tmpd_optimum_force_mode1')}, mode 2 {said('sec4.tmpd_optimum_force_mode2')}; largest TMPD(mode 2)/PD "
+        f"ratio {said('sec4.tmpd_vs_pd_max_ratio', '')}. A coarse level grid (below) limits where an optimum can fall.",
+        _quick_tag(ctx, "fig11"),
+    ]
+    marks = {1: [(pp["sec4.pd_optimum_force"].value, "PD optimum (paper)", STYLE["pd"]["color"]),
+                 (pp["sec4.tmpd_optimum_force_mode1"].value, "TMPD optimum (paper)", STYLE["tmpd"]["color"]),
+                 (pp["sec4.absorber_beats_pd_mode1_below"].value, "absorber > PD below (paper)", STYLE["absorber"]["color"]),
+                 (pp["sec4.absorber_beats_pd_mode1_above"].value, "absorber > PD above (paper)", STYLE["absorber"]["color"])],
+             2: [(pp["sec4.tmpd_optimum_force_mode2"].value, "TMPD optimum (paper)", STYLE["tmpd"]["color"])]}
+    with book.page(title, cap) as (fig, rect):
+        gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.04), 1, 3, wspace=0.3)
+        for k, mode in enumerate((1, 2)):
+            ax = fig.add_subplot(gs[0, k])
+            for cfg in ("baseline", "pd", "absorber", "tmpd"):
+                m_use = 1 if cfg in ("baseline", "pd") else mode
+                s = r[(r["config"] == cfg) & (r["mode"] == m_use)].sort_values("level")
+                if s.empty:
+                    continue
+                st = STYLE[cfg]
+                lab = st["label"] + (" (its only peak)" if mode == 2 and cfg == "pd" else "")
+                ax.plot(s["level"], s["ratio"], color=st["color"], ls=st["ls"], lw=1.2, label=lab)
+                edge = s["peak_at_edge"].astype(bool) if "peak_at_edge" in s else np.zeros(len(s), bool)
+                ax.plot(s["level"][~edge], s["ratio"][~edge], ls="none", marker=st["marker"], ms=4, color=st["color"])
+                ax.plot(s["level"][edge], s["ratio"][edge], ls="none", marker=st["marker"], ms=5, mfc="none",
+                        color=st["color"])
+            for x, lab, c in marks[mode]:
+                _vmark(ax, x, lab, c)
+            if mode == 1:
+                ax.axvspan(0, pp["sec4.pd_ineffective_below"].value, color="#eeeeee", zorder=0)
+                ax.text(0.002, 0.02, "paper: PD has little\neffect below 0.05 N", fontsize=6.5,
+                        transform=ax.get_xaxis_transform())
+            ax.set_yscale("log")
+            _plain_log(ax)
+            ax.set_xlabel("force amplitude A (N)")
+            ax.set_ylabel("sigma_r0 / sigma_r (-)")
+            ax.set_title(f"({'ab'[k]}) mode {mode}", fontsize=9)
+            ax.grid(alpha=0.3, which="both")
+            ax.set_xlim(0, 0.31)
+            if k == 0:
+                fig.legend(*ax.get_legend_handles_labels(), loc="upper left", ncol=4, fontsize=7.5, frameon=False,
+                           bbox_to_anchor=(rect[0], rect[3] + 0.01))
+        ax = fig.add_subplot(gs[0, 2])
+        p = peak_rows(t)
+        p = p[p["config"].isin(["pd", "tmpd"])]
+        text = []
+        if not p.empty:
+            sh = frequency_shift(p.rename(columns={"peak_frequency": "frequency", "peak_resolution": "resolution"}),
+                                 keys=("config", "mode"))
+            tr = shift_trend(sh, keys=("config", "mode"))
+            for (cfg, mode), g in sh.groupby(["config", "mode"]):
+                st = STYLE[cfg]
+                ax.plot(g["level"], g["shift"], color=st["color"], ls="-" if mode == 1 else "--",
+                        marker=st["marker"], ms=4, label=f"{cfg.upper()} mode {mode}")
+            for _, row in tr.iterrows():
+                text.append(f"{row['config'].upper()} m{row['mode']}: {row['frequency_at_min']:.3f} -> "
+                            f"{row['frequency_at_max']:.3f} Hz")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlabel("force amplitude A (N)")
+        ax.set_ylabel("peak frequency - that at the lowest level (Hz)")
+        ax.set_title("(c) peak-frequency shift with level", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6.5, loc="upper left")
+        if text:
+            ax.text(0.02, 0.02, "\n".join(text), transform=ax.transAxes, fontsize=6.5, va="bottom")
+
+
+# ----------------------------------------------------------------------------------------- Figs. 12-13
+ENERGY_CURVES = (
+    ("cum_work_external", "(A) work of the external force", "k", "-"),
+    ("cum_dissipation_pp", "(B) interparticle interaction", "#1f77b4", "-"),
+    ("cum_dissipation_floor_ceiling_impact", "(C) particle-floor/ceiling impact", "#ff7f0e", "-"),
+    ("cum_dissipation_wall_friction", "(D) particle-wall friction", "#2ca02c", "-"),
+    ("cum_dissipation_structural", "(E) inherent (structural) damping", "#9467bd", "--"),
+    ("cum_energy_primary", "(F) remaining energy of the primary structure", "#d62728", "-."),
+)
+
+
+def energy_history_page(book, ctx) -> None:
+    from analysis.report import dissipation_onset, histories
+
+    title = "Figs. 12-13: cumulative energies at A = 0.11 N (PD; TMPD modes 1 and 2)"
+    t = ctx.rs.get("table3")
+    if t is None:
+        _missing(book, ctx, "table3", title)
+        return
+    hs = histories(t)
+    if not hs:
+        missing_page(book, title, f"per-cycle history rows in {t.path.name}", ["tmpd campaign data/campaigns/table3.toml --quick"],
+                     ["The table3 campaign must run with history = true."])
+        return
+    lv = 0.11 if any(math.isclose(k[2], 0.11) for k in hs) else sorted({k[2] for k in hs})[0]
+    panels = [("pd", 1, "Fig. 12: PD"), ("tmpd", 1, "Fig. 13(a): TMPD, mode 1"), ("tmpd", 2, "Fig. 13(b): TMPD, mode 2")]
+    pp = ctx.paper
+    onset_txt = []
+    for cfg, mode, lab in panels:
+        h = hs.get((cfg, mode, lv))
+        if h is not None:
+            o = dissipation_onset(h)
+            onset_txt.append(f"{lab.split(': ')[1]} {'%.2f s' % o if o is not None else 'not within the run'}")
+    dur = max(float(h["cycle_time"].iloc[-1]) for h in hs.values())
+    cap = [
+        "What to look at: how fast the particles' dissipation (B-D) grows against the structural damping (E), and how "
+        "much energy stays in the primary structure (F). The paper: PD particles dissipate noticeably only after 3 s and "
+        "structural damping dominates; TMPD particles start before 2 s, interparticle interaction (B) contributes "
+        "significantly, and F is much lower. Logarithmic energy axis (the particle terms span decades).",
+        f"Onset of noticeable particle dissipation (report's definition: per-cycle particle dissipation > 10 % of the "
+        f"structural): {'; '.join(onset_txt)} (paper: PD after {pp['sec4.pd_dissipation_starts_after'].value:g} s, TMPD "
+        f"before {pp['sec4.tmpd_dissipation_starts_before'].value:g} s). Runs last {dur:.3g} s (paper: 10 s)"
+        + (f"; level {lv:g} N." if not math.isclose(lv, 0.11) else "."),
+        _quick_tag(ctx, "table3"),
+    ]
+    with book.page(title, cap) as (fig, rect):
+        gs = _grid(fig, rect, 1, 3, wspace=0.28)
+        for k, (cfg, mode, lab) in enumerate(panels):
+            ax = fig.add_subplot(gs[0, k])
+            h = hs.get((cfg, mode, lv))
+            ax.set_title(f"{lab} at {lv:g} N" + ("" if h is not None else " (not stored)"), fontsize=9)
+            if h is None:
+                ax.text(0.5, 0.5, "not in the stored table3\n(point failed or not run)", ha="center", va="center",
+                        transform=ax.transAxes, fontsize=9, color=BAD.replace("#f7d4d4", "#aa0000"))
+                ax.set_xticks([])
+                ax.set_yticks([])
+                continue
+            tt = h["cycle_time"].to_numpy(float)
+            for c, name, colr, ls in ENERGY_CURVES:
+                if c in h.columns:
+                    y = h[c].to_numpy(float)
+                    ax.plot(tt, np.where(y > 0, y, np.nan), color=colr, ls=ls, lw=1.3, label=name)
+            ref = pp["sec4.pd_dissipation_starts_after"].value if cfg == "pd" else pp["sec4.tmpd_dissipation_starts_before"].value
+            _vmark(ax, ref, ("paper: after " if cfg == "pd" else "paper: before ") + f"{ref:g} s", "grey")
+            ax.set_yscale("log")
+            ax.set_xlim(0, max(tt[-1], ref) * 1.05)
+            ax.set_xlabel("time from rest (s)")
+            ax.set_ylabel("cumulative energy (J)")
+            ax.grid(alpha=0.3, which="both")
+            if k == 0:
+                ax.legend(fontsize=6.3, loc="lower right")
+
+
+# ----------------------------------------------------------------------------------------- Table 3
+GROUPS = (("PD", "pd"), ("TMPD (mode 1)", "tmpd1"), ("TMPD (mode 2)", "tmpd2"))
+QUANTS = (("WE (J)", "we"), ("RE (J)", "re"), ("RE/WE", "re_we"))
+
+
+def table3_pages(book, ctx) -> None:
+    from analysis.report import table3_frame
+
+    title = "Table 3: work of the force (WE) and remaining energy (RE) at the peaks"
+    t = ctx.rs.get("table3")
+    if t is None:
+        _missing(book, ctx, "table3", title)
+        return
+    pp = ctx.paper
+    levels = list(pp["table3.force"].value)
+    tab = table3_frame(t, levels=levels)
+    runs = t.runs
+    dur = float(runs["sim_time"].max()) if "sim_time" in runs else float("nan")
+    rel_all = []
+    rows, col = [], []
+    for i, A in enumerate(levels):
+        for g, pre in GROUPS:
+            for q, suf in QUANTS:
+                paper = pp[f"table3.{pre}_{suf}"].value[i]
+                rv = float(tab.loc[A, (g, q)]) if (g, q) in tab.columns and A in tab.index else float("nan")
+                have = not math.isnan(rv)
+                rel = rv / paper - 1 if have else None
+                if have:
+                    rel_all.append((abs(rel), f"{g} {q} at {A:g} N"))
+                rows.append([f"{A:g}", g, q, _fmt(rv) if have else "not run", _fmt(paper),
+                             _fmt(rv - paper) if have else "-", _pct(rel, 1)])
+                col.append([None, None, None, None if have else "#eeeeee", None, None, _rel_colour(rel)])
+    n_have = len(rel_all)
+    worst = max(rel_all) if rel_all else None
+    cap_common = (f"Replica runs last {dur:.3g} s from rest (the paper's window: the first 10 s); WE grows with the "
+                  "window, so a shorter --quick window gives a smaller WE and, the response still building up, a larger RE/WE; "
+                  "RE is the primary structure's energy at the end of the run (energy_primary).")
+    cap = [
+        "What to look at: RE/WE (right), the share of the external work still stored in the primary structure: the "
+        "paper's TMPD values are 3-10 times below the PD's at every level. Filled markers: replica; open: paper. "
+        f"{n_have} of {3 * 3 * len(levels)} cells computed" + (f"; largest difference {100 * worst[0]:.0f} % ({worst[1]})." if worst else "."),
+        cap_common, _quick_tag(ctx, "table3"),
+    ]
+    with book.page(title, cap) as (fig, rect):
+        gs = _grid(fig, rect, 1, 3, wspace=0.3)
+        for k, (q, suf) in enumerate(QUANTS):
+            ax = fig.add_subplot(gs[0, k])
+            for (g, pre), colr, mk in zip(GROUPS, ("#1f77b4", "#d62728", "#ff7f0e"), ("s", "D", "o")):
+                ax.plot(levels, pp[f"table3.{pre}_{suf}"].value, ls=":", marker=mk, mfc="none", color=colr,
+                        label=f"{g} paper")
+                if (g, q) in tab.columns:
+                    ax.plot(levels, tab[(g, q)].to_numpy(float), ls="-", marker=mk, color=colr, label=f"{g} replica")
+            ax.set_yscale("log")
+            ax.set_xlabel("force amplitude A (N)")
+            ax.set_ylabel(q.replace("(J)", "(J)") if suf != "re_we" else "RE/WE (-)")
+            ax.set_title(f"Table 3 {q}: replica vs paper", fontsize=9)
+            ax.grid(alpha=0.3, which="both")
+            if k == 0:
+                ax.legend(fontsize=6.5)
+    cap = ["Each cell of the paper's Table 3 beside the replica's (diff = replica - paper; colour: green within 5 %, "
+           "yellow within 25 %, red beyond). 'not run': the level is not in the stored campaign (the --quick table3 "
+           "runs 0.11 N only).", cap_common, _quick_tag(ctx, "table3")]
+    with book.page(title + " (table)", cap, kind="table") as (fig, rect):
+        left, bottom, right, top = rect
+        half = (len(rows) + 1) // 2
+        for j, (lo, hi) in enumerate(((0, half), (half, len(rows)))):
+            x0 = left + j * (right - left) / 2
+            draw_table(fig, (x0, bottom, x0 + (right - left) / 2 - 0.01, top),
+                       ["A (N)", "group", "quantity", "replica", "paper", "diff", "rel. diff"], rows[lo:hi],
+                       widths=[0.45, 1.0, 0.65, 0.75, 0.7, 0.75, 0.65], fontsize=7, colours=col[lo:hi],
+                       row_height=0.205, align=["left"] * 3 + ["right"] * 4)
+
+
+# ----------------------------------------------------------------------------------------- Fig. 14 / Table 4
+def fig14_page(book, ctx) -> None:
+    from analysis.report import TABLE4_LEVEL, _closest_level, peak_rows, table4_frame
+
+    title = "Fig. 14 and Table 4: enclosure aspect ratio gamma = height / length"
+    t = ctx.rs.get("fig14")
+    if t is None:
+        _missing(book, ctx, "fig14", title)
+        return
+    p = peak_rows(t)
+    pp = ctx.paper
+    lv = _closest_level(p["level"], TABLE4_LEVEL)
+    tab = table4_frame(t, lv)
+    rows, col = [], []
+    for mode in (1, 2):
+        for g, paper in zip(pp[f"table4.gamma_mode{mode}"].value, pp[f"table4.re_we_mode{mode}"].value):
+            c = (f"Mode {mode}", float(g))
+            rv = float(tab.loc["RE/WE", c]) if tab is not None and c in tab.columns else None
+            rel = None if rv is None else rv / paper - 1
+            rows.append([str(mode), f"{g:g}", _fmt(rv) if rv is not None else "not run", _fmt(paper), _pct(rel, 0)])
+            col.append([None, None, None, None, _rel_colour(rel)])
+    g0 = ctx.inputs["enclosure.inner_height"] / ctx.inputs["enclosure.inner_length"]
+    cap = [
+        "What to look at: (a, b) the TMPD's peak amplitude against gamma at the paper's three levels (its markers: "
+        "triangle 0.20 N, cross 0.24 N, circle 0.30 N): high at small gamma (particles pinned between floor and ceiling "
+        "act as added mass), falling to an optimum, then flat once particles no longer reach the ceiling. (c) the "
+        "mode-1 peak frequency at 0.24 N against the paper's 5.66 / 5.69 / 5.75 Hz at gamma = 1, 2, 3. The paper's "
+        f"own enclosure has gamma = {g0:.3f} (dotted).",
+        f"Table 4 (right): RE/WE of the peak run at {lv:g} N (the paper states neither the level nor the window). The "
+        "replica's peak runs stop at steady state or the duration cap, not after a fixed time, so WE and RE/WE depend on "
+        "each run's length; read the ranking across gamma, not the absolute values.", _quick_tag(ctx, "fig14"),
+    ]
+    with book.page(title, cap) as (fig, rect):
+        left, bottom, right, top = rect
+        gs = fig.add_gridspec(1, 3, left=left + 0.035, right=left + 0.68 * (right - left), bottom=bottom + 0.075,
+                              top=top - 0.03, wspace=0.38)
+        for k, mode in enumerate((1, 2)):
+            ax = fig.add_subplot(gs[0, k])
+            for lvl, g in p[p["mode"] == mode].groupby("level"):
+                mk, colr = _level_style(lvl)
+                g = g.sort_values("gamma")
+                ax.plot(g["gamma"], 1e3 * g["peak_amplitude"], marker=mk, color=colr, ls="-", lw=1, label=f"{lvl:g} N")
+            ax.axvline(g0, color="grey", ls=":", lw=1)
+            ax.set_xlabel("gamma = height / length (-)")
+            ax.set_ylabel("peak tip amplitude (mm)")
+            ax.set_title(f"({'ab'[k]}) Fig. 14, mode {mode}", fontsize=9)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        ax = fig.add_subplot(gs[0, 2])
+        sel = p[(p["mode"] == 1) & np.isclose(p["level"], lv)].sort_values("gamma")
+        ax.plot(sel["gamma"], sel["peak_frequency"], marker="x", color="#d62728", label=f"replica, {lv:g} N")
+        ax.plot(pp["fig14.gamma"].value, pp["fig14.peak_frequency_mode1"].value, ls="none", marker="o", mfc="none",
+                ms=8, color="k", label="paper, 0.24 N")
+        ax.set_xlabel("gamma (-)")
+        ax.set_ylabel("mode-1 peak frequency (Hz)")
+        ax.set_title("(c) mode-1 peak frequency vs gamma", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        draw_table(fig, (left + 0.72 * (right - left), bottom + 0.2, right, top), ["mode", "gamma", "RE/WE",
+                                                                                    "paper", "rel. diff"],
+                   rows, widths=[0.5, 0.6, 0.8, 0.8, 0.85], fontsize=7.5, colours=col, row_height=0.28,
+                   title=f"Table 4 at {lv:g} N", align=["left"] + ["right"] * 4)
+
+
+# ----------------------------------------------------------------------------------------- Fig. 15
+def fig15_page(book, ctx) -> None:
+    from analysis.report import CRITICAL_RISE, critical_fill, peak_rows
+
+    title = "Fig. 15: peak response vs volumetric filling ratio v_g / v_gmax"
+    t = ctx.rs.get("fig15")
+    if t is None:
+        _missing(book, ctx, "fig15", title)
+        return
+    p = peak_rows(t)
+    pp = ctx.paper
+    crit = dict(zip(pp["fig15.force"].value, pp["fig15.critical_fill_mode2"].value))
+    found = []
+    with_cap = []
+    for (lvl, mode), g in p.groupby(["level", "mode"]):
+        c = critical_fill(g["fill_ratio"].to_list(), g["peak_amplitude"].to_list())
+        found.append((lvl, mode, c))
+        if mode == 2:
+            paper = next((v for k, v in crit.items() if math.isclose(k, lvl)), None)
+            with_cap.append(f"{lvl:g} N: replica {'%.2f' % c if c is not None else 'none in the grid'}"
+                            + (f" vs paper {paper:g}" if paper is not None else ""))
+    cap = [
+        "What to look at: where each curve leaves its flat part and the peak amplitude rises (the suppression goes down). "
+        "The paper's critical ratios for mode 2 (0.55 / 0.5 / 0.4 at 0.20 / 0.24 / 0.30 N) are the dotted vertical "
+        "lines in (b), coloured like their level; the replica's (open triangles on the axis) are the largest ratio up "
+        f"to which every peak stays within {CRITICAL_RISE:.0%} of the smallest so far (the report's definition; the "
+        "paper reads its own off the figure).",
+        "Mode 2 critical ratios: " + ("; ".join(with_cap) or "no mode-2 rows") + f". Grid: "
+        f"{', '.join(f'{v:g}' for v in sorted(p['fill_ratio'].unique()))}; a critical ratio can only fall on a grid point.",
+        _quick_tag(ctx, "fig15"),
+    ]
+    with book.page(title, cap) as (fig, rect):
+        gs = _grid(fig, rect, 1, 2, wspace=0.22)
+        for k, mode in enumerate((1, 2)):
+            ax = fig.add_subplot(gs[0, k])
+            for lvl, g in p[p["mode"] == mode].groupby("level"):
+                mk, colr = _level_style(lvl)
+                g = g.sort_values("fill_ratio")
+                ax.plot(g["fill_ratio"], 1e3 * g["peak_amplitude"], marker=mk, color=colr, lw=1, label=f"{lvl:g} N")
+                c = next((c for l_, m_, c in found if math.isclose(l_, lvl) and m_ == mode), None)
+                if c is not None:
+                    ax.plot([c], [0.0], marker="^", mfc="none", ms=9, color=colr, ls="none",
+                            transform=ax.get_xaxis_transform(), clip_on=False)
+            if mode == 2:
+                for lvl, v in crit.items():
+                    _vmark(ax, v, f"paper critical, {lvl:g} N", _level_style(lvl)[1])
+            ax.set_xlabel("v_g / v_gmax (-)")
+            ax.set_ylabel("peak tip amplitude (mm)")
+            ax.set_title(f"({'ab'[k]}) Fig. 15, mode {mode}", fontsize=9)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, loc="upper left")
+
+
+# ----------------------------------------------------------------------------------------- closure, bench
+def closure_page(book, ctx) -> None:
+    from analysis.report import closure_summary
+
+    title = "Energy-ledger closure of every time-marched run"
+    rows = closure_summary(ctx.rs)
+    if not rows:
+        missing_page(book, title, "runs with an energy ledger (closure_relative)",
+                     ["tmpd replicate --quick"], ["No stored campaign holds a time-marched run."])
+        return
+    worst = max(r["max"] for r in rows)
+    cap = [
+        "What to look at: the ledger residual |WE - (stored energy change) - (everything dissipated)| / WE of every run "
+        "that marched in time (closed-form points have no ledger to close: their per-cycle work equals the damping's "
+        f"by construction). Worst over all campaigns: {worst:.2e}. A residual far above the others points at a run whose "
+        "particle forces or step size the ledger did not capture.",
+        "The dissipation terms are booked in the DEM kernel (normal damping and friction per contact) and in the modal "
+        "damping; the closure is an independent check of their sum, not a fitted quantity.",
+    ]
+    with book.page(title, cap) as (fig, rect):
+        left, bottom, right, top = rect
+        tab = [[r["campaign"], str(r["runs"]), f"{r['median']:.2e}", f"{r['max']:.2e}", _fmt(r["max_abs_residual_j"]),
+                r["worst"]] for r in rows]
+        draw_table(fig, (left, bottom + 0.45 * (top - bottom), right, top),
+                   ["campaign", "runs", "median", "max", "max |residual| (J)", "worst run"], tab,
+                   widths=[0.8, 0.5, 0.8, 0.8, 1.0, 4.0], fontsize=8, row_height=0.28, title="Relative closure per campaign")
+        ax = fig.add_axes((left + 0.05, bottom + 0.05, 0.55, 0.4 * (top - bottom) - 0.05))
+        for r in rows:
+            v = np.log10(np.maximum(r["values"], 1e-16))
+            ax.hist(v, bins=20, alpha=0.6, label=f"{r['campaign']} ({r['runs']} runs)")
+        ax.set_xlabel("log10 relative closure residual (-)")
+        ax.set_ylabel("runs")
+        ax.set_title("Distribution of the relative closure residual", fontsize=9)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+
+
+def _bench_table(paths):
+    import pandas as pd
+
+    files = []
+    for p in paths:
+        if p.is_dir():
+            files += sorted(q for q in p.rglob("*") if q.suffix in (".parquet", ".csv", ".json"))
+        else:
+            files.append(p)
+    for f in files:
+        try:
+            if f.suffix == ".parquet":
+                return f, pd.read_parquet(f)
+            if f.suffix == ".csv":
+                return f, pd.read_csv(f)
+            if f.suffix == ".json":
+                import json
+
+                doc = json.loads(f.read_text())
+                for key in ("settings", "rows", "table", "results"):
+                    if isinstance(doc, dict) and isinstance(doc.get(key), list):
+                        return f, pd.json_normalize(doc[key])
+                if isinstance(doc, list):
+                    return f, pd.json_normalize(doc)
+        except Exception:  # noqa: BLE001 - an unreadable file is reported on the page
+            continue
+    return (files[0] if files else None), None
+
+
+def bench_page(book, ctx) -> None:
+    title = "Speed vs error: fidelity settings against the full-fidelity reference"
+    if not ctx.rs.bench:
+        missing_page(book, title, "results/bench_accuracy* (the fidelity benchmark of issue 8)",
+                     ["tmpd bench accuracy --json > results/bench_accuracy.json"],
+                     ["The benchmark compares fidelity settings (time step, stiffness scaling, duration cap, ...) with a "
+                      "full-fidelity reference on typical and hard points; this page plots wall time against the worst "
+                      "error once it is stored. Searched: " + ", ".join(str(d) for d in ctx.rs.dirs)])
+        return
+    f, df = _bench_table(ctx.rs.bench)
+    wall = None if df is None else next((c for c in df.columns if "wall" in c.lower() or "speed" in c.lower()), None)
+    errs = [] if df is None else [c for c in df.columns if "err" in c.lower() and np.issubdtype(df[c].dtype, np.number)]
+    if df is None or wall is None or not errs:
+        missing_page(book, title, f"a readable speed-vs-error table in {f}", ["tmpd bench accuracy"],
+                     ["Found " + ", ".join(str(p) for p in ctx.rs.bench) + (f"; its columns: {', '.join(map(str, df.columns))}"
+                                                                            if df is not None else "; not a table"),
+                      "Expected a wall-time column (name holding 'wall' or 'speed') and error columns (names holding 'err')."])
+        return
+    label = next((c for c in df.columns if df[c].dtype == object), None)
+    worst = df[errs].abs().max(axis=1)
+    cap = [f"What to look at: the lower-left edge (fast and accurate); each point is one fidelity setting from {f.name}, "
+           f"its worst error over {', '.join(errs)}. The 1 % line is issue 8's criterion for the default."]
+    with book.page(title, cap) as (fig, rect):
+        ax = fig.add_axes((rect[0] + 0.05, rect[1] + 0.05, 0.55, rect[3] - rect[1] - 0.1))
+        ax.loglog(df[wall], 100 * worst, "o")
+        if label:
+            for x, y, s in zip(df[wall], 100 * worst, df[label]):
+                ax.annotate(str(s), (x, y), fontsize=6.5, xytext=(3, 3), textcoords="offset points")
+        ax.axhline(1.0, color="grey", ls=":")
+        ax.set_xlabel(f"{wall}")
+        ax.set_ylabel("worst error (%)")
+        ax.set_title("Pareto: wall time vs worst error", fontsize=9)
+        ax.grid(alpha=0.3, which="both")
+
+
+# ----------------------------------------------------------------------------------------- bounds, comparison
+def bounds_page(book, ctx) -> None:
+    b = ctx.bounds
+    failed = [x for x in b if not x["passed"]]
+    rows = [[x["check"], x["name"], f"{100 * x['value']:.4f} %", f"{100 * x['limit']:.4f} %",
+             "pass" if x["passed"] else "FAIL", x["detail"]] for x in b]
+    col = [[None, None, None, None, GOOD if x["passed"] else BAD, None] for x in b]
+    cap = [f"What to look at: the result column. {len(b) - len(failed)} of {len(b)} bounds hold"
+           + (f"; broken: {', '.join(x['name'] for x in failed)}." if failed else ".")
+           + " These are the bounds tmpd check enforces in CI (data/check_bounds.toml, analysis.check.CHECKS), "
+             "recomputed now from the current inputs; values and limits are relative errors."]
+    with book.page("CI bounds (tmpd check)", cap, kind="table") as (fig, rect):
+        draw_table(fig, rect, ["check", "name", "value", "limit", "result", "detail"], rows,
+                   widths=[1.1, 2.2, 0.8, 0.8, 0.5, 4.6], fontsize=7.5, colours=col, row_height=0.26,
+                   align=["left", "left", "right", "right", "left", "left"])
+
+
+def comparison_pages(book, ctx) -> None:
+    rows = ctx.comparison
+    n_num = sum(r["status"] != "coordinate" for r in rows)
+    n_comp = sum(r["status"] == "computed" for r in rows)
+    within = sum(1 for r in rows if r["status"] == "computed" and r["rel_diff"] is not None and abs(r["rel_diff"]) <= 0.05)
+    body, col = [], []
+    for r in rows:
+        if r["status"] == "coordinate":
+            rep, ad, rd = "coordinate", "-", "-"
+        elif r["status"] == "computed":
+            rep, ad, rd = _fmt(r["replica"]), _fmt(r["abs_diff"]), _pct(r["rel_diff"], 1)
+        else:
+            rep, ad, rd = "not computed", "-", "-"
+        body.append([r["label"], _fmt(r["paper"]), rep, r["unit"], ad, rd, r["note"]])
+        col.append([None, None, "#eeeeee" if r["status"] != "computed" else None, None, None,
+                    _rel_colour(r["rel_diff"]) if r["status"] == "computed" else None, None])
+    cap = [f"Every number of data/paper_results.toml beside the replica's, in the paper's units: {n_comp} of {n_num} "
+           f"numbers have a replica value ({within} within 5 %, green; yellow within 25 %; red beyond). 'not computed' "
+           "says why (missing campaign, a level or point not run, or a statement the replica cannot compute); "
+           "'coordinate' rows are the study's own levels and ratios, with whether the replica ran them. The note "
+           "column says where the replica's number comes from and the likely reason for a difference (calibration, "
+           "reduced fidelity, an unstated input)."]
+    chunks = paginate(list(zip(body, col)), 24)
+    for i, chunk in enumerate(chunks):
+        title = "Every reported number vs the replica" + (f" ({i + 1}/{len(chunks)})" if len(chunks) > 1 else "")
+        with book.page(title, cap, kind="table") as (fig, rect):
+            draw_table(fig, rect, ["paper key", "paper", "replica", "unit", "replica - paper", "rel. diff", "note"],
+                       [r for r, _ in chunk], widths=[2.3, 0.65, 0.8, 0.35, 0.75, 0.6, 5.6], fontsize=6.8,
+                       colours=[c for _, c in chunk], row_height=0.255, wrap_lines={6: 2},
+                       align=["left", "right", "right", "left", "right", "right", "left"])
+
+
+#: the report's pages, in order
+PAGES = (title_page, inputs_pages, modal_page, calibration_page, sec3_pages, fig10_page, fig11_page,
+         energy_history_page, table3_pages, fig14_page, fig15_page, closure_page, bench_page, bounds_page,
+         comparison_pages)

@@ -1,0 +1,282 @@
+"""The PDF report (analysis.report) built from a small stored result set.
+
+The result set is made here, cheaply, through the real campaign runner and the real scene
+tasks: every campaign of the replica with the particles glued to the floor (closed-form
+steady states and short modal marches, no DEM), on tiny grids, so the tables have the real
+column names and layout (bands as dicts, peak-search columns, per-cycle history rows).  The
+Sec. 3 rig table does not exist yet in the project; a small synthetic one with the columns
+issue 6 documents stands in for it in one test.
+"""
+from __future__ import annotations
+
+import io
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.report import (CAMPAIGNS, build_report, comparison_rows, critical_fill, crossings,
+                             load_results_dirs, mode_column)
+
+GLUED = 'particles = "glued"\nexcitation = "force"\n'
+
+CAMPAIGN_FILES = {
+    "fig10": f"""
+[campaign]
+name = "fig10"
+task = "rig.scenes:scene_point"
+seed = 10
+[scene]
+{GLUED}level = 0.11
+[sweep]
+config = ["baseline", "pd", "absorber", "tmpd"]
+frequency = [5.0, 5.7, 6.2, 7.0, 7.15, 7.4, 8.5, 10.0, 11.0]
+""",
+    "fig11": f"""
+[campaign]
+name = "fig11"
+task = "rig.scenes:scene_peak"
+seed = 11
+[scene]
+{GLUED}xtol = 0.1
+n_coarse = 3
+[sweep]
+level = [0.05, 0.11, 0.24]
+case = [
+    {{config = "baseline", band = {{mode = 1, margin = 0.02}}}},
+    {{config = "pd", band = {{mode = 1, margin = 0.02}}}},
+    {{config = "absorber", band = {{mode = 1, margin = 0.02}}}},
+    {{config = "absorber", band = {{mode = 2, margin = 0.02}}}},
+    {{config = "tmpd", band = {{mode = 1, margin = 0.02}}}},
+    {{config = "tmpd", band = {{mode = 2, margin = 0.02}}}},
+]
+""",
+    "table3": f"""
+[campaign]
+name = "table3"
+task = "rig.scenes:scene_peak"
+seed = 3
+[scene]
+{GLUED}duration = 0.6
+steady_stop = false
+history = true
+xtol = 0.3
+n_coarse = 3
+warm_start = false
+[sweep]
+level = [0.11]
+case = [
+    {{config = "pd", band = {{mode = 1, margin = 0.02}}}},
+    {{config = "tmpd", band = {{mode = 1, margin = 0.02}}}},
+    {{config = "tmpd", band = {{mode = 2, margin = 0.02}}}},
+]
+[fidelity]
+steps_per_cycle = 40
+""",
+    "fig14": f"""
+[campaign]
+name = "fig14"
+task = "rig.scenes:scene_peak"
+seed = 14
+[scene]
+{GLUED}config = "tmpd"
+xtol = 0.1
+n_coarse = 3
+duration = 0.5
+[sweep]
+level = [0.24]
+gamma = [1.0, 2.0]
+case = [{{band = {{mode = 1, margin = 0.02}}}}, {{band = {{mode = 2, margin = 0.02}}}}]
+[fidelity]
+steps_per_cycle = 40
+""",
+    "fig15": f"""
+[campaign]
+name = "fig15"
+task = "rig.scenes:scene_peak"
+seed = 15
+[scene]
+{GLUED}config = "tmpd"
+xtol = 0.1
+n_coarse = 3
+[sweep]
+level = [0.24]
+fill_ratio = [0.3, 0.5, 0.8]
+case = [{{band = {{mode = 1, margin = 0.02}}}}, {{band = {{mode = 2, margin = 0.02}}}}]
+""",
+}
+
+
+def make_results(root: Path) -> Path:
+    """Run the small glued-particle campaigns into ``root/results`` (about 15 s on 2 cores)."""
+    from rig.campaign.runner import run_campaign
+
+    files = root / "campaigns"
+    files.mkdir(parents=True, exist_ok=True)
+    out = root / "results"
+    for name, text in CAMPAIGN_FILES.items():
+        f = files / f"{name}.toml"
+        f.write_text(text)
+        s = run_campaign(f, workers=1, out=out / name, stream=io.StringIO(), tty=False)
+        assert s.failed == 0, s.failures
+    return out
+
+
+def write_sec3(results: Path) -> None:
+    """A tiny stand-in for the Sec. 3 rig table (columns of issue 6: control_error, rig vs ideal)."""
+    rows = []
+    for cfg in ("baseline", "pd", "absorber", "tmpd"):
+        for lv in (0.15, 0.25, 0.30):
+            for act in ("shaker", "prescribed"):
+                for f in np.linspace(4, 12, 9):
+                    rows.append({"point": len(rows), "replicate": 0, "key": f"k{len(rows)}", "config": cfg,
+                                 "level": lv, "frequency": f, "actuator": act,
+                                 "rms_accel_abs": lv * (1 + 5 / (1 + (f - 6.5) ** 2)),
+                                 "control_error": 0.004 * math.sin(f) if act == "shaker" else 0.0,
+                                 "wall_time": 0.1})
+    d = results / "sec3"
+    d.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_parquet(d / "sec3-quick.parquet")
+
+
+#: page titles every report holds, whatever is stored
+ALWAYS = [
+    "Replica of the TMPD paper: comparison report",
+    "Inputs: stated, assumed and calibrated",
+    "Modal results vs the paper (Sec. 2.1, Fig. 2, Sec. 4.1)",
+    "Calibration readings and residuals",
+    "Speed vs error: fidelity settings against the full-fidelity reference",
+    "CI bounds (tmpd check)",
+]
+#: page titles of the Sec. 4 campaigns when stored
+SEC4 = [
+    "Fig. 10: frequency responses of the four configurations, A = 0.11 N",
+    "Fig. 11: suppression ratio sigma_r0/sigma_r per force level",
+    "Figs. 12-13: cumulative energies at A = 0.11 N (PD; TMPD modes 1 and 2)",
+    "Table 3: work of the force (WE) and remaining energy (RE) at the peaks",
+    "Table 3: work of the force (WE) and remaining energy (RE) at the peaks (table)",
+    "Fig. 14 and Table 4: enclosure aspect ratio gamma = height / length",
+    "Fig. 15: peak response vs volumetric filling ratio v_g / v_gmax",
+    "Energy-ledger closure of every time-marched run",
+]
+#: axes titles the Sec. 4 figures must carry
+FIGURES = [
+    "Fig. 2 equivalent: first two mode shapes of the absorber (analytic)",
+    "Fig. 10: tip amplitude vs frequency, A = 0.11 N",
+    "(a) mode 1", "(b) mode 2", "(c) peak-frequency shift with level",
+    "Fig. 12: PD at 0.11 N", "Fig. 13(a): TMPD, mode 1 at 0.11 N", "Fig. 13(b): TMPD, mode 2 at 0.11 N",
+    "Table 3 RE/WE: replica vs paper",
+    "(a) Fig. 14, mode 1", "(b) Fig. 14, mode 2", "(c) mode-1 peak frequency vs gamma",
+    "(a) Fig. 15, mode 1", "(b) Fig. 15, mode 2",
+    "Distribution of the relative closure residual",
+]
+
+
+def _pdf_pages(path: Path) -> int:
+    """Page count from the PDF's own page objects (no PDF library needed)."""
+    return len(re.findall(rb"/Type\s*/Page[^s]", path.read_bytes()))
+
+
+@pytest.fixture(scope="module")
+def stored(tmp_path_factory):
+    root = tmp_path_factory.mktemp("report")
+    results = make_results(root)
+    write_sec3(results)
+    return root, results
+
+
+@pytest.fixture(scope="module")
+def report(stored):
+    root, results = stored
+    return build_report([results], root / "reports" / "r.pdf", prefer_quick=True)
+
+
+def test_every_page_and_figure_title_present(report):
+    titles = report.titles
+    for t in ALWAYS + SEC4 + ["Sec. 3 frequency responses (Figs. 7-9)", "Sec. 3 control-loop performance"]:
+        assert t in titles, t
+    assert any(t.startswith("Every reported number vs the replica") for t in titles)
+    figs = report.figure_titles
+    for f in FIGURES:
+        assert f in figs, f
+    assert "Sec. 3 frequency responses (Figs. 7-9)" in titles
+    assert any(f.startswith("(a) PD, G = 0.15") for f in figs)
+    # the page order follows the paper: modal, Sec. 3, Fig. 10 ... comparison last
+    order = [titles.index(t) for t in (ALWAYS[2], "Sec. 3 frequency responses (Figs. 7-9)", SEC4[0], SEC4[1],
+                                       SEC4[2], SEC4[3], SEC4[5], SEC4[6], ALWAYS[5])]
+    assert order == sorted(order)
+    assert titles[-1].startswith("Every reported number vs the replica")
+
+
+def test_pdf_holds_the_pages(report):
+    assert report.pdf.is_file()
+    assert _pdf_pages(report.pdf) == len(report.pages) >= 20
+    if shutil.which("pdftotext"):
+        text = subprocess.run(["pdftotext", str(report.pdf), "-"], capture_output=True, text=True).stdout
+        for t in ("Fig. 10: frequency responses of the four configurations", "CI bounds (tmpd check)",
+                  "Every reported number vs the replica"):
+            assert t in text, t
+
+
+def test_missing_campaigns_name_the_command(stored, tmp_path):
+    _, results = stored
+    only = tmp_path / "results"
+    shutil.copytree(results / "fig10", only / "fig10")
+    rep = build_report([only], tmp_path / "r.pdf")
+    assert set(rep.missing) == set(CAMPAIGNS) - {"fig10"}
+    assert rep.missing["fig11"]["command"] == "tmpd campaign data/campaigns/fig11.toml --quick"
+    missing = [p for p in rep.pages if p.kind == "missing"]
+    assert {p.title for p in missing} >= {"Sec. 3 frequency responses (Figs. 7-9) and the control loop",
+                                          SEC4[1], SEC4[2], SEC4[3], SEC4[5], SEC4[6],
+                                          "Speed vs error: fidelity settings against the full-fidelity reference"}
+    assert all(p.figures == [] for p in missing)  # a missing page draws no figure
+    assert any("bench_accuracy" in n for p in missing for n in p.notes)
+    fig10 = next(p for p in rep.pages if p.title == SEC4[0])
+    assert fig10.kind == "figure" and fig10.figures
+    # numbers the missing campaigns would give are 'not computed', naming the campaign
+    row = next(r for r in rep.comparison if r["key"] == "sec4.pd_optimum_force")
+    assert row["status"] == "not computed" and "fig11" in row["note"]
+
+
+def test_replica_values_against_the_stored_tables(report, stored):
+    _, results = stored
+    rows = {r["label"]: r for r in report.comparison}
+    # the baseline is closed form: its refined Fig. 10 peak is the calibrated 11.25 mm, within the
+    # sub-grid fit's error on this 9-point grid
+    b = rows["sec4.fig10_baseline_peak"]
+    assert b["status"] == "computed" and b["unit"] == "mm"
+    assert abs(b["rel_diff"]) < 0.01
+    # the peak table agrees with the stored rows it came from
+    t11 = pd.read_parquet(results / "fig11" / "fig11.parquet")
+    pdf = t11[(t11["config"] == "pd") & np.isclose(t11["level"], 0.11)]
+    assert rows["sec4.pd_peak_frequency"]["replica"] == pytest.approx(float(pdf["peak_frequency"].iloc[0]))
+    # every paper key appears, once per element
+    from sim.parameters import load_results
+
+    n = sum(len(e.value) if isinstance(e.value, tuple) else 1 for e in load_results().values())
+    assert len(report.comparison) == n
+    # modal keys: the calibrated model, within the CI bound
+    for k in ("modal.tmpd_free_f1", "modal.tmpd_fixed_f2"):
+        assert abs(rows[k]["rel_diff"]) < 0.01
+    assert all(b["passed"] in (True, False) for b in report.bounds) and report.bounds
+
+
+def test_peak_campaign_modes_from_bands(stored):
+    _, results = stored
+    rs = load_results_dirs([results])
+    t = rs.get("fig14")
+    assert sorted(t.frame["mode"].unique()) == [1, 2]
+    df = pd.DataFrame({"band": ["{'mode': 2, 'margin': 0.02}", None], "band_low": [9.7, 5.5], "band_high": [10.5, 6.0]})
+    assert mode_column(df) == [2, 1]
+
+
+def test_derivation_helpers():
+    assert critical_fill([0.2, 0.3, 0.5, 0.8], [1.0, 0.98, 1.05, 1.5]) == 0.5
+    assert critical_fill([0.2, 0.5], [1.0, 0.9]) is None
+    cr = crossings(np.array([0.05, 0.1, 0.2]), np.array([1.0, -1.0, 1.0]))
+    assert [s for _, s in cr] == [-1, 1] and cr[0][0] == pytest.approx(0.075)
