@@ -30,9 +30,9 @@ Replica values derived here (SI; the comparison table converts to the paper's un
   ``energy_primary`` through :func:`analysis.energy.table3`.
 * Table 4: :func:`analysis.energy.table4` of the Fig. 14 peak runs at 0.24 N (the paper does not
   say which level; 0.24 N is the one its Sec. 4.2 text quotes).
-* "Particles dissipate noticeably after / before": first cycle at which the particles'
-  per-cycle dissipation exceeds :data:`NOTICEABLE` of the structural damping's (the report's
-  definition; the paper does not quantify "noticeably").
+* "Particles dissipate noticeably after / before": the cycle from which the particles'
+  per-cycle dissipation stays above :data:`NOTICEABLE` of the structural damping's to the end
+  of the run (the report's definition; the paper does not quantify "noticeably").
 * Fig. 15 critical filling ratio: the largest ratio up to which every peak amplitude stays
   within :data:`CRITICAL_RISE` of the smallest one so far (the end of the flat part).
 """
@@ -62,6 +62,8 @@ CAMPAIGNS: dict[str, str] = {
 NOTICEABLE = 0.10
 #: Fig. 15: a peak amplitude this much above the smallest so far ends the flat part
 CRITICAL_RISE = 0.10
+#: a refined Fig. 10 peak whose estimated amplitude error exceeds this is replaced by the grid maximum
+REFINE_LIMIT = 0.10
 #: level (N) of Table 4 and of the Fig. 14 peak frequencies (Sec. 4.2 quotes 0.24 N)
 TABLE4_LEVEL = 0.24
 CONFIG_LABELS = {"baseline": "1 baseline", "pd": "2 PD", "absorber": "3 absorber", "tmpd": "4 TMPD"}
@@ -317,6 +319,20 @@ def fig10_peaks(curves: dict) -> dict:
     return out
 
 
+def peak_value(p) -> tuple[float, float, str]:
+    """The Fig. 10 peak the report uses: ``(amplitude, frequency, how)``.
+
+    The refined peak when its estimated amplitude error is within :data:`REFINE_LIMIT`,
+    else the grid maximum (a lower bound of the true peak; the SDOF fit is not trusted on
+    a coarse grid around a nonlinear response).
+    """
+    if p.method != "grid" and math.isfinite(p.amplitude_error) and p.amplitude_error <= REFINE_LIMIT:
+        return p.amplitude, p.frequency, f"refined ({p.method}, +/-{100 * p.amplitude_error:.1f} %)"
+    why = ("not bracketed" if p.at_edge else
+           f"refined {1e3 * p.amplitude:.3g} mm +/-{100 * p.amplitude_error:.0f} % too uncertain")
+    return p.grid_amplitude, p.grid_frequency, f"grid maximum ({why}; a lower bound)"
+
+
 def peak_rows(t: CampaignTable):
     """One row per (config, level, mode[, gamma, fill_ratio]) of a peak-search campaign, replicates averaged."""
     df = t.runs.copy()
@@ -386,16 +402,22 @@ def histories(t: CampaignTable) -> dict:
 
 
 def dissipation_onset(h, fraction: float = NOTICEABLE) -> float | None:
-    """First cycle end time (s) at which the particles' per-cycle dissipation exceeds ``fraction``
-    of the structural damping's; None if never within the run."""
+    """Start (s, end of that cycle) of the run's last stretch in which the particles' per-cycle
+    dissipation stays above ``fraction`` of the structural damping's until the end of the run;
+    None if the last cycle is below.  Sustained, so the bed's settling in the first cycles does
+    not count."""
     import numpy as np
 
-    if "cum_dissipation_particles" not in h.columns:
+    if "cum_dissipation_particles" not in h.columns or len(h) == 0:
         return None
     dp = np.diff(np.concatenate([[0.0], h["cum_dissipation_particles"].to_numpy(float)]))
     ds = np.diff(np.concatenate([[0.0], h["cum_dissipation_structural"].to_numpy(float)]))
-    hit = np.flatnonzero(dp > fraction * np.maximum(ds, 0.0))
-    return float(h["cycle_time"].iloc[hit[0]]) if hit.size else None
+    above = dp > fraction * np.maximum(ds, 0.0)
+    if not above[-1]:
+        return None
+    below = np.flatnonzero(~above)
+    first = int(below[-1]) + 1 if below.size else 0
+    return float(h["cycle_time"].iloc[first])
 
 
 def table3_frame(t: CampaignTable, levels=None):
@@ -493,18 +515,23 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
         names = {"baseline": "sec4.fig10_baseline_peak", "pd": "sec4.fig10_pd_peak", "tmpd": "sec4.fig10_tmpd_peak"}
         for cfg, key in names.items():
             if cfg in pk:
-                p = pk[cfg]
-                how = f"Fig. 10 grid maximum refined ({p.method}) at {p.frequency:.3f} Hz"
+                amp, f, how = peak_value(pk[cfg])
+                how = f"Fig. 10 peak at {f:.3f} Hz, {how}"
                 if cfg == "baseline":
                     how += "; zeta is calibrated to this number"
                 elif note:
                     how += "; " + note
-                out[key] = Value(p.amplitude, how)
+                out[key] = Value(amp, how)
+            else:
+                out[key] = Value(None, f"configuration {cfg} not in the stored fig10 table (its points failed or were "
+                                       f"not run; rerun {campaign_command('fig10', t10.quick)} to resume)")
         if "baseline" in pk:
-            b = pk["baseline"].amplitude
+            b = peak_value(pk["baseline"])[0]
             for cfg, key in (("pd", "sec4.fig10_pd_reduction"), ("tmpd", "sec4.fig10_tmpd_reduction")):
                 if cfg in pk:
-                    out[key] = Value(1 - pk[cfg].amplitude / b, "1 - peak / baseline peak (Fig. 10)")
+                    out[key] = Value(1 - peak_value(pk[cfg])[0] / b, "1 - peak / baseline peak (Fig. 10, peaks as above)")
+                else:
+                    out[key] = Value(None, f"configuration {cfg} not in the stored fig10 table")
     # Fig. 11 (peak search): optimum levels, ratios, crossings, peak frequencies at 0.11 N
     t11 = rs.get("fig11")
     if t11 is not None:
@@ -553,7 +580,8 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
     if "sec4.pd_peak_frequency" not in out and t10 is not None:
         pk = fig10_peaks(fig10_curves(t10))
         if "pd" in pk:
-            out["sec4.pd_peak_frequency"] = Value(pk["pd"].frequency, "Fig. 10 grid, refined (no Fig. 11 table)")
+            amp, f, how = peak_value(pk["pd"])
+            out["sec4.pd_peak_frequency"] = Value(f, f"Fig. 10 grid, {how} (no Fig. 11 table)")
     # Table 3 and Figs. 12-13
     t3 = rs.get("table3")
     if t3 is not None:
@@ -580,11 +608,11 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
             if key is None:
                 continue
             if onset is not None:
-                out[key] = Value(onset, f"first cycle with particle dissipation > {NOTICEABLE:.0%} of the "
+                out[key] = Value(onset, f"from this cycle on, particle dissipation > {NOTICEABLE:.0%} of the "
                                         f"structural per cycle (report's definition); run of {tend:.3g} s")
             elif "cum_dissipation_particles" in h.columns:
-                out[key] = Value(None, f"particle dissipation stays below {NOTICEABLE:.0%} of the structural per "
-                                       f"cycle over the whole {tend:.3g}-s run" + (f"; {note}" if note else ""))
+                out[key] = Value(None, f"particle dissipation is not above {NOTICEABLE:.0%} of the structural per "
+                                       f"cycle at the end of the {tend:.3g}-s run" + (f"; {note}" if note else ""))
             else:
                 out[key] = Value(None, "the stored run has no particle ledger (particles glued or no DEM)")
     # Fig. 14 / Table 4

@@ -156,7 +156,7 @@ def title_page(book, ctx) -> None:
                          ctx.note(name) or "defaults", commits])
             col.append([None, None, WARN if t.quick else GOOD, None, None, None, WARN if t.quick else None, None])
         draw_table(fig, (left, bottom, right, top - 0.17), header, rows, widths=[0.55, 3.4, 1.15, 0.45, 0.4, 0.65, 3.4, 1.3],
-                   fontsize=7, colours=col, row_height=0.3, title="Campaigns")
+                   fontsize=7, colours=col, row_height=0.32, title="Campaigns", wrap_lines={1: 2, 6: 2, 7: 2})
         book.note("campaign table")
 
 
@@ -392,7 +392,7 @@ def sec3_pages(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- Fig. 10
 def fig10_page(book, ctx) -> None:
-    from analysis.report import fig10_curves, fig10_peaks
+    from analysis.report import REFINE_LIMIT, fig10_curves, fig10_peaks, peak_value
 
     title = "Fig. 10: frequency responses of the four configurations, A = 0.11 N"
     t = ctx.rs.get("fig10")
@@ -406,36 +406,43 @@ def fig10_page(book, ctx) -> None:
           "tmpd": paper["sec4.fig10_tmpd_peak"].value}
     pred = {"pd": paper["sec4.fig10_pd_reduction"].value, "tmpd": paper["sec4.fig10_tmpd_reduction"].value}
     rows, col, diffs = [], [], []
-    base = peaks.get("baseline")
+    base = peak_value(peaks["baseline"])[0] if "baseline" in peaks else None
     for cfg in ("baseline", "pd", "absorber", "tmpd"):
         p = peaks.get(cfg)
         if p is None:
             continue
+        amp, f, how = peak_value(p)
         paper_mm = pv.get(cfg)
-        rel = None if paper_mm is None else p.amplitude / paper_mm - 1
-        red = None if base is None or cfg == "baseline" else 1 - p.amplitude / base.amplitude
-        rows.append([STYLE[cfg]["label"].split(" (")[0], f"{1e3 * p.amplitude:.3f}", f"{p.frequency:.3f}",
-                     "-" if paper_mm is None else f"{1e3 * paper_mm:.2f}", _pct(rel, 1),
-                     "-" if red is None else f"{100 * red:.1f} %",
-                     "-" if cfg not in pred else f"{100 * pred[cfg]:.2f} %"])
-        col.append([None] * 4 + [_rel_colour(rel), None, None])
+        rel = None if paper_mm is None else amp / paper_mm - 1
+        red = None if base is None or cfg == "baseline" else 1 - amp / base
+        refined = "-" if p.method == "grid" else f"{1e3 * p.amplitude:.2f} +/-{100 * p.amplitude_error:.0f}%"
+        rows.append([STYLE[cfg]["label"].split(" (")[0], f"{1e3 * p.grid_amplitude:.3f}", refined,
+                     f"{1e3 * amp:.3f}", f"{f:.3f}", "-" if paper_mm is None else f"{1e3 * paper_mm:.2f}", _pct(rel, 1),
+                     "-" if red is None else f"{100 * red:.1f} %", "-" if cfg not in pred else f"{100 * pred[cfg]:.2f} %"])
+        col.append([None, None, None, GOOD if how.startswith("refined") else WARN, None, None, _rel_colour(rel),
+                    None, None])
         if rel is not None:
-            diffs.append(f"{cfg} {1e3 * p.amplitude:.2f} mm vs {1e3 * paper_mm:.2f} mm ({100 * rel:+.1f} %)")
+            diffs.append(f"{cfg} {1e3 * amp:.2f} mm vs {1e3 * paper_mm:.2f} mm ({100 * rel:+.1f} %)")
+    absent = [c for c in ("baseline", "pd", "absorber", "tmpd") if c not in curves]
     nf = {cfg: len(f) for cfg, (f, _) in curves.items()}
     cap = [
         "What to look at: the height of each configuration's largest peak against the paper's (short horizontal bars, "
-        "labelled): the TMPD's should be far below the PD's, and both below the baseline's. The markers are the "
-        "replica's grid points; the peak is refined between them (sub-grid SDOF fit, analysis.frf.find_peak), so on a "
-        f"coarse grid it can sit above the highest marker. Grid points per curve: {', '.join(f'{k} {v}' for k, v in nf.items())}.",
-        "Differences: " + "; ".join(diffs) + ". The baseline is matched by construction (zeta is calibrated to 11.25 mm). "
-        "For the PD and TMPD the likely reasons are, first, reduced fidelity where marked below (softened contacts change "
-        "the bed's impact dynamics; a duration cap short of steady state changes the amplitude), then the unstated "
-        "particle inputs (density, Poisson's ratio, the damping mass of Eq. 16) and the modelling choices of the DEM.",
+        "labelled): the TMPD's should be far below the PD's, and both below the baseline's. Markers: the replica's grid "
+        "points; stars: the peak the table uses, refined between grid points (SDOF fit, analysis.frf.find_peak) when its "
+        f"estimated amplitude error is within {REFINE_LIMIT:.0%} (green), else the grid maximum, a lower bound (yellow). "
+        f"Grid points per curve: {', '.join(f'{k} {v}' for k, v in nf.items())}."
+        + (f" Not in the stored table: {', '.join(absent)} (points failed or not run; rerun the campaign to resume)."
+           if absent else ""),
+        "Differences: " + ("; ".join(diffs) or "none computed") + ". The baseline is matched by construction (zeta is "
+        "calibrated to 11.25 mm). For the PD and TMPD the likely reasons are, first, reduced fidelity where marked below "
+        "(softened contacts change the bed's impact dynamics; a duration cap short of steady state changes the amplitude; "
+        "a coarse grid misses the peak), then the unstated particle inputs (density, Poisson's ratio, the damping mass of "
+        "Eq. 16) and the modelling choices of the DEM.",
         _quick_tag(ctx, "fig10"),
     ]
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
-        ax = fig.add_axes((left + 0.04, bottom + 0.07, 0.48, top - bottom - 0.1))
+        ax = fig.add_axes((left + 0.04, bottom + 0.07, 0.44, top - bottom - 0.1))
         for cfg in ("baseline", "pd", "absorber", "tmpd"):
             if cfg not in curves:
                 continue
@@ -443,24 +450,25 @@ def fig10_page(book, ctx) -> None:
             st = STYLE[cfg]
             ax.plot(f, 1e3 * a, color=st["color"], ls=st["ls"], marker=st["marker"], ms=3.5, lw=1.3, label=st["label"])
             p = peaks.get(cfg)
-            if p is not None and not p.at_edge:
-                ax.plot([p.frequency], [1e3 * p.amplitude], marker="*", ms=9, color=st["color"], ls="none")
+            if p is not None:
+                amp, fp, _ = peak_value(p)
+                ax.plot([fp], [1e3 * amp], marker="*", ms=10, color=st["color"], ls="none")
             if cfg in pv:
                 fc = paper["sec4.pd_peak_frequency"].value if cfg == "pd" else (p.frequency if p else 7.0)
                 ax.plot([fc - 0.35, fc + 0.35], [1e3 * pv[cfg]] * 2, color=st["color"], lw=3, alpha=0.45)
                 ax.annotate(f"paper {1e3 * pv[cfg]:.2f} mm", (fc + 0.38, 1e3 * pv[cfg]), fontsize=7,
                             color=st["color"], va="center")
-        ax.plot([], [], marker="*", ms=9, color="k", ls="none", label="replica peak (refined)")
+        ax.plot([], [], marker="*", ms=10, color="k", ls="none", label="replica peak used in the table")
         ax.plot([], [], lw=3, alpha=0.45, color="k", label="paper's peak amplitude (Sec. 4.1)")
         ax.set_xlabel("drive frequency f (Hz)")
         ax.set_ylabel("tip displacement amplitude at x = L1 (mm)")
         ax.set_title("Fig. 10: tip amplitude vs frequency, A = 0.11 N", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
-        draw_table(fig, (left + 0.58, bottom + 0.25, right, top), ["config.", "peak mm", "at Hz", "paper mm",
-                                                                    "diff", "reduction", "paper red."],
-                   rows, widths=[0.95, 0.75, 0.65, 0.8, 0.75, 0.8, 0.85], fontsize=7.5, colours=col, row_height=0.3,
-                   title="Largest peak per configuration", align=["left"] + ["right"] * 6)
+        draw_table(fig, (left + 0.53, bottom + 0.3, right, top),
+                   ["config.", "grid max", "refined", "used", "at Hz", "paper", "diff", "red.", "paper red."],
+                   rows, widths=[0.8, 0.65, 0.95, 0.65, 0.55, 0.65, 0.65, 0.7, 0.7], fontsize=7, colours=col,
+                   row_height=0.3, title="Largest peak per configuration (amplitudes in mm)", align=["left"] + ["right"] * 8)
 
 
 # ----------------------------------------------------------------------------------------- Fig. 11
@@ -593,14 +601,15 @@ def energy_history_page(book, ctx) -> None:
         "much energy stays in the primary structure (F). The paper: PD particles dissipate noticeably only after 3 s and "
         "structural damping dominates; TMPD particles start before 2 s, interparticle interaction (B) contributes "
         "significantly, and F is much lower. Logarithmic energy axis (the particle terms span decades).",
-        f"Onset of noticeable particle dissipation (report's definition: per-cycle particle dissipation > 10 % of the "
-        f"structural): {'; '.join(onset_txt)} (paper: PD after {pp['sec4.pd_dissipation_starts_after'].value:g} s, TMPD "
+        f"Onset of noticeable particle dissipation (report's definition: from then to the end of the run the particles' "
+        f"per-cycle dissipation stays above 10 % of the structural damping's): {'; '.join(onset_txt)} (paper: PD after {pp['sec4.pd_dissipation_starts_after'].value:g} s, TMPD "
         f"before {pp['sec4.tmpd_dissipation_starts_before'].value:g} s). Runs last {dur:.3g} s (paper: 10 s)"
         + (f"; level {lv:g} N." if not math.isclose(lv, 0.11) else "."),
         _quick_tag(ctx, "table3"),
     ]
     with book.page(title, cap) as (fig, rect):
-        gs = _grid(fig, rect, 1, 3, wspace=0.28)
+        gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.04), 1, 3, wspace=0.28)
+        legend_done = False
         for k, (cfg, mode, lab) in enumerate(panels):
             ax = fig.add_subplot(gs[0, k])
             h = hs.get((cfg, mode, lv))
@@ -623,8 +632,10 @@ def energy_history_page(book, ctx) -> None:
             ax.set_xlabel("time from rest (s)")
             ax.set_ylabel("cumulative energy (J)")
             ax.grid(alpha=0.3, which="both")
-            if k == 0:
-                ax.legend(fontsize=6.3, loc="lower right")
+            if not legend_done:
+                fig.legend(*ax.get_legend_handles_labels(), loc="upper left", ncol=3, fontsize=7.5, frameon=False,
+                           bbox_to_anchor=(rect[0], rect[3] + 0.015))
+                legend_done = True
 
 
 # ----------------------------------------------------------------------------------------- Table 3
@@ -680,8 +691,9 @@ def table3_pages(book, ctx) -> None:
                 if (g, q) in tab.columns:
                     ax.plot(levels, tab[(g, q)].to_numpy(float), ls="-", marker=mk, color=colr, label=f"{g} replica")
             ax.set_yscale("log")
+            _plain_log(ax)
             ax.set_xlabel("force amplitude A (N)")
-            ax.set_ylabel(q.replace("(J)", "(J)") if suf != "re_we" else "RE/WE (-)")
+            ax.set_ylabel(q if suf != "re_we" else "RE/WE (-)")
             ax.set_title(f"Table 3 {q}: replica vs paper", fontsize=9)
             ax.grid(alpha=0.3, which="both")
             if k == 0:
@@ -818,6 +830,10 @@ def fig15_page(book, ctx) -> None:
 
 
 # ----------------------------------------------------------------------------------------- closure, bench
+#: the ledger bound tests/test_coupled.py enforces on a TMPD run at 0.11 N (README, "the ledger")
+CLOSURE_BOUND = 0.005
+
+
 def closure_page(book, ctx) -> None:
     from analysis.report import closure_summary
 
@@ -828,26 +844,35 @@ def closure_page(book, ctx) -> None:
                      ["tmpd replicate --quick"], ["No stored campaign holds a time-marched run."])
         return
     worst = max(r["max"] for r in rows)
+    over = [(r["campaign"], int((r["values"] > CLOSURE_BOUND).sum()), r["runs"]) for r in rows]
+    over_txt = "; ".join(f"{c}: {n} of {m}" for c, n, m in over if n)
     cap = [
         "What to look at: the ledger residual |WE - (stored energy change) - (everything dissipated)| / WE of every run "
         "that marched in time (closed-form points have no ledger to close: their per-cycle work equals the damping's "
-        f"by construction). Worst over all campaigns: {worst:.2e}. A residual far above the others points at a run whose "
-        "particle forces or step size the ledger did not capture.",
+        f"by construction), against the {100 * CLOSURE_BOUND:.1f} % the test suite requires of a TMPD run at 0.11 N "
+        f"(tests/test_coupled.py; dotted line). Worst over all campaigns: {100 * worst:.2g} %."
+        + (f" Runs above that bound: {over_txt}; the likely reason is reduced fidelity (below), which the test does "
+           "not cover: softened contacts and fewer macro steps per cycle make the held particle force a coarser "
+           "approximation of the work it does on the beam." if over_txt else " Every run is within it."),
         "The dissipation terms are booked in the DEM kernel (normal damping and friction per contact) and in the modal "
-        "damping; the closure is an independent check of their sum, not a fitted quantity.",
+        "damping; the closure is an independent check of their sum, not a fitted quantity. "
+        + " ".join(f"{r['campaign']}: {ctx.note(r['campaign']) or 'full fidelity'}." for r in rows),
     ]
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
-        tab = [[r["campaign"], str(r["runs"]), f"{r['median']:.2e}", f"{r['max']:.2e}", _fmt(r["max_abs_residual_j"]),
-                r["worst"]] for r in rows]
-        draw_table(fig, (left, bottom + 0.45 * (top - bottom), right, top),
-                   ["campaign", "runs", "median", "max", "max |residual| (J)", "worst run"], tab,
-                   widths=[0.8, 0.5, 0.8, 0.8, 1.0, 4.0], fontsize=8, row_height=0.28, title="Relative closure per campaign")
-        ax = fig.add_axes((left + 0.05, bottom + 0.05, 0.55, 0.4 * (top - bottom) - 0.05))
+        tab = [[r["campaign"], str(r["runs"]), f"{100 * r['median']:.3g} %", f"{100 * r['max']:.3g} %",
+                f"{n} of {r['runs']}", _fmt(r["max_abs_residual_j"]), r["worst"]] for r, (_, n, _) in zip(rows, over)]
+        col = [[None, None, None, BAD if r["max"] > CLOSURE_BOUND else GOOD, None, None, None] for r in rows]
+        draw_table(fig, (left, bottom + 0.5 * (top - bottom), right, top),
+                   ["campaign", "runs", "median", "max", f"> {100 * CLOSURE_BOUND:.1f} %", "max |residual| (J)",
+                    "worst run"], tab, widths=[0.8, 0.5, 0.8, 0.8, 0.8, 1.0, 4.0], fontsize=8, row_height=0.28,
+                   colours=col, title="Relative closure per campaign")
+        ax = fig.add_axes((left + 0.05, bottom + 0.07, 0.55, 0.42 * (top - bottom) - 0.07))
         for r in rows:
             v = np.log10(np.maximum(r["values"], 1e-16))
             ax.hist(v, bins=20, alpha=0.6, label=f"{r['campaign']} ({r['runs']} runs)")
-        ax.set_xlabel("log10 relative closure residual (-)")
+        ax.axvline(np.log10(CLOSURE_BOUND), color="k", ls=":", lw=1)
+        ax.set_xlabel("log10 of the relative closure residual (-)")
         ax.set_ylabel("runs")
         ax.set_title("Distribution of the relative closure residual", fontsize=9)
         ax.legend(fontsize=7)
@@ -961,7 +986,7 @@ def comparison_pages(book, ctx) -> None:
     for i, chunk in enumerate(chunks):
         title = "Every reported number vs the replica" + (f" ({i + 1}/{len(chunks)})" if len(chunks) > 1 else "")
         with book.page(title, cap, kind="table") as (fig, rect):
-            draw_table(fig, rect, ["paper key", "paper", "replica", "unit", "replica - paper", "rel. diff", "note"],
+            draw_table(fig, rect, ["paper key", "paper", "replica", "unit", "diff", "rel. diff", "note (where the replica's number comes from; why it differs or is missing)"],
                        [r for r, _ in chunk], widths=[2.3, 0.65, 0.8, 0.35, 0.75, 0.6, 5.6], fontsize=6.8,
                        colours=[c for _, c in chunk], row_height=0.255, wrap_lines={6: 2},
                        align=["left", "right", "right", "left", "right", "right", "left"])
