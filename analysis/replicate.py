@@ -44,8 +44,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def replicate(quick: bool = False, out: str | Path = "results", workers: int | None = None,
-              report: str | Path | None = None, stream=None) -> dict:
-    """Run every replica campaign into ``out`` and write the report; returns the summary dict."""
+              report: str | Path | None = None, stream=None):
+    """Run every replica campaign into ``out`` and write the report.
+
+    Returns
+    -------
+    (dict, analysis.report.Report)
+        The summary (the ``--json`` output: ``quick``, ``out``, ``campaigns`` (one runner summary
+        each, plus ``ok`` and ``error``), ``absent`` (campaign -> why not run), ``report`` (``pdf``,
+        ``page_count``, ``pages``, ``missing``), ``ok``, ``wall_s``) and the report itself.
+    """
     from analysis.report import build_report, campaign_file
     from rig.campaign.runner import run_campaign
     from sim.errors import InputError
@@ -70,16 +78,17 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
             continue
         runs.append({**s.to_dict(), "ok": s.ok, "error": None})
     rep = build_report([out], report, prefer_quick=quick)
-    return {"quick": quick, "out": str(out.resolve()), "campaigns": runs, "absent": absent,
-            "report": {"pdf": str(rep.pdf), "page_count": len(rep.pages), "missing": rep.missing,
-                       "titles": rep.titles},
-            "ok": all(r["ok"] for r in runs), "wall_s": time.monotonic() - t0}
+    summary = {"quick": quick, "out": str(out.resolve()), "campaigns": runs, "absent": absent,
+               "report": {"pdf": str(rep.pdf), "page_count": len(rep.pages), "missing": rep.missing,
+                          "pages": [p.to_dict() for p in rep.pages]},
+               "ok": all(r["ok"] for r in runs), "wall_s": time.monotonic() - t0}
+    return summary, rep
 
 
 def run(args: argparse.Namespace) -> int:
     from analysis.jsonio import dumps
 
-    res = replicate(args.quick, args.out, args.workers, args.report)
+    res, _ = replicate(args.quick, args.out, args.workers, args.report)
     if args.json:
         print(dumps(res))
         return 0 if res["ok"] else 1

@@ -110,12 +110,15 @@ class CampaignTable:
 
     @property
     def compute_s(self) -> float:
-        """Summed wall time of every stored point (s): the peak search's whole time where there is one."""
-        r = self.runs
-        col = "wall_time_search" if "wall_time_search" in r.columns else "wall_time"
-        if col not in r.columns:
+        """Summed wall time of every stored point (s): the peak search's (``wall_time_search``) or the
+        Sec. 3 run's (``run_wall_s``) whole time where there is one, else the run's ``wall_time``."""
+        df = self.frame
+        col = next((c for c in ("wall_time_search", "run_wall_s", "wall_time") if c in df.columns), None)
+        if col is None:
             return float("nan")
-        return float(r[col].fillna(0.0).sum())
+        if "key" in df.columns:  # one value per point, whatever its number of rows
+            return float(df.groupby("key", sort=False)[col].first().fillna(0.0).sum())
+        return float(df[col].fillna(0.0).sum())
 
     @property
     def seed(self):

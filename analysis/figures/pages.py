@@ -311,14 +311,16 @@ def calibration_page(book, ctx) -> None:
 
 
 # ----------------------------------------------------------------------------------------- Sec. 3
-def _col(df, *names):
-    for n in names:
-        if n in df.columns:
-            return n
-    return None
+#: Sec. 3 panels (the paper's Figs. 7-9): (a) the PD beside the baseline, (b) the TMPD beside the baseline
+#: and the particles-free absorber
+SEC3_PANELS = ((("baseline", "pd"), "(a) PD"), (("baseline", "absorber", "tmpd"), "(b) TMPD"))
+#: line style per Sec. 3 base drive (rig/sec3.py: rig = shaker + loop, ideal = prescribed base, fixed = no loop)
+BASE_STYLE = {"rig": dict(ls="-", marker="o", ms=2.5), "ideal": dict(ls="--"), "fixed": dict(ls=":")}
 
 
 def sec3_pages(book, ctx) -> None:
+    """Figs. 7-9 and the control loop from the Sec. 3 table (columns of rig/sec3.py: config, level,
+    base, frequency, measured, rms_accel_abs, control_error)."""
     t = ctx.rs.get("sec3")
     title = "Sec. 3 frequency responses (Figs. 7-9) and the control loop"
     if t is None:
@@ -327,61 +329,69 @@ def sec3_pages(book, ctx) -> None:
                   "0.30 m/s^2, 4-12 Hz) is built under issue 6; its figures (the RMS absolute tip acceleration vs "
                   "frequency, rig beside ideal base) and the control-loop performance page need its table."])
         return
-    df = t.runs
-    fcol = _col(df, "frequency", "frequency_hz")
-    vcol = _col(df, "rms_accel_abs", "response_rms", "rms")
-    lcol = _col(df, "level", "base_accel", "target")
-    if fcol is None or vcol is None or lcol is None or "config" not in df.columns:
-        missing_page(book, title, f"columns of {t.path.name}",
+    df = t.frame
+    if "measured" in df.columns:
+        df = df[df["measured"].astype(bool)]
+    need = ("config", "level", "frequency", "rms_accel_abs")
+    if any(c not in df.columns for c in need):
+        missing_page(book, title, f"columns {', '.join(c for c in need if c not in df.columns)} of {t.path.name}",
                      ["tmpd campaign data/campaigns/sec3.toml --quick"],
-                     [f"The table lacks a frequency, an RMS response or a level column; it has: "
-                      f"{', '.join(df.columns[:40])}"])
+                     [f"The table has: {', '.join(map(str, df.columns[:40]))}"])
         return
-    variant = _col(df, "actuator", "rig", "drive", "source", "variant")
-    levels = sorted(df[lcol].dropna().unique())[:3]
+    bases = list(dict.fromkeys(df["base"])) if "base" in df.columns else [None]
+    levels = sorted(df["level"].dropna().unique())[:3]
     cap = [
         "What to look at: the RMS of the primary structure's absolute tip acceleration against frequency, as in the "
-        "paper's Figs. 7-9 (one row per base-acceleration level G). Left: configuration 1 (no damper) and 2 (PD); "
-        "right: 3 (absorber, no particles) and 4 (TMPD). Where the table holds both the virtual rig (shaker, loop, "
-        "sensors) and the ideal prescribed base, the rig is solid and the ideal dashed. The paper's experimental "
-        "curves are not available as numbers, so no experiment is drawn.", _quick_tag(ctx, "sec3")]
+        "paper's Figs. 7-9 (one row per base-acceleration level G): (a) the PD beside the baseline, (b) the TMPD beside "
+        "the baseline and the particles-free absorber. The virtual experiment (shaker, loop, sensors: 'rig', solid with "
+        "markers) is drawn beside the ideal prescribed base ('ideal', dashed), as the paper draws experiment beside "
+        "simulation; a gap between them is what the shaker and the loop change. The paper's measured curves are not "
+        "available as numbers, so none is drawn.", _quick_tag(ctx, "sec3")]
     with book.page("Sec. 3 frequency responses (Figs. 7-9)", cap) as (fig, rect):
-        gs = _grid(fig, rect, len(levels), 2, hspace=0.45, wspace=0.18)
+        gs = _grid(fig, rect, len(levels), 2, hspace=0.55, wspace=0.2)
         for i, lv in enumerate(levels):
-            for j, (cfgs, tag) in enumerate(((("baseline", "pd"), "(a) PD"), (("absorber", "tmpd"), "(b) TMPD"))):
+            for j, (cfgs, tag) in enumerate(SEC3_PANELS):
                 ax = fig.add_subplot(gs[i, j])
                 for cfg in cfgs:
-                    sel = df[(df["config"] == cfg) & np.isclose(df[lcol].astype(float), lv)]
-                    groups = sel.groupby(variant) if variant else [(None, sel)]
-                    for k, (var, g) in enumerate(groups):
-                        g = g.groupby(fcol, as_index=False)[vcol].mean().sort_values(fcol)
+                    for base in bases:
+                        sel = df[(df["config"] == cfg) & np.isclose(df["level"].astype(float), lv)]
+                        if base is not None:
+                            sel = sel[sel["base"] == base]
+                        if sel.empty:
+                            continue
+                        g = sel.groupby("frequency", as_index=False)["rms_accel_abs"].mean().sort_values("frequency")
                         st = STYLE[cfg]
-                        ax.plot(g[fcol], g[vcol], color=st["color"], ls="-" if k == 0 else "--", lw=1.2,
-                                label=f"{st['label']}" + (f" ({var})" if var is not None else ""))
+                        ax.plot(g["frequency"], g["rms_accel_abs"], color=st["color"], lw=1.1,
+                                label=st["label"].split(" (")[0] + (f", {base}" if base is not None else ""),
+                                **BASE_STYLE.get(base, {}))
                 ax.set_yscale("log")
                 _plain_log(ax)
                 ax.set_title(f"{tag}, G = {lv:g} m/s^2", fontsize=9)
                 ax.set_xlabel("frequency (Hz)", fontsize=8)
-                ax.set_ylabel("RMS tip acceleration (m/s^2)", fontsize=8)
+                ax.set_ylabel("RMS tip accel. (m/s^2)", fontsize=8)
                 ax.tick_params(labelsize=7)
                 ax.grid(alpha=0.3)
                 if i == 0:
-                    ax.legend(fontsize=6.5)
-    ecol = _col(df, "control_error")
-    if ecol is None:
+                    ax.legend(fontsize=6.5, ncol=2)
+    if "control_error" not in df.columns:
         missing_page(book, "Sec. 3 control-loop performance", f"column control_error in {t.path.name}",
                      ["tmpd campaign data/campaigns/sec3.toml --quick"], ["The rig campaign table has no control_error."])
         return
-    err = df[ecol].astype(float)
-    cap = [f"What to look at: the relative deviation of the achieved control (base) acceleration from its target at "
-           f"every measured point; the issue's bound is +/-2 %. Worst |error| {100 * np.nanmax(np.abs(err)):.2f} % over "
-           f"{int(err.notna().sum())} points.", _quick_tag(ctx, "sec3")]
+    err = df["control_error"].astype(float)
+    rig = df[df["base"] == "rig"] if "base" in df.columns else df
+    worst = float(np.nanmax(np.abs(rig["control_error"].astype(float)))) if len(rig) else float("nan")
+    cap = [f"What to look at: the relative deviation of the achieved base acceleration from its target at every measured "
+           f"point, for the closed loop ('rig', filled markers) and, where stored, the shaker at a fixed drive ('fixed', "
+           f"open markers); issue 6's bound for the loop is +/-2 % (green band). Worst |error| with the loop: "
+           f"{100 * worst:.2f} % over {len(rig)} points; all bases: {int(err.notna().sum())} points.",
+           _quick_tag(ctx, "sec3")]
     with book.page("Sec. 3 control-loop performance", cap) as (fig, rect):
-        ax = fig.add_axes((rect[0] + 0.04, rect[1] + 0.05, rect[2] - rect[0] - 0.3, rect[3] - rect[1] - 0.1))
-        for cfg, g in df.groupby("config"):
+        ax = fig.add_axes((rect[0] + 0.05, rect[1] + 0.08, rect[2] - rect[0] - 0.32, rect[3] - rect[1] - 0.12))
+        for (cfg, base), g in df.groupby(["config", "base"] if "base" in df.columns else ["config", "config"]):
             st = STYLE.get(cfg, {})
-            ax.plot(g[fcol], 100 * g[ecol].astype(float), ls="none", marker=st.get("marker", "o"), ms=3,
-                    color=st.get("color"), label=st.get("label", cfg))
+            ax.plot(g["frequency"], 100 * g["control_error"].astype(float), ls="none", marker=st.get("marker", "o"),
+                    ms=3.5, color=st.get("color"), mfc="none" if base == "fixed" else st.get("color"),
+                    label=st.get("label", cfg).split(" (")[0] + ("" if base == cfg else f", {base}"))
         ax.axhspan(-2, 2, color="#d9f2d9", alpha=0.6, label="+/-2 % (issue 6)")
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("control error (%)")

@@ -112,33 +112,19 @@ case = [{{band = {{mode = 1, margin = 0.02}}}}, {{band = {{mode = 2, margin = 0.
 }
 
 
-def make_results(root: Path) -> Path:
-    """Run the small glued-particle campaigns into ``root/results`` (about 15 s on 2 cores)."""
-    from rig.campaign.runner import run_campaign
-
-    files = root / "campaigns"
-    files.mkdir(parents=True, exist_ok=True)
-    out = root / "results"
-    for name, text in CAMPAIGN_FILES.items():
-        f = files / f"{name}.toml"
-        f.write_text(text)
-        s = run_campaign(f, workers=1, out=out / name, stream=io.StringIO(), tty=False)
-        assert s.failed == 0, s.failures
-    return out
-
-
 def write_sec3(results: Path) -> None:
-    """A tiny stand-in for the Sec. 3 rig table (columns of issue 6: control_error, rig vs ideal)."""
+    """A tiny stand-in for the Sec. 3 rig table (the columns of rig/sec3.py, which is not committed yet)."""
     rows = []
     for cfg in ("baseline", "pd", "absorber", "tmpd"):
         for lv in (0.15, 0.25, 0.30):
-            for act in ("shaker", "prescribed"):
+            for base in ("rig", "ideal"):
+                key = f"k{cfg}{lv}{base}"
                 for f in np.linspace(4, 12, 9):
-                    rows.append({"point": len(rows), "replicate": 0, "key": f"k{len(rows)}", "config": cfg,
-                                 "level": lv, "frequency": f, "actuator": act,
+                    rows.append({"point": len(rows), "replicate": 0, "key": key, "config": cfg,
+                                 "level": lv, "base": base, "frequency": f, "measured": True,
                                  "rms_accel_abs": lv * (1 + 5 / (1 + (f - 6.5) ** 2)),
-                                 "control_error": 0.004 * math.sin(f) if act == "shaker" else 0.0,
-                                 "wall_time": 0.1})
+                                 "control_error": 0.004 * math.sin(f) if base == "rig" else 0.0,
+                                 "run_wall_s": 2.0})
     d = results / "sec3"
     d.mkdir(parents=True, exist_ok=True)
     pd.DataFrame(rows).to_parquet(d / "sec3-quick.parquet")
@@ -183,17 +169,45 @@ def _pdf_pages(path: Path) -> int:
 
 
 @pytest.fixture(scope="module")
-def stored(tmp_path_factory):
+def replicated(tmp_path_factory):
+    """``tmpd replicate`` on the small campaigns (their files stand in for data/campaigns/)."""
+    from analysis.replicate import replicate
+
     root = tmp_path_factory.mktemp("report")
-    results = make_results(root)
-    write_sec3(results)
-    return root, results
+    files = root / "campaigns"
+    files.mkdir()
+    for name, text in CAMPAIGN_FILES.items():
+        (files / f"{name}.toml").write_text(text)
+    results = root / "results"
+    write_sec3(results)  # the Sec. 3 table is stored; its campaign file does not exist
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr("analysis.report.campaign_file", lambda name: files / f"{name}.toml")
+        summary, rep = replicate(out=results, workers=1, report=root / "reports" / "r.pdf", stream=io.StringIO())
+    return root, results, summary, rep
 
 
 @pytest.fixture(scope="module")
-def report(stored):
-    root, results = stored
-    return build_report([results], root / "reports" / "r.pdf", prefer_quick=True)
+def stored(replicated):
+    return replicated[0], replicated[1]
+
+
+@pytest.fixture(scope="module")
+def report(replicated):
+    return replicated[3]
+
+
+def test_replicate_runs_every_campaign_then_the_report(replicated):
+    root, results, summary, rep = replicated
+    assert summary["ok"]
+    assert [c["campaign"] for c in summary["campaigns"]] == ["fig10", "fig11", "table3", "fig14", "fig15"]
+    assert summary["absent"] == {"sec3": "data/campaigns/sec3.toml does not exist yet"}
+    assert all(c["failed"] == 0 and c["run"] == c["total"] for c in summary["campaigns"])
+    assert summary["report"]["page_count"] == len(rep.pages) and rep.pdf == root / "reports" / "r.pdf"
+    assert summary["report"]["missing"] == {}  # sec3 is stored although its file is absent
+    assert (results / "fig11" / "fig11.parquet").is_file()
+    # the Sec. 3 compute time comes from run_wall_s, once per run: 4 configs x 3 levels x 2 bases x 2 s
+    assert rep.campaigns["sec3"]["compute_s"] == pytest.approx(48.0)
+    assert rep.campaigns["fig10"]["seed"] == 10 and rep.campaigns["fig10"]["points"] == 36
 
 
 def test_every_page_and_figure_title_present(report):
