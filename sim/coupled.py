@@ -99,9 +99,10 @@ class Fidelity:
     steady_window_tau: float
     stiffness_scale: float
     skin_fraction: float
+    max_substeps: int
 
     def __post_init__(self):
-        for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
+        for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles", "max_substeps"):
             v = getattr(self, f)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise InputError(f"fidelity.{f} = {v!r}; valid: an integer >= 1")
@@ -418,7 +419,11 @@ class _Marcher:
         self.s = scene
         fid, ex = scene.fidelity, scene.excitation
         self.T = 1.0 / ex.frequency
-        H = self.T / fid.steps_per_cycle
+        n_per = fid.steps_per_cycle
+        if scene.uses_dem:  # macro steps short enough that the DEM takes at most max_substeps inside one
+            n_per = max(n_per, int(math.ceil(self.T / (fid.max_substeps * _dem_config(scene)[2]))))
+        self.n_per = n_per
+        H = self.T / n_per
         v0 = float(ex.base_motion(0.0)[1]) if ex.kind == "base" else 0.0
         self.st = CoupledStepper(scene, H, dem_state, beam_state, base_velocity=v0)
         # steady-state window: the last `window` per-cycle amplitudes must agree; it spans at least
@@ -431,7 +436,7 @@ class _Marcher:
     def run(self, cap: float, steady_stop: bool, record: bool, progress) -> RunResult:
         s, fid, ex, st = self.s, self.s.fidelity, self.s.excitation, self.st
         t_wall = time.perf_counter()
-        n_per = fid.steps_per_cycle
+        n_per = self.n_per
         H = st.H
         w = ex.omega
         n_cycles_cap = max(1, int(math.floor(cap / self.T + 1e-9)))
@@ -476,10 +481,9 @@ class _Marcher:
                          st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state())
 
 
-def _make_dem(scene: Scene, H: float, dem_state):
-    """A settled bed (or the warm-start state) with a DEM step that divides the macro step H."""
-    from sim.dem import DemConfig, DemState
-    from sim.dem.initial import settle
+def _dem_config(scene: "Scene"):
+    """(DEM configuration, largest expected impact speed m/s, largest DEM step s) of a scene."""
+    from sim.dem import DemConfig
 
     fid = scene.fidelity
     inputs = scene.inputs
@@ -494,8 +498,15 @@ def _make_dem(scene: Scene, H: float, dem_state):
     v_enc = _enclosure_speed_bound(scene)
     g = scene.inputs["gravity"]
     v_imp = cfg.numerics.impact_speed_margin * (math.sqrt(2 * g * cfg.enclosure.height) + 2 * v_enc)
-    dt_max = cfg.time_step(v_imp)
-    n_sub = max(1, int(math.ceil(H / dt_max)))
+    return cfg, v_imp, cfg.time_step(v_imp)
+
+
+def _make_dem(scene: "Scene", H: float, dem_state):
+    """A settled bed (or the warm-start state) with a DEM step that divides the macro step H."""
+    from sim.dem import DemConfig, DemState
+
+    cfg, v_imp, dt_max = _dem_config(scene)
+    n_sub = max(1, int(math.ceil(H / dt_max * (1 - 1e-12))))
     dt = H / n_sub
     if dem_state is not None:
         st = DemState.create(cfg, dem_state.x, dt=dt, impact_speed=v_imp, velocities=dem_state.v,
