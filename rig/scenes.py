@@ -98,6 +98,29 @@ def _validate_peak(point: dict) -> None:
         raise InputError(f"band = {band!r}; valid: {{mode = k, margin = m}} or {{low = f1, high = f2}} (Hz)")
 
 
+def _context() -> dict:
+    """What every scene result depends on besides its point: the data files and the simulator's code.
+
+    Hashes of ``data/*.toml`` (inputs, assumptions, calibration, fidelity defaults) and of the
+    sources under ``sim/``; a change to either reruns the stored points (from the same seeds).
+    """
+    import hashlib
+    from pathlib import Path
+
+    from sim.parameters import data_dir
+
+    def digest(files):
+        h = hashlib.sha256()
+        for f in sorted(files):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+        return h.hexdigest()[:16]
+
+    sim_dir = Path(__file__).resolve().parent.parent / "sim"
+    return {"data": digest(data_dir().glob("*.toml")), "sim": digest(sim_dir.rglob("*.py")),
+            "dem_numerics": digest(sim_dir.glob("dem/*.toml"))}
+
+
 def _warmup() -> None:
     """Load the DEM kernels' numba cache once per worker process."""
     import sim.dem  # noqa: F401
@@ -128,7 +151,7 @@ def _rows(result, extra: dict | None = None):
     return pd.DataFrame([row])
 
 
-@register_task("scene_point", validate=_validate_point, warmup=_warmup)
+@register_task("scene_point", validate=_validate_point, warmup=_warmup, context=_context)
 def scene_point(point: dict, seed: int):
     """One scene point (see the module docstring)."""
     from sim.coupled import Scene
@@ -153,7 +176,7 @@ def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
     return f_fixed * (1 - margin), f_free * (1 + margin)
 
 
-@register_task("scene_peak", validate=_validate_peak, warmup=_warmup)
+@register_task("scene_peak", validate=_validate_peak, warmup=_warmup, context=_context)
 def scene_peak(point: dict, seed: int):
     """Peak search inside a band (see the module docstring): the run at the peak, plus the search."""
     from sim.coupled import Excitation, Scene

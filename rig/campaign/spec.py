@@ -434,6 +434,7 @@ def points(campaign: Campaign) -> list[Point]:
     keys = list(campaign.sweep)
     out: list[Point] = []
     fidelity = dict(campaign.fidelity)
+    context = canonical(campaign.kind.context()) if campaign.kind.context is not None else None
     for combo in itertools.product(*(range(len(campaign.sweep[k])) for k in keys)):
         inputs = dict(fixed)
         ident = dict(fixed_id)
@@ -455,6 +456,8 @@ def points(campaign: Campaign) -> list[Point]:
             identity = canonical({"task": campaign.kind.name, "inputs": ident, "fidelity": fidelity,
                                   "replicate": r})
             seed = derive_seed(campaign.seed, identity)
+            if context is not None:  # the model behind the task: enters the key, not the seed
+                identity = {**identity, "context": context}
             out.append(Point(index=len(out), replicate=r, labels=dict(labels), inputs=dict(inputs),
                              fidelity=fidelity, identity=identity, seed=seed,
                              key=point_key(identity, seed)))

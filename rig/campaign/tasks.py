@@ -58,6 +58,11 @@ class TaskKind:
         (e.g. to load numba's cache), outside the point's wall time.
     module : str
         The module that registered the kind.
+    context : callable or None
+        ``context() -> JSON-able`` : everything the kind's results depend on besides the point
+        (e.g. hashes of its data files and code). Called once per campaign in the parent; it
+        enters every point's key, not its seed, so a changed model reruns the points from the
+        same seeds.
     """
 
     name: str
@@ -65,6 +70,7 @@ class TaskKind:
     validate: ValidateFn | None = None
     warmup: WarmupFn | None = None
     module: str = ""
+    context: Callable[[], Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -80,7 +86,8 @@ _WARMED: set[str] = set()
 
 
 def register_task(name: str, *, validate: ValidateFn | None = None,
-                  warmup: WarmupFn | None = None) -> Callable[[TaskFn], TaskFn]:
+                  warmup: WarmupFn | None = None,
+                  context: Callable[[], Any] | None = None) -> Callable[[TaskFn], TaskFn]:
     """Decorator: register ``fn`` as task kind ``name``.
 
     Registering the same function again (a module imported twice) is harmless;
@@ -91,7 +98,7 @@ def register_task(name: str, *, validate: ValidateFn | None = None,
 
     def decorate(fn: TaskFn) -> TaskFn:
         kind = TaskKind(name=name, fn=fn, validate=validate, warmup=warmup,
-                        module=getattr(fn, "__module__", ""))
+                        module=getattr(fn, "__module__", ""), context=context)
         old = _REGISTRY.get(name)
         if old is not None and (old.module, getattr(old.fn, "__qualname__", None)) != (
                 kind.module, getattr(fn, "__qualname__", None)):
