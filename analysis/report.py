@@ -43,6 +43,7 @@ import datetime as _dt
 import json
 import math
 import re
+import sys
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -252,7 +253,12 @@ def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False) ->
                 why += f"; data/campaigns/{name}.toml does not exist yet"
             missing[name] = why
         else:
-            tables[name] = load_campaign_table(p, name)
+            t = load_campaign_table(p, name)
+            if len(t.frame) == 0 or "config" not in t.frame.columns:
+                missing[name] = (f"{p} holds no result rows (every point failed: see the manifests in "
+                                 f"{p.parent / 'points'}); rerun the campaign")
+            else:
+                tables[name] = t
     bench = sorted({q for d in paths for q in d.glob("bench_accuracy*")})
     return ResultSet(paths, tables, missing, bench)
 
@@ -869,7 +875,7 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
     """
     from analysis.check import CHECKS, load_bounds
     from analysis.figures import pages
-    from analysis.figures.layout import Book
+    from analysis.figures.layout import Book, error_page
     from analysis.modes_report import compute
     from rig.campaign.store import code_version
     from sim.parameters import load_inputs
@@ -894,7 +900,10 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
             "Subject": "comparison report", "Keywords": "tmpd replica report"}
     with Book(out_pdf, footer, meta) as book:
         for draw in pages.PAGES:
-            draw(book, ctx)
+            try:
+                draw(book, ctx)
+            except Exception as exc:  # noqa: BLE001 - one page's failure must not lose the others
+                error_page(book, f"Page not drawn: {draw.__name__}", exc)
     campaigns = {name: {"table": str(t.path), "quick": t.quick, "points": t.n_points, "rows": int(len(t.frame)),
                         "compute_s": t.compute_s, "seed": t.seed, "fidelity": t.fidelity(), "commits": t.commits}
                  for name, t in rs.tables.items()}
@@ -919,17 +928,19 @@ def run(args: argparse.Namespace) -> int:
     dirs = args.results or ["results"]
     rep = build_report(dirs, args.output, prefer_quick=args.quick)
     if args.json:
-        d = rep.to_dict()
-        print(dumps(d))
-        return 0
+        print(dumps(rep.to_dict()))
+        return 1 if any(p.kind == "error" for p in rep.pages) else 0
     print(f"tmpd report: wrote {rep.pdf} ({len(rep.pages)} pages, {rep.wall_s:.1f} s)")
     for name, t in rep.campaigns.items():
         print(f"  {name:7s} {t['table']} ({t['points']} points{', quick' if t['quick'] else ''})")
     for name, m in rep.missing.items():
         print(f"  {name:7s} missing: {m['why']}; produce it with: {m['command']}")
+    errors = [p for p in rep.pages if p.kind == "error"]
+    for p in errors:
+        print(f"tmpd report: page {p.number} not drawn: {'; '.join(p.notes)}", file=sys.stderr)
     n_comp = sum(r["status"] == "computed" for r in rep.comparison)
     n_num = sum(r["status"] != "coordinate" for r in rep.comparison)
     failed = [b for b in rep.bounds if not b["passed"]]
     print(f"  paper numbers with a replica value: {n_comp} of {n_num}; CI bounds: "
           f"{len(rep.bounds) - len(failed)} of {len(rep.bounds)} hold")
-    return 0
+    return 1 if errors else 0

@@ -35,7 +35,7 @@ class PageInfo:
 
     number: int
     title: str
-    kind: str  # "text", "table", "figure" or "missing"
+    kind: str  # "text", "table", "figure", "missing" or "error"
     figures: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
@@ -104,7 +104,11 @@ class Book:
         fig.text(RIGHT, 0.012, f"page {number}", fontsize=7, color="#666666", ha="right", va="bottom")
         info = PageInfo(number, title, kind)
         bottom = cap_top + (0.035 if lines else 0.04)
-        yield fig, (LEFT, bottom, RIGHT, CONTENT_TOP if not subtitle else CONTENT_TOP - 0.01)
+        try:
+            yield fig, (LEFT, bottom, RIGHT, CONTENT_TOP if not subtitle else CONTENT_TOP - 0.01)
+        except BaseException:
+            plt.close(fig)  # a page that failed is not written
+            raise
         for ax in fig.axes:
             for loc in ("center", "left", "right"):
                 t = ax.get_title(loc=loc)
@@ -228,3 +232,15 @@ def missing_page(book: Book, title: str, what: str, commands: Sequence[str], why
         lines += ["", "then rebuild this report (tmpd report RESULTS... -o reports/NAME.pdf)."]
         text_block(fig, rect, lines, fontsize=11, family="monospace")
     book.note(f"missing: {what}")
+
+
+def error_page(book: Book, title: str, exc: BaseException) -> None:
+    """A page saying that a page could not be drawn, and why (the report goes on)."""
+    import traceback
+
+    tb = traceback.format_exception(type(exc), exc, exc.__traceback__)
+    with book.page(title, "This page could not be drawn from the stored results; the rest of the report is "
+                   "unaffected. Please report the error with the results it was built from.", kind="error") as (fig, rect):
+        text_block(fig, rect, [f"Error while drawing this page: {type(exc).__name__}: {exc}", ""]
+                   + [ln.rstrip() for ln in "".join(tb[-6:]).splitlines()], fontsize=8, family="monospace")
+    book.note(f"error: {type(exc).__name__}: {exc}")

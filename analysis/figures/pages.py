@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block
 
@@ -348,7 +349,7 @@ def sec3_pages(book, ctx) -> None:
         "simulation; a gap between them is what the shaker and the loop change. The paper's measured curves are not "
         "available as numbers, so none is drawn.", _quick_tag(ctx, "sec3")]
     with book.page("Sec. 3 frequency responses (Figs. 7-9)", cap) as (fig, rect):
-        gs = _grid(fig, rect, len(levels), 2, hspace=0.55, wspace=0.2)
+        gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.055), len(levels), 2, hspace=0.55, wspace=0.2)
         for i, lv in enumerate(levels):
             for j, (cfgs, tag) in enumerate(SEC3_PANELS):
                 ax = fig.add_subplot(gs[i, j])
@@ -372,7 +373,9 @@ def sec3_pages(book, ctx) -> None:
                 ax.tick_params(labelsize=7)
                 ax.grid(alpha=0.3)
                 if i == 0:
-                    ax.legend(fontsize=6.5, ncol=2)
+                    pos = ax.get_position()
+                    fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=6.8,
+                               frameon=False, bbox_to_anchor=(0.5 * (pos.x0 + pos.x1), pos.y1 + 0.025))
     if "control_error" not in df.columns:
         missing_page(book, "Sec. 3 control-loop performance", f"column control_error in {t.path.name}",
                      ["tmpd campaign data/campaigns/sec3.toml --quick"], ["The rig campaign table has no control_error."])
@@ -502,7 +505,7 @@ def fig11_page(book, ctx) -> None:
 
     cap = [
         "What to look at: the ratio of the baseline's peak to each configuration's peak (1: no suppression). The "
-        "paper's TMPD curve lies above the PD's at every level, and the PD peaks at 0.11 N; the dotted lines mark the "
+        "paper's TMPD curve lies above the PD's at every level, and the PD's is largest at 0.11 N; the dotted lines mark the "
         "levels the paper names. Both TMPD modes are compared with the baseline's only resonance (baseline_mode = 1; "
         "the paper does not say). Open markers: the peak search ended on its band's edge.",
         f"Replica vs paper: PD optimum {said('sec4.pd_optimum_force')}; TMPD optimum mode 1 "
@@ -535,10 +538,9 @@ def fig11_page(book, ctx) -> None:
                 _vmark(ax, x, lab, c)
             if mode == 1:
                 ax.axvspan(0, pp["sec4.pd_ineffective_below"].value, color="#eeeeee", zorder=0)
-                ax.text(0.002, 0.02, "paper: PD has little\neffect below 0.05 N", fontsize=6.5,
-                        transform=ax.get_xaxis_transform())
-            ax.set_yscale("log")
-            _plain_log(ax)
+                ax.text(0.025, 0.5, "paper: PD has little effect below 0.05 N", fontsize=6.5, rotation=90,
+                        ha="center", va="center", transform=ax.get_xaxis_transform())
+            ax.set_ylim(bottom=0)
             ax.set_xlabel("force amplitude A (N)")
             ax.set_ylabel("sigma_r0 / sigma_r (-)")
             ax.set_title(f"({'ab'[k]}) mode {mode}", fontsize=9)
@@ -756,8 +758,8 @@ def fig14_page(book, ctx) -> None:
     ]
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
-        gs = fig.add_gridspec(1, 3, left=left + 0.035, right=left + 0.68 * (right - left), bottom=bottom + 0.075,
-                              top=top - 0.03, wspace=0.38)
+        gs = fig.add_gridspec(1, 3, left=left + 0.04, right=left + 0.7 * (right - left), bottom=bottom + 0.075,
+                              top=top - 0.03, wspace=0.5)
         for k, mode in enumerate((1, 2)):
             ax = fig.add_subplot(gs[0, k])
             for lvl, g in p[p["mode"] == mode].groupby("level"):
@@ -765,6 +767,7 @@ def fig14_page(book, ctx) -> None:
                 g = g.sort_values("gamma")
                 ax.plot(g["gamma"], 1e3 * g["peak_amplitude"], marker=mk, color=colr, ls="-", lw=1, label=f"{lvl:g} N")
             ax.axvline(g0, color="grey", ls=":", lw=1)
+            ax.yaxis.set_major_locator(MaxNLocator(6))
             ax.set_xlabel("gamma = height / length (-)")
             ax.set_ylabel("peak tip amplitude (mm)")
             ax.set_title(f"({'ab'[k]}) Fig. 14, mode {mode}", fontsize=9)
@@ -832,6 +835,7 @@ def fig15_page(book, ctx) -> None:
             if mode == 2:
                 for lvl, v in crit.items():
                     _vmark(ax, v, f"paper critical, {lvl:g} N", _level_style(lvl)[1])
+            ax.yaxis.set_major_locator(MaxNLocator(6))
             ax.set_xlabel("v_g / v_gmax (-)")
             ax.set_ylabel("peak tip amplitude (mm)")
             ax.set_title(f"({'ab'[k]}) Fig. 15, mode {mode}", fontsize=9)

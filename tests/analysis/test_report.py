@@ -20,8 +20,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.report import (CAMPAIGNS, build_report, comparison_rows, critical_fill, crossings,
-                             load_results_dirs, mode_column)
+from analysis.report import CAMPAIGNS, build_report, critical_fill, crossings, load_results_dirs, mode_column
 
 GLUED = 'particles = "glued"\nexcitation = "force"\n'
 
@@ -211,6 +210,7 @@ def test_replicate_runs_every_campaign_then_the_report(replicated):
 
 
 def test_every_page_and_figure_title_present(report):
+    assert [p.title for p in report.pages if p.kind == "error"] == []  # no page failed to draw
     titles = report.titles
     for t in ALWAYS + SEC4 + ["Sec. 3 frequency responses (Figs. 7-9)", "Sec. 3 control-loop performance"]:
         assert t in titles, t
