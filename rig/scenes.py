@@ -7,7 +7,8 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``excitation``  force (A sin 2πft at x = L1, N) | base (G sin 2πft, m/s²)
 ``level``       A (N) or G (m/s²)
 ``frequency``   f (Hz), scene_point only
-``particles``   free (DEM) | glued (rigid mass on the floor); default free
+``particles``   free (DEM) | glued (rigid mass on the floor) | auto (glued where the bed cannot lift off,
+                see ``sim.coupled.Scene``); default free
 ``duration``    simulated-time cap (s); default the fidelity's
 ``steady_stop`` stop at steady state (default true); false runs the whole duration (Table 3)
 ``history``     keep the per-cycle cumulative ledger as rows (Figs. 12–13); default false
@@ -23,7 +24,11 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 (packing fraction φ, ``particles.packing_fraction``) just reaches the ceiling, so
                 v_gmax = φ and ``H = N V_p / (fill_ratio φ L W)``
 ``inputs``      optional table of input overrides (dotted keys, SI)
-``fidelity``    table of fidelity overrides (``data/fidelity.toml`` keys)
+``fidelity``    table of fidelity overrides (``data/fidelity.toml`` keys), the campaign's ``[fidelity]``
+``fidelity_overrides``  table merged over ``fidelity`` (a sweep bundle can set it: the speed-vs-error
+                benchmark sweeps fidelity settings that way)
+``setting``     optional label of the fidelity setting (carried to the table, no effect)
+``point_name``  optional label of the scene point (carried to the table, no effect)
 
 Configurations without DEM (1, 3, and glued particles) take the closed-form steady state unless
 ``duration`` or ``history`` asks for a time history.
@@ -37,7 +42,8 @@ from rig.campaign.tasks import register_task
 from sim.errors import InputError
 
 _KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
-         "band", "xtol", "warm_start", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio"}
+         "band", "xtol", "warm_start", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
+         "fidelity_overrides", "setting", "point_name"}
 
 
 def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
@@ -75,7 +81,7 @@ def _common(point: dict, peak: bool):
     over.update(enclosure_overrides(inputs, point.get("gamma"), point.get("fill_ratio")))
     if over:
         inputs = inputs.replace(note="campaign point", **{k.replace(".", "__"): v for k, v in over.items()})
-    fid = Fidelity.load(**(point.get("fidelity") or {}))
+    fid = Fidelity.load(**{**(point.get("fidelity") or {}), **(point.get("fidelity_overrides") or {})})
     freq = 1.0 if peak else point["frequency"]
     ex = Excitation(point["excitation"], point["level"], freq)
     return inputs, fid, ex
@@ -213,8 +219,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated-time cap (s); default the fidelity's duration_cap (20 s)")
     parser.add_argument("--full-duration", action="store_true", help="do not stop at steady state")
-    parser.add_argument("--particles", choices=("free", "glued"), default="free",
-                        help="free: DEM; glued: rigid mass on the floor (no DEM)")
+    parser.add_argument("--particles", choices=("free", "glued", "auto"), default="free",
+                        help="free: DEM; glued: rigid mass on the floor (no DEM); auto: glued where the "
+                             "bed cannot lift off (fidelity liftoff_fraction)")
     parser.add_argument("--march", action="store_true",
                         help="march in time even where a closed form exists (configurations 1, 3, glued)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the particles' initial positions")

@@ -43,7 +43,7 @@ from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir
 from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
 
-PARTICLE_MODES = ("free", "glued")
+PARTICLE_MODES = ("free", "glued", "auto")
 
 
 # -- inputs ------------------------------------------------------------------------------------------
@@ -100,6 +100,7 @@ class Fidelity:
     stiffness_scale: float
     skin_fraction: float
     max_substeps: int
+    liftoff_fraction: float
 
     def __post_init__(self):
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles", "max_substeps"):
@@ -109,7 +110,8 @@ class Fidelity:
         if self.steps_per_cycle < 16:
             raise InputError(f"fidelity.steps_per_cycle = {self.steps_per_cycle}; valid: an integer >= 16")
         for f, hi in (("dem_dt_fraction", 0.1), ("steady_rtol", 1.0), ("duration_cap", 1e5),
-                      ("steady_window_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0)):
+                      ("steady_window_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0),
+                      ("liftoff_fraction", 1.0)):
             v = getattr(self, f)
             if not (isinstance(v, (int, float)) and 0 < v <= hi):
                 raise InputError(f"fidelity.{f} = {v!r}; valid: a number in (0, {hi:g}]")
@@ -190,7 +192,9 @@ class Scene:
     config : str  One of ``baseline, pd, absorber, tmpd``.
     excitation : Excitation
     fidelity : Fidelity, optional  Default :meth:`Fidelity.load`.
-    particles : str  ``"free"`` (DEM) or ``"glued"`` (rigid mass on the floor, no DEM); ignored for
+    particles : str  ``"free"`` (DEM), ``"glued"`` (rigid mass on the floor, no DEM) or ``"auto"``:
+        glued when the bed cannot lift off, i.e. the enclosure's acceleration amplitude in the glued
+        model's steady state stays below ``fidelity.liftoff_fraction`` × g, else free. Ignored for
         the configurations without particles.
     seed : int, optional  Seed of the particles' random initial positions.
     """
@@ -206,6 +210,12 @@ class Scene:
         self.excitation = excitation
         self.fidelity = fidelity or Fidelity.load()
         self.has_particles = config in ("pd", "tmpd")
+        self.enclosure_accel_glued = None
+        if particles == "auto" and self.has_particles:
+            glued = Scene(inputs, config, excitation, self.fidelity, "glued")
+            self.enclosure_accel_glued = glued.enclosure_accel_amplitude()
+            lift = self.fidelity.liftoff_fraction * inputs["gravity"]
+            particles = "glued" if self.enclosure_accel_glued < lift else "free"
         self.particles = particles if self.has_particles else "absent"
         self.uses_dem = self.has_particles and particles == "free"
         state = {"absent": "absent", "free": "free", "glued": "fixed"}[self.particles]
@@ -247,6 +257,14 @@ class Scene:
                          float(abs(X)), float(np.angle(X)), float(abs(X) / math.sqrt(2)),
                          float(acc_abs / math.sqrt(2)), float(abs(Xe)), True, 0, 0.0,
                          time.perf_counter() - t0, ledger)
+
+    def enclosure_accel_amplitude(self) -> float:
+        """Absolute acceleration amplitude of the enclosure in the closed-form steady state (m/s²)."""
+        ex = self.excitation
+        if ex.kind == "force":
+            Xe = self.modal.receptance([ex.frequency], x_out=self.structure.enclosure_x)[0] * ex.amplitude
+            return float(abs(Xe) * ex.omega**2)
+        return float(abs(self.modal.transmissibility([ex.frequency], x_out=self.structure.enclosure_x)[0]) * ex.amplitude)
 
     def _modal_phasor(self) -> np.ndarray:
         ex = self.excitation
