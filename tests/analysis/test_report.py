@@ -159,12 +159,34 @@ FIGURES = [
     "(a) Fig. 14, mode 1", "(b) Fig. 14, mode 2", "(c) mode-1 peak frequency vs gamma",
     "(a) Fig. 15, mode 1", "(b) Fig. 15, mode 2",
     "Distribution of the relative closure residual",
+    "Pareto: wall time vs worst error",
 ]
 
 
 def _pdf_pages(path: Path) -> int:
     """Page count from the PDF's own page objects (no PDF library needed)."""
     return len(re.findall(rb"/Type\s*/Page[^s]", path.read_bytes()))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def modal_once():
+    """The modal analysis (analysis.modes_report.compute, tested elsewhere) once for the module:
+    every report here asks for the same frequencies, twice per report (its page and tmpd check)."""
+    import analysis.modes_report as mr
+
+    real, memo = mr.compute, {}
+
+    def compute(n_modes=4, elements_per_segment=40, inputs=None):
+        if inputs is not None:
+            return real(n_modes, elements_per_segment, inputs)
+        key = (n_modes, elements_per_segment)
+        if key not in memo:
+            memo[key] = real(n_modes, elements_per_segment)
+        return memo[key]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(mr, "compute", compute)
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -179,6 +201,9 @@ def replicated(tmp_path_factory):
         (files / f"{name}.toml").write_text(text)
     results = root / "results"
     write_sec3(results)  # the Sec. 3 table is stored; its campaign file does not exist
+    pd.DataFrame({"setting": ["reference", "soft", "coarse"], "wall_s": [100.0, 10.0, 3.0],
+                  "error_amplitude": [0.0, 0.004, 0.03], "error_frequency": [0.0, 0.001, 0.002]}
+                 ).to_csv(results / "bench_accuracy.csv", index=False)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr("analysis.report.campaign_file", lambda name: files / f"{name}.toml")
         summary, rep = replicate(out=results, workers=1, report=root / "reports" / "r.pdf", stream=io.StringIO())
