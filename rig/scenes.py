@@ -29,6 +29,8 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 benchmark sweeps fidelity settings that way)
 ``setting``     optional label of the fidelity setting (carried to the table, no effect)
 ``point_name``  optional label of the scene point (carried to the table, no effect)
+``bed_seed``    optional seed of the particles' initial bed, overriding the point's own seed, so runs
+                that must start from the same bed (a comparison of settings) do
 
 Configurations without DEM (1, 3, and glued particles) take the closed-form steady state unless
 ``duration`` or ``history`` asks for a time history.
@@ -43,7 +45,7 @@ from sim.errors import InputError
 
 _KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
          "band", "xtol", "warm_start", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
-         "fidelity_overrides", "setting", "point_name"}
+         "fidelity_overrides", "setting", "point_name", "bed_seed"}
 
 
 def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
@@ -163,8 +165,9 @@ def scene_point(point: dict, seed: int):
     from sim.coupled import Scene
 
     inputs, fid, ex = _common(point, False)
-    scene = Scene(inputs, point["config"], ex, fid, point.get("particles", "free"), seed=seed)
-    return _rows(_run(scene, point))
+    scene = Scene(inputs, point["config"], ex, fid, point.get("particles", "free"),
+                  seed=int(point.get("bed_seed", seed)))
+    return _rows(_run(scene, point), {"setting": point.get("setting"), "point_name": point.get("point_name")})
 
 
 def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
@@ -195,7 +198,7 @@ def scene_peak(point: dict, seed: int):
 
     def evaluate(f):
         scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
-                      point.get("particles", "free"), seed=seed)
+                      point.get("particles", "free"), seed=int(point.get("bed_seed", seed)))
         r = _run(scene, point, state["s"] if warm else None)
         state["s"] = r.final_state
         return r.amplitude, r
