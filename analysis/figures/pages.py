@@ -25,6 +25,7 @@ STYLE = {
     "absorber": dict(color="#2ca02c", ls=(0, (5, 2)), marker="^", label="3 undamped absorber"),
     "tmpd": dict(color="#d62728", ls="-.", marker="D", label="4 TMPD"),
 }
+SHORT = {"baseline": "1 baseline", "pd": "2 PD", "absorber": "3 absorber", "tmpd": "4 TMPD"}
 #: Figs. 14-15 markers per force level (the paper's: triangle 0.20 N, cross 0.24 N, circle 0.30 N)
 LEVEL_MARK = {0.20: ("^", "#1f77b4"), 0.24: ("x", "#d62728"), 0.30: ("o", "#2ca02c")}
 KIND_COLOUR = {"stated": None, "assumed": WARN, "calibrated": "#dbe9f7", "override": BAD}
@@ -126,6 +127,8 @@ def title_page(book, ctx) -> None:
         "its differences from the paper are partly numerical; every figure page repeats the fidelity it used. "
         "Compute time is the sum of the stored points' wall times (the whole peak search for peak campaigns), "
         "not the elapsed time of a run on several workers.",
+        "Seeds: each point's seed derives from its campaign's seed (column 'seed', from data/campaigns/) and the "
+        "point's inputs (rig/campaign/spec.py), so a table is the same on any executor. "
         "Full-fidelity defaults (data/fidelity.toml): " + ", ".join(f"{k} = {v:g}" if isinstance(v, (int, float))
                                                                     else f"{k} = {v}" for k, v in d.items()) + ".",
     ]
@@ -157,7 +160,7 @@ def title_page(book, ctx) -> None:
                          ctx.note(name) or "defaults", commits])
             col.append([None, None, WARN if t.quick else GOOD, None, None, None, WARN if t.quick else None, None])
         draw_table(fig, (left, bottom, right, top - 0.17), header, rows, widths=[0.55, 3.4, 1.15, 0.45, 0.4, 0.65, 3.4, 1.3],
-                   fontsize=7, colours=col, row_height=0.32, title="Campaigns", wrap_lines={1: 2, 6: 2, 7: 2})
+                   fontsize=7, colours=col, row_height=0.42, title="Campaigns", wrap_lines={1: 2, 6: 3, 7: 3})
         book.note("campaign table")
 
 
@@ -429,7 +432,7 @@ def fig10_page(book, ctx) -> None:
         rel = None if paper_mm is None else amp / paper_mm - 1
         red = None if base is None or cfg == "baseline" else 1 - amp / base
         refined = "-" if p.method == "grid" else f"{1e3 * p.amplitude:.2f} +/-{100 * p.amplitude_error:.0f}%"
-        rows.append([STYLE[cfg]["label"].split(" (")[0], f"{1e3 * p.grid_amplitude:.3f}", refined,
+        rows.append([SHORT[cfg], f"{1e3 * p.grid_amplitude:.3f}", refined,
                      f"{1e3 * amp:.3f}", f"{f:.3f}", "-" if paper_mm is None else f"{1e3 * paper_mm:.2f}", _pct(rel, 1),
                      "-" if red is None else f"{100 * red:.1f} %", "-" if cfg not in pred else f"{100 * pred[cfg]:.2f} %"])
         col.append([None, None, None, GOOD if how.startswith("refined") else WARN, None, None, _rel_colour(rel),
@@ -637,6 +640,11 @@ def energy_history_page(book, ctx) -> None:
                 if c in h.columns:
                     y = h[c].to_numpy(float)
                     ax.plot(tt, np.where(y > 0, y, np.nan), color=colr, ls=ls, lw=1.3, label=name)
+            onset = dissipation_onset(h)
+            if onset is not None:
+                ax.axvline(onset, color="#1f77b4", lw=0.8)
+                ax.text(onset, 0.02, " replica onset", rotation=90, fontsize=6.5, color="#1f77b4", va="bottom",
+                        ha="right", transform=ax.get_xaxis_transform())
             ref = pp["sec4.pd_dissipation_starts_after"].value if cfg == "pd" else pp["sec4.tmpd_dissipation_starts_before"].value
             _vmark(ax, ref, ("paper: after " if cfg == "pd" else "paper: before ") + f"{ref:g} s", "grey")
             ax.set_yscale("log")
@@ -933,28 +941,47 @@ def bench_page(book, ctx) -> None:
         return
     f, df = _bench_table(ctx.rs.bench)
     wall = None if df is None else next((c for c in df.columns if "wall" in c.lower() or "speed" in c.lower()), None)
-    errs = [] if df is None else [c for c in df.columns if "err" in c.lower() and np.issubdtype(df[c].dtype, np.number)]
+    errs = [] if df is None else [c for c in df.columns if "err" in c.lower() and pd_numeric(df[c])]
     if df is None or wall is None or not errs:
         missing_page(book, title, f"a readable speed-vs-error table in {f}", ["tmpd bench accuracy"],
                      ["Found " + ", ".join(str(p) for p in ctx.rs.bench) + (f"; its columns: {', '.join(map(str, df.columns))}"
                                                                             if df is not None else "; not a table"),
                       "Expected a wall-time column (name holding 'wall' or 'speed') and error columns (names holding 'err')."])
         return
-    label = next((c for c in df.columns if df[c].dtype == object), None)
-    worst = df[errs].abs().max(axis=1)
+    label = next((c for c in df.columns if not pd_numeric(df[c])), None)
+    worst = df[errs].abs().max(axis=1).to_numpy(float)
+    wt = df[wall].to_numpy(float)
+    floor = 1e-3  # %: where an error of zero (the reference itself) is drawn
+    y = np.maximum(100 * worst, floor)
+    names = [str(s) for s in df[label]] if label else [str(i) for i in range(len(df))]
+    slowest = float(np.nanmax(wt)) if len(wt) else float("nan")
+    rows = [[n, _fmt(w), _fmt(100 * e) + " %", _fmt(slowest / w) + "x"] for n, w, e in zip(names, wt, worst)]
+    col = [[None, None, GOOD if e <= 0.01 else BAD, None] for e in worst]
     cap = [f"What to look at: the lower-left edge (fast and accurate); each point is one fidelity setting from {f.name}, "
-           f"its worst error over {', '.join(errs)}. The 1 % line is issue 8's criterion for the default."]
+           f"its worst error over {', '.join(errs)} (an error of zero, the reference itself, is drawn at {floor:g} %). "
+           "The dotted line is issue 8's 1 % criterion for the default fidelity; speed-up is against the slowest "
+           "setting."]
     with book.page(title, cap) as (fig, rect):
-        ax = fig.add_axes((rect[0] + 0.05, rect[1] + 0.05, 0.55, rect[3] - rect[1] - 0.1))
-        ax.loglog(df[wall], 100 * worst, "o")
-        if label:
-            for x, y, s in zip(df[wall], 100 * worst, df[label]):
-                ax.annotate(str(s), (x, y), fontsize=6.5, xytext=(3, 3), textcoords="offset points")
+        left, bottom, right, top = rect
+        ax = fig.add_axes((left + 0.05, bottom + 0.08, 0.5, top - bottom - 0.12))
+        ax.loglog(wt, y, "o")
+        for x, yy, s in zip(wt, y, names):
+            ax.annotate(s, (x, yy), fontsize=7, xytext=(4, 3), textcoords="offset points")
         ax.axhline(1.0, color="grey", ls=":")
-        ax.set_xlabel(f"{wall}")
-        ax.set_ylabel("worst error (%)")
+        _plain_log(ax, "x")
+        ax.set_xlabel(f"{wall} (wall time)")
+        ax.set_ylabel("worst error over the metrics (%)")
         ax.set_title("Pareto: wall time vs worst error", fontsize=9)
         ax.grid(alpha=0.3, which="both")
+        draw_table(fig, (left + 0.62, bottom + 0.2, right, top), [label or "setting", wall, "worst error", "speed-up"],
+                   rows, widths=[1.6, 0.8, 0.9, 0.8], fontsize=7.5, colours=col, row_height=0.26,
+                   title="Settings", align=["left", "right", "right", "right"])
+
+
+def pd_numeric(series) -> bool:
+    import pandas as pd
+
+    return pd.api.types.is_numeric_dtype(series) and not pd.api.types.is_bool_dtype(series)
 
 
 # ----------------------------------------------------------------------------------------- bounds, comparison
