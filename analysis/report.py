@@ -496,6 +496,7 @@ class Value:
 
     value: Any
     note: str
+    why: list | None = None  # per element of a list value: why it is None (None where it has a value)
 
 
 def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Value]:
@@ -605,8 +606,11 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
                 continue
             for q, suf in (("WE (J)", "we"), ("RE (J)", "re"), ("RE/WE", "re_we")):
                 vals = [None if _isnan(v) else float(v) for v in tab[(grp, q)].to_numpy(float)]
+                why = [None if v is not None else f"no {grp} run at {A:g} N in the stored table3 (levels run: "
+                       f"{', '.join(f'{x:g}' for x in sorted(t3.runs['level'].unique()))} N)"
+                       for v, A in zip(vals, levels)]
                 if any(v is not None for v in vals):
-                    out[f"table3.{pre}_{suf}"] = Value(vals, how)
+                    out[f"table3.{pre}_{suf}"] = Value(vals, how, why)
         for (cfg, mode, lvl), h in histories(t3).items():
             if not math.isclose(lvl, 0.11):
                 continue
@@ -639,18 +643,23 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
                 for g in gam:
                     col = (f"Mode {mode}", float(g))
                     vals.append(float(tab.loc["RE/WE", col]) if col in tab.columns else None)
+                why = [None if v is not None else f"gamma = {g:g} not run at {lv:g} N, mode {mode}"
+                       for v, g in zip(vals, gam)]
                 if any(v is not None for v in vals):
                     out[f"table4.re_we_mode{mode}"] = Value(vals, f"Fig. 14 peak runs at {lv:g} N (paper: level not "
                                                                   f"stated); run to steady state, not a fixed window"
-                                                        + (f"; {note}" if note else ""))
+                                                        + (f"; {note}" if note else ""), why)
         if lv is not None:
             res = _paper()
             sel = p[(np.isclose(p["level"], lv)) & (p["mode"] == 1)]
             gmap = dict(zip(np.round(sel["gamma"].astype(float), 10), sel["peak_frequency"]))
             vals = [gmap.get(round(float(g), 10)) for g in res["fig14.gamma"].value]
+            why = [None if v is not None else f"gamma = {g:g} not run at {lv:g} N, mode 1"
+                   for v, g in zip(vals, res["fig14.gamma"].value)]
             if any(v is not None for v in vals):
                 out["fig14.peak_frequency_mode1"] = Value([None if v is None else float(v) for v in vals],
-                                                          f"Fig. 14 peak search, mode 1, {lv:g} N" + (f"; {note}" if note else ""))
+                                                          f"Fig. 14 peak search, mode 1, {lv:g} N" + (f"; {note}" if note else ""),
+                                                          why)
             out["fig14.force"] = Value(lv, "level used for Table 4 and the peak frequencies")
     # Fig. 15
     t15 = rs.get("fig15")
@@ -658,15 +667,17 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
         note = fidelity_note(t15, defaults)
         p = peak_rows(t15)
         res = _paper()
-        vals = []
+        vals, why = [], []
+        grid = ", ".join(f"{v:g}" for v in sorted(p["fill_ratio"].unique()))
         for lvl in res["fig15.force"].value:
             sel = p[np.isclose(p["level"], lvl) & (p["mode"] == 2)]
-            vals.append(critical_fill(sel["fill_ratio"].to_list(), sel["peak_amplitude"].to_list())
-                        if len(sel) >= 2 else None)
-        grid = ", ".join(f"{v:g}" for v in sorted(p["fill_ratio"].unique()))
+            c = critical_fill(sel["fill_ratio"].to_list(), sel["peak_amplitude"].to_list()) if len(sel) >= 2 else None
+            vals.append(c)
+            why.append(None if c is not None else
+                       (f"the mode-2 peak never rises {CRITICAL_RISE:.0%} above its minimum over the grid {grid}: "
+                        "no critical ratio inside it" if len(sel) >= 2 else f"{lvl:g} N not run (mode 2)"))
         out["fig15.critical_fill_mode2"] = Value(vals, f"end of the flat part (+{CRITICAL_RISE:.0%} rise), mode 2; "
-                                                       f"missing where the level was not run or the amplitude never rises "
-                                                       f"over the grid {grid}" + (f"; {note}" if note else ""))
+                                                       f"grid {grid}" + (f"; {note}" if note else ""), why)
     return out
 
 
@@ -759,7 +770,8 @@ def comparison_rows(rs: ResultSet, replica: dict[str, Value]) -> list[dict]:
             if rep is not None:
                 v = rep.value[i] if isinstance(rep.value, (list, tuple)) else rep.value
             if v is None:
-                row["note"] = _why_missing(key, rs, rep)
+                elem = rep.why[i] if rep is not None and rep.why is not None and i < len(rep.why) else None
+                row["note"] = elem or _why_missing(key, rs, rep)
             else:
                 rv = float(v) / factor
                 row.update(replica=rv, abs_diff=rv - pv / factor,
