@@ -4,7 +4,8 @@ Runs ``data/campaigns/bench_accuracy.toml`` through the campaign runner (so it r
 fidelity setting at every scene point, compares with the campaign's ``reference`` setting run on the
 same point from the same settled bed:
 
-* wall time and speed-up over the reference (both measured by the same command);
+* CPU time of each run (process time: the fair speed measure on a shared machine; wall time is
+  kept too) and the speed-up over the reference (both measured by the same command);
 * relative error of the tip amplitude, of the energy dissipated (structural + particles) and of the
   drive's work;
 * the worst of those errors over all points, and the Pareto front (total wall time against worst
@@ -44,9 +45,10 @@ def compare(table, reference: str = "reference"):
         if r["point_name"] not in ref.index:
             continue
         q = ref.loc[r["point_name"]]
+        t, tq = _time(r), _time(q)
         row = {"setting": r["setting"], "point_name": r["point_name"], "config": r["config"], "level": r["level"],
-               "frequency": r["frequency"], "method": r["method"], "wall_time": r["wall_time"],
-               "speedup": q["wall_time"] / r["wall_time"] if r["wall_time"] > 0 else math.inf}
+               "frequency": r["frequency"], "method": r["method"], "time": t, "wall_time": r["wall_time"],
+               "speedup": tq / t if t > 0 else math.inf}
         for m in METRICS:
             row[f"{m}_ref"] = q[m]
             row[f"{m}_err"] = abs(r[m] / q[m] - 1.0) if q[m] else math.nan
@@ -54,11 +56,11 @@ def compare(table, reference: str = "reference"):
         rows.append(row)
     per = pd.DataFrame(rows)
     summary = per.groupby("setting", sort=False).agg(
-        wall_time=("wall_time", "sum"), worst_err=("worst_err", "max"),
+        time=("time", "sum"), wall_time=("wall_time", "sum"), worst_err=("worst_err", "max"),
         amplitude_err=("amplitude_err", "max"), dissipated_err=("dissipated_err", "max"),
         work_err=("work_external_err", "max"), points=("point_name", "count")).reset_index()
-    summary["speedup"] = summary.loc[summary.setting == reference, "wall_time"].iloc[0] / summary["wall_time"]
-    summary = summary.sort_values("wall_time").reset_index(drop=True)
+    summary["speedup"] = summary.loc[summary.setting == reference, "time"].iloc[0] / summary["time"]
+    summary = summary.sort_values("time").reset_index(drop=True)
     best = np.inf
     front = []
     for e in summary["worst_err"]:
@@ -68,10 +70,16 @@ def compare(table, reference: str = "reference"):
     return per, summary
 
 
+def _time(row) -> float:
+    """CPU time of a run where recorded (closed-form rows have none: their wall time), else wall time."""
+    c = row.get("cpu_time", math.nan) if hasattr(row, "get") else math.nan
+    return float(c) if c == c else float(row["wall_time"])
+
+
 def choose(summary, tolerance: float = 0.01, reference: str = "reference") -> str | None:
     """The fastest setting (other than the reference) within ``tolerance`` on every metric at every point."""
     ok = summary[(summary["worst_err"] <= tolerance) & (summary["setting"] != reference)]
-    return None if ok.empty else str(ok.sort_values("wall_time")["setting"].iloc[0])
+    return None if ok.empty else str(ok.sort_values("time")["setting"].iloc[0])
 
 
 def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
@@ -82,14 +90,14 @@ def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     err = np.maximum(summary["worst_err"].to_numpy(), 1e-6)
-    ax.scatter(summary["wall_time"], err, c=["C3" if p else "C0" for p in summary["pareto"]], zorder=3)
-    for s, w, e in zip(summary["setting"], summary["wall_time"], err):
+    ax.scatter(summary["time"], err, c=["C3" if p else "C0" for p in summary["pareto"]], zorder=3)
+    for s, w, e in zip(summary["setting"], summary["time"], err):
         ax.annotate(s + (" (chosen)" if s == chosen else ""), (w, e), fontsize=7, xytext=(3, 3),
                     textcoords="offset points")
     ax.axhline(tolerance, color="k", lw=0.8, ls="--", label=f"tolerance {100 * tolerance:g} %")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("wall time over all points (s)")
+    ax.set_xlabel("CPU time over all points (s)")
     ax.set_ylabel("worst relative error over points and metrics")
     ax.set_title("Speed against error of the fidelity settings (red: Pareto front)")
     ax.legend(fontsize=8)
@@ -140,9 +148,9 @@ def run(args) -> int:
                      "per_point": per.to_dict(orient="records"), "chosen": chosen, "tolerance": args.tolerance,
                      "files": [str(folder / f) for f in ("accuracy.csv", "accuracy_summary.csv", "accuracy_pareto.png")]}))
         return 0
-    print(f"{'setting':26s} {'wall s':>9s} {'speed-up':>9s} {'amplitude':>10s} {'dissipated':>10s} {'work':>9s} {'worst':>9s}")
+    print(f"{'setting':26s} {'CPU s':>9s} {'speed-up':>9s} {'amplitude':>10s} {'dissipated':>10s} {'work':>9s} {'worst':>9s}")
     for _, r in summary.iterrows():
-        print(f"{r.setting:26s} {r.wall_time:9.1f} {r.speedup:9.2f} {100 * r.amplitude_err:9.3f}% "
+        print(f"{r.setting:26s} {r.time:9.1f} {r.speedup:9.2f} {100 * r.amplitude_err:9.3f}% "
               f"{100 * r.dissipated_err:9.3f}% {100 * r.work_err:8.3f}% {100 * r.worst_err:8.3f}%{'  pareto' if r.pareto else ''}")
     print(f"fastest within {100 * args.tolerance:g} % at every point: {chosen or 'none'}")
     print(f"written: {folder / 'accuracy.csv'}, {folder / 'accuracy_summary.csv'}, {folder / 'accuracy_pareto.png'}")

@@ -167,7 +167,8 @@ class RunResult:
     wall_time: float  # s
     ledger: dict = field(default_factory=dict)
     history: dict | None = None  # per-cycle cumulative ledger and amplitudes, when recorded
-    final_state: tuple | None = field(default=None, repr=False)  # ((eta, etad), DemState or None): warm start
+    final_state: tuple | None = field(default=None, repr=False)
+    cpu_time: float = math.nan  # process CPU time of the run (s): the speed measure on a shared machine  # ((eta, etad), DemState or None): warm start
 
     def to_row(self) -> dict:
         """A flat dict for a pandas row (SI units in the column names' documentation)."""
@@ -176,7 +177,7 @@ class RunResult:
                "method": self.method, "amplitude": self.amplitude, "phase": self.phase,
                "rms_displacement": self.rms_displacement, "rms_accel_abs": self.rms_accel_abs,
                "enclosure_amplitude": self.enclosure_amplitude, "steady": self.steady, "cycles": self.cycles,
-               "sim_time": self.sim_time, "wall_time": self.wall_time}
+               "sim_time": self.sim_time, "wall_time": self.wall_time, "cpu_time": self.cpu_time}
         row.update({f"fidelity_{k}": v for k, v in self.fidelity.as_dict().items()})
         row.update({k: v for k, v in self.ledger.items() if isinstance(v, (int, float))})
         return row
@@ -453,7 +454,7 @@ class _Marcher:
 
     def run(self, cap: float, steady_stop: bool, record: bool, progress) -> RunResult:
         s, fid, ex, st = self.s, self.s.fidelity, self.s.excitation, self.st
-        t_wall = time.perf_counter()
+        t_wall, t_cpu = time.perf_counter(), time.process_time()
         n_per = self.n_per
         H = st.H
         w = ex.omega
@@ -496,7 +497,8 @@ class _Marcher:
                        **{key: [h[key] for h in hist] for key in hist[0] if key != "time"}}
         return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if st.dem is not None else "modal_march",
                          amp, phase, math.sqrt(tot[4] / n), math.sqrt(tot[5] / n), amp_e, steady, cycle,
-                         st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state())
+                         st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state(),
+                         time.process_time() - t_cpu)
 
 
 def _dem_config(scene: "Scene"):
