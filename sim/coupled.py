@@ -167,8 +167,8 @@ class RunResult:
     wall_time: float  # s
     ledger: dict = field(default_factory=dict)
     history: dict | None = None  # per-cycle cumulative ledger and amplitudes, when recorded
-    final_state: tuple | None = field(default=None, repr=False)
-    cpu_time: float = math.nan  # process CPU time of the run (s): the speed measure on a shared machine  # ((eta, etad), DemState or None): warm start
+    final_state: tuple | None = field(default=None, repr=False)  # ((eta, etad), DemState or None): warm start
+    cpu_time: float = math.nan  # process CPU time of the run (s): the speed measure on a shared machine
 
     def to_row(self) -> dict:
         """A flat dict for a pandas row (SI units in the column names' documentation)."""
