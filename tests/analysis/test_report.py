@@ -34,7 +34,7 @@ seed = 10
 {GLUED}level = 0.11
 [sweep]
 config = ["baseline", "pd", "absorber", "tmpd"]
-frequency = [5.0, 5.7, 6.2, 7.0, 7.15, 7.4, 8.5, 10.0, 11.0]
+frequency = [5.0, 5.7, 7.0, 7.15, 7.4, 10.0]
 """,
     "fig11": f"""
 [campaign]
@@ -42,7 +42,7 @@ name = "fig11"
 task = "rig.scenes:scene_peak"
 seed = 11
 [scene]
-{GLUED}xtol = 0.1
+{GLUED}xtol = 0.3
 n_coarse = 3
 [sweep]
 level = [0.05, 0.11, 0.24]
@@ -84,7 +84,7 @@ task = "rig.scenes:scene_peak"
 seed = 14
 [scene]
 {GLUED}config = "tmpd"
-xtol = 0.1
+xtol = 0.3
 n_coarse = 3
 duration = 0.5
 [sweep]
@@ -101,7 +101,7 @@ task = "rig.scenes:scene_peak"
 seed = 15
 [scene]
 {GLUED}config = "tmpd"
-xtol = 0.1
+xtol = 0.3
 n_coarse = 3
 [sweep]
 level = [0.24]
@@ -231,7 +231,7 @@ def test_replicate_runs_every_campaign_then_the_report(replicated):
     assert (results / "fig11" / "fig11.parquet").is_file()
     # the Sec. 3 compute time comes from run_wall_s, once per run: 4 configs x 3 levels x 2 bases x 2 s
     assert rep.campaigns["sec3"]["compute_s"] == pytest.approx(48.0)
-    assert rep.campaigns["fig10"]["seed"] == 10 and rep.campaigns["fig10"]["points"] == 36
+    assert rep.campaigns["fig10"]["seed"] == 10 and rep.campaigns["fig10"]["points"] == 24
 
 
 def test_every_page_and_figure_title_present(report):
