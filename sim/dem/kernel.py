@@ -16,7 +16,8 @@ Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
     B, V  <- box_pos[s], box_vel[s]                  # enclosure at t_n
     if two largest box-relative displacements since build > skin: rebuild list
     F_i   <- m_i g                                   # accumulators
-    for pairs (i<j) in the list with overlap:        # Eqs. 12-18, velocities u = v^(n-1/2) + a^(n-1) dt/2
+    con   <- the listed pairs (i<j) with overlap, in list order (one flat pass over the pairs)
+    for pairs in con:                                # Eqs. 12-18, velocities u = v^(n-1/2) + a^(n-1) dt/2
         F_i, F_j, T_i, T_j += contact force, torques (Eq. 19)
     for particles i:
         for the six walls with overlap: F_i, T_i += wall contact force (wall velocity V)
@@ -42,6 +43,7 @@ import hashlib
 import math
 from pathlib import Path
 
+import numpy as np
 from numba import njit
 
 
@@ -67,7 +69,7 @@ def _drop_stale_cache() -> None:
 _drop_stale_cache()
 
 from .contact import contact_force
-from .neighbours import build_all_pairs, build_verlet, pair_constants, transfer_history
+from .neighbours import P_C, P_K, P_KST, P_MT, P_OV, P_RS, build_all_pairs, build_verlet, pair_constants, transfer_history
 
 # ledger slots
 W_ENC_FC, W_ENC_SW, W_GRAV = 0, 1, 2
@@ -101,7 +103,7 @@ OK, NONFINITE, OVERLAP, LIST_FULL = 0, 1, 2, 3
 
 @njit(cache=True)
 def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, counters, scal,
-             x_build, box_build, nbr_start, nbr_j, nbr_k, nbr_c, nbr_mt, nbr_xi,
+             x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
              old_start, old_j, old_xi, cell_head, cell_next, ncell, csize):
     n = x.shape[0]
     model = ipar[I_MODEL]
@@ -123,7 +125,7 @@ def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, cou
     if cnt < 0:
         return LIST_FULL
     pair_constants(n, nbr_start, nbr_j, radius, mass, inv_mass, inv_inertia, fpar[F_CPP], fpar[F_ALPHA],
-                   nbr_k, nbr_c, nbr_mt)
+                   fpar[F_STICK] / fpar[F_DT], fpar[F_MAXOV], nbr_i, nbr_f)
     if model == 1:
         if counters[C_NPAIRS] > 0 or counters[C_REBUILDS] > 0:
             transfer_history(n, old_start, old_j, old_xi, nbr_start, nbr_j, nbr_xi)
@@ -148,11 +150,22 @@ def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, cou
     return OK
 
 
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _coulomb_cap(fn, t2, mu, kst):
+    """Friction magnitude per unit slip (kg/s): ``min(mu F_n / |v_t|, kst)`` without a root or a division
+    when the cap binds (``(mu F_n)^2 >= kst^2 |v_t|^2``, the sticking contacts of a resting bed); the
+    same value as :func:`sim.dem.contact.coulomb_contact`'s up to the rounding at the switch."""
+    mf = mu * fn
+    if mf * mf >= kst * kst * t2:
+        return kst
+    return mf / math.sqrt(t2)
+
+
 @njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
 def run_steps(box_pos, box_vel,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
-              nbr_start, nbr_j, nbr_k, nbr_c, nbr_mt, nbr_xi, old_start, old_j, old_xi, wall_xi,
+              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con,
               cell_head, cell_next, ncell, csize, acc,
               fpar, ipar, counters, scal, ledger,
               out_force, out_moment, out_contacts, out_ledger):
@@ -177,8 +190,11 @@ def run_steps(box_pos, box_vel,
         m, kg, 1/kg, 1/(kg m^2).
     kw, cw, mtw : (n,) float64
         Wall stiffness (N/m^1.5), wall dashpot ``alpha sqrt(m k)``, tangential mass (kg).
-    nbr_* , old_*, wall_xi, cell_*, ncell, csize, acc :
-        Neighbour list (see :mod:`sim.dem.neighbours`), histories (m) and work arrays.
+    nbr_* , old_*, wall_xi, con, cell_*, ncell, csize, acc :
+        Neighbour list and per-pair constants (see :mod:`sim.dem.neighbours`), histories (m) and
+        work arrays (``con``: the listed pairs in contact this step, in list order; ``acc`` columns
+        0-2 spring, 3-5 dashpot, 6-8 tangential force, 9-11 the particle-particle torques divided
+        by the particle's radius).
     fpar, ipar : float64, int64 arrays
         Parameters (slots ``F_*``, ``I_*`` of this module; SI).
     counters, scal, ledger : int64, float64, float64 arrays
@@ -217,7 +233,7 @@ def run_steps(box_pos, box_vel,
         v2b = box_vel[s, 2]
         if counters[C_FORCE_REBUILD] != 0 or (verlet and scal[S_D1] + scal[S_D2] > skin):
             st = _rebuild(x, radius, mass, inv_mass, inv_inertia, b0, b1, b2, fpar, ipar, counters, scal,
-                          x_build, box_build, nbr_start, nbr_j, nbr_k, nbr_c, nbr_mt, nbr_xi,
+                          x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
                           old_start, old_j, old_xi, cell_head, cell_next, ncell, csize)
             if st != OK:
                 counters[C_STATUS] = st
@@ -232,108 +248,112 @@ def run_steps(box_pos, box_vel,
                 acc[i, q] = 0.0
 
         # ---------------- particle-particle contacts ----------------
-        n_pp = 0
+        # (1) the listed pairs that overlap, in list order (one flat loop, no branch per pair)
+        npairs = counters[C_NPAIRS]
+        nc = 0
+        for a in range(npairs):
+            i = np.uint64(nbr_i[a])
+            j = np.uint64(nbr_j[a])
+            d0 = x[j, 0] - x[i, 0]
+            d1 = x[j, 1] - x[i, 1]
+            d2 = x[j, 2] - x[i, 2]
+            rs = nbr_f[P_RS, a]
+            con[nc] = a
+            nc += not (d0 * d0 + d1 * d1 + d2 * d2 >= rs * rs)
+        if model == 1:  # a tangential spring that separated starts from zero next time
+            c = 0
+            for a in range(npairs):
+                if c < nc and con[c] == a:
+                    c += 1
+                elif nbr_xi[a, 3] != 0.0:
+                    nbr_xi[a, 0] = 0.0
+                    nbr_xi[a, 1] = 0.0
+                    nbr_xi[a, 2] = 0.0
+                    nbr_xi[a, 3] = 0.0
+        # (2) the contacts (Eqs. 12-18); forces on i and j accumulated in place
+        n_pp = nc
         ut_pp = 0.0
-        for i in range(n):
-            xi0 = x[i, 0]
-            xi1 = x[i, 1]
-            xi2 = x[i, 2]
+        for c in range(nc):
+            a = np.uint64(con[c])
+            i = np.uint64(nbr_i[a])
+            j = np.uint64(nbr_j[a])
+            d0 = x[j, 0] - x[i, 0]
+            d1 = x[j, 1] - x[i, 1]
+            d2 = x[j, 2] - x[i, 2]
+            dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            inv = 1.0 / dist
+            nx = d0 * inv
+            ny = d1 * inv
+            nz = d2 * inv
+            delta = nbr_f[P_RS, a] - dist
+            if delta > nbr_f[P_OV, a]:
+                counters[C_STATUS] = OVERLAP
+                counters[C_BAD_STEP] = counters[C_STEPS]
+                counters[C_BAD_PARTICLE] = i
+                scal[S_BAD_VALUE] = delta / min(radius[i], radius[j])
+                return OVERLAP
             ri = radius[i]
-            ui0 = u[i, 0]
-            ui1 = u[i, 1]
-            ui2 = u[i, 2]
-            wi0 = uw[i, 0]
-            wi1 = uw[i, 1]
-            wi2 = uw[i, 2]
-            fs0 = 0.0
-            fs1 = 0.0
-            fs2 = 0.0
-            fd0 = 0.0
-            fd1 = 0.0
-            fd2 = 0.0
-            ff0 = 0.0
-            ff1 = 0.0
-            ff2 = 0.0
-            tq0 = 0.0
-            tq1 = 0.0
-            tq2 = 0.0
-            for a in range(nbr_start[i], nbr_start[i + 1]):
-                j = nbr_j[a]
-                d0 = x[j, 0] - xi0
-                d1 = x[j, 1] - xi1
-                d2 = x[j, 2] - xi2
-                rj = radius[j]
-                rs = ri + rj
-                dd = d0 * d0 + d1 * d1 + d2 * d2
-                if dd >= rs * rs:
-                    if model == 1 and nbr_xi[a, 3] != 0.0:
-                        nbr_xi[a, 0] = 0.0
-                        nbr_xi[a, 1] = 0.0
-                        nbr_xi[a, 2] = 0.0
-                        nbr_xi[a, 3] = 0.0
-                    continue
-                dist = math.sqrt(dd)
-                inv = 1.0 / dist
-                nx = d0 * inv
-                ny = d1 * inv
-                nz = d2 * inv
-                delta = rs - dist
-                if delta > maxov * min(ri, rj):
-                    counters[C_STATUS] = OVERLAP
-                    counters[C_BAD_STEP] = counters[C_STEPS]
-                    counters[C_BAD_PARTICLE] = i
-                    scal[S_BAD_VALUE] = delta / min(ri, rj)
-                    return OVERLAP
-                # Eq. 18: u_i - u_j + (r_i w_i + r_j w_j) x n
-                s0 = ri * wi0 + rj * uw[j, 0]
-                s1 = ri * wi1 + rj * uw[j, 1]
-                s2 = ri * wi2 + rj * uw[j, 2]
-                vx = ui0 - u[j, 0] + (s1 * nz - s2 * ny)
-                vy = ui1 - u[j, 1] + (s2 * nx - s0 * nz)
-                vz = ui2 - u[j, 2] + (s0 * ny - s1 * nx)
-                fs, fd, ftx, fty, ftz, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, nbr_k[a], nbr_c[a],
-                                                          nbr_mt[a], mu, ktr, alpha, stick, dt, model, nbr_xi, a)
-                fs0 -= fs * nx
-                fs1 -= fs * ny
-                fs2 -= fs * nz
-                acc[j, 0] += fs * nx
-                acc[j, 1] += fs * ny
-                acc[j, 2] += fs * nz
-                fd0 -= fd * nx
-                fd1 -= fd * ny
-                fd2 -= fd * nz
-                acc[j, 3] += fd * nx
-                acc[j, 4] += fd * ny
-                acc[j, 5] += fd * nz
-                ff0 += ftx
-                ff1 += fty
-                ff2 += ftz
-                acc[j, 6] -= ftx
-                acc[j, 7] -= fty
-                acc[j, 8] -= ftz
-                c0 = ny * ftz - nz * fty
-                c1 = nz * ftx - nx * ftz
-                c2 = nx * fty - ny * ftx
-                tq0 += ri * c0
-                tq1 += ri * c1
-                tq2 += ri * c2
-                acc[j, 9] += rj * c0
-                acc[j, 10] += rj * c1
-                acc[j, 11] += rj * c2
+            rj = radius[j]
+            # Eq. 18: u_i - u_j + (r_i w_i + r_j w_j) x n
+            s0 = ri * uw[i, 0] + rj * uw[j, 0]
+            s1 = ri * uw[i, 1] + rj * uw[j, 1]
+            s2 = ri * uw[i, 2] + rj * uw[j, 2]
+            vx = u[i, 0] - u[j, 0] + (s1 * nz - s2 * ny)
+            vy = u[i, 1] - u[j, 1] + (s2 * nx - s0 * nz)
+            vz = u[i, 2] - u[j, 2] + (s0 * ny - s1 * nx)
+            if model == 0:
+                # Hertz-Tsuji + regularised Coulomb (sim.dem.contact.coulomb_contact)
+                sd = math.sqrt(delta)
+                fs = nbr_f[P_K, a] * delta * sd
+                vn = vx * nx + vy * ny + vz * nz
+                fn = max(fs + nbr_f[P_C, a] * math.sqrt(sd) * vn, 0.0)
+                fd = fn - fs
+                tx = vx - vn * nx
+                ty = vy - vn * ny
+                tz = vz - vn * nz
+                f = _coulomb_cap(fn, tx * tx + ty * ty + tz * tz, mu, nbr_f[P_KST, a])
+                ftx = -f * tx
+                fty = -f * ty
+                ftz = -f * tz
+            else:
+                fs, fd, ftx, fty, ftz, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, nbr_f[P_K, a],
+                                                          nbr_f[P_C, a], nbr_f[P_MT, a], mu, ktr, alpha, stick,
+                                                          dt, model, nbr_xi, a)
                 ut_pp += ut
-                n_pp += 1
-            acc[i, 0] += fs0
-            acc[i, 1] += fs1
-            acc[i, 2] += fs2
-            acc[i, 3] += fd0
-            acc[i, 4] += fd1
-            acc[i, 5] += fd2
-            acc[i, 6] += ff0
-            acc[i, 7] += ff1
-            acc[i, 8] += ff2
-            acc[i, 9] += tq0
-            acc[i, 10] += tq1
-            acc[i, 11] += tq2
+            e0 = fs * nx
+            e1 = fs * ny
+            e2 = fs * nz
+            acc[i, 0] -= e0
+            acc[i, 1] -= e1
+            acc[i, 2] -= e2
+            acc[j, 0] += e0
+            acc[j, 1] += e1
+            acc[j, 2] += e2
+            e0 = fd * nx
+            e1 = fd * ny
+            e2 = fd * nz
+            acc[i, 3] -= e0
+            acc[i, 4] -= e1
+            acc[i, 5] -= e2
+            acc[j, 3] += e0
+            acc[j, 4] += e1
+            acc[j, 5] += e2
+            acc[i, 6] += ftx
+            acc[i, 7] += fty
+            acc[i, 8] += ftz
+            acc[j, 6] -= ftx
+            acc[j, 7] -= fty
+            acc[j, 8] -= ftz
+            # torque r (n x F_t) on both (Eq. 19), booked divided by the radius
+            c0 = ny * ftz - nz * fty
+            c1 = nz * ftx - nx * ftz
+            c2 = nx * fty - ny * ftx
+            acc[i, 9] += c0
+            acc[i, 10] += c1
+            acc[i, 11] += c2
+            acc[j, 9] += c0
+            acc[j, 10] += c1
+            acc[j, 11] += c2
 
         # ------------- walls, kick, ledger, drift (one pass per particle) -------------
         n_floor = 0
@@ -489,9 +509,12 @@ def run_steps(box_pos, box_vel,
             a0 = (acc[i, 0] + acc[i, 3] + acc[i, 6] + ac0 + asw0) * im
             a1 = (acc[i, 1] + acc[i, 4] + acc[i, 7] + ac1 + asw1) * im
             a2 = (acc[i, 2] + acc[i, 5] + acc[i, 8] + ac2 + asw2) * im
-            al0 = (acc[i, 9] + qc0 + qsw0) * ii
-            al1 = (acc[i, 10] + qc1 + qsw1) * ii
-            al2 = (acc[i, 11] + qc2 + qsw2) * ii
+            tp0 = ri * acc[i, 9]
+            tp1 = ri * acc[i, 10]
+            tp2 = ri * acc[i, 11]
+            al0 = (tp0 + qc0 + qsw0) * ii
+            al1 = (tp1 + qc1 + qsw1) * ii
+            al2 = (tp2 + qc2 + qsw2) * ii
             vo0 = v[i, 0]
             vo1 = v[i, 1]
             vo2 = v[i, 2]
@@ -514,7 +537,7 @@ def run_steps(box_pos, box_vel,
             e_grav += mass[i] * (gx * vb0 + gy * vb1 + gz * vb2)
             e_dn_pp += acc[i, 3] * vb0 + acc[i, 4] * vb1 + acc[i, 5] * vb2
             e_wt_pp += (acc[i, 6] * vb0 + acc[i, 7] * vb1 + acc[i, 8] * vb2
-                        + acc[i, 9] * wb0 + acc[i, 10] * wb1 + acc[i, 11] * wb2)
+                        + tp0 * wb0 + tp1 * wb1 + tp2 * wb2)
             if nwall:
                 r0 = vb0 - v0b
                 r1 = vb1 - v1b

@@ -1,7 +1,8 @@
 """Contact detection: linked cells + a Verlet list with a skin (paper Sec. 2.2.2).
 
 The list is a half list in CSR form: the partners ``j > i`` of particle ``i``
-are ``nbr_j[nbr_start[i]:nbr_start[i+1]]``, sorted ascending, every pair with
+are ``nbr_j[nbr_start[i]:nbr_start[i+1]]``, sorted ascending (``nbr_i`` repeats
+the owner ``i`` of every entry, so the kernel walks all pairs in one flat loop), every pair with
 ``|x_i - x_j| < r_i + r_j + skin`` at the build.  Sorting makes the order in
 which contacts are summed independent of how the list was built, so the
 brute-force mode (every pair ``i < j``, never rebuilt) gives bit-identical
@@ -142,23 +143,35 @@ def build_all_pairs(n, nbr_start, nbr_j):
     return count
 
 
+#: rows of the per-pair constants ``nbr_f`` (see :func:`pair_constants`)
+P_K, P_C, P_MT, P_KST, P_RS, P_OV = range(6)
+N_PAIR_F = 6
+
+
 @njit(cache=True)
 def pair_constants(n, nbr_start, nbr_j, radius, mass, inv_mass, inv_inertia, kn_pp_coeff, alpha,
-                   nbr_k, nbr_c, nbr_mt):
-    """Per-pair stiffness ``k`` (N/m^1.5), dashpot ``alpha sqrt(m* k)`` and tangential mass ``m_t`` (kg).
+                   stick_over_dt, max_overlap, nbr_i, nbr_f):
+    """Owner ``nbr_i`` of every listed pair and its constants ``nbr_f`` (rows ``P_*``, columns = pairs).
 
-    ``k = c_pp sqrt(r_i r_j / (r_i + r_j))``; ``m* = m_i m_j / (m_i + m_j)``;
-    ``1/m_t = 1/m_i + r_i^2/I_i + 1/m_j + r_j^2/I_j``.
+    ``P_K``: stiffness ``k = c_pp sqrt(r_i r_j / (r_i + r_j))`` (N/m^1.5); ``P_C``: dashpot
+    ``alpha sqrt(m* k)`` with ``m* = m_i m_j / (m_i + m_j)``; ``P_MT``: tangential mass ``m_t`` (kg),
+    ``1/m_t = 1/m_i + r_i^2/I_i + 1/m_j + r_j^2/I_j``; ``P_KST``: Coulomb cap ``(beta/dt) m_t`` (kg/s);
+    ``P_RS``: contact distance ``r_i + r_j`` (m); ``P_OV``: overlap limit ``max_overlap min(r_i, r_j)`` (m).
     """
     for i in range(n):
         for a in range(nbr_start[i], nbr_start[i + 1]):
             j = nbr_j[a]
             k = kn_pp_coeff * math.sqrt(radius[i] * radius[j] / (radius[i] + radius[j]))
             ms = mass[i] * mass[j] / (mass[i] + mass[j])
-            nbr_k[a] = k
-            nbr_c[a] = alpha * math.sqrt(ms * k)
-            nbr_mt[a] = 1.0 / (inv_mass[i] + radius[i] * radius[i] * inv_inertia[i]
-                               + inv_mass[j] + radius[j] * radius[j] * inv_inertia[j])
+            mt = 1.0 / (inv_mass[i] + radius[i] * radius[i] * inv_inertia[i]
+                        + inv_mass[j] + radius[j] * radius[j] * inv_inertia[j])
+            nbr_i[a] = i
+            nbr_f[P_K, a] = k
+            nbr_f[P_C, a] = alpha * math.sqrt(ms * k)
+            nbr_f[P_MT, a] = mt
+            nbr_f[P_KST, a] = stick_over_dt * mt
+            nbr_f[P_RS, a] = radius[i] + radius[j]
+            nbr_f[P_OV, a] = max_overlap * min(radius[i], radius[j])
 
 
 @njit(cache=True)

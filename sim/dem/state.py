@@ -30,7 +30,7 @@ from . import kernel as K
 from .bodies import DemConfig
 from .contact import FRICTION_MODELS
 from .ledger import Ledger, between
-from .neighbours import cell_grid
+from .neighbours import N_PAIR_F, cell_grid
 
 NEIGHBOUR_MODES = {"verlet": 0, "brute": 1}
 RECORDABLE = ("force", "moment", "contacts", "ledger")
@@ -82,9 +82,9 @@ class DemState:
     """
 
     _ARRAYS = ("x", "v", "w", "u", "uw", "x_build", "box_build", "box_half", "radius", "mass", "inv_mass",
-               "inertia", "inv_inertia", "kw", "cw", "mtw", "nbr_start", "nbr_j", "nbr_k", "nbr_c", "nbr_mt",
-               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "cell_head", "cell_next", "ncell", "csize",
-               "acc", "fpar", "ipar", "counters", "scal", "ledger")
+               "inertia", "inv_inertia", "kw", "cw", "mtw", "nbr_start", "nbr_i", "nbr_j", "nbr_f",
+               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "con", "cell_head", "cell_next", "ncell",
+               "csize", "acc", "fpar", "ipar", "counters", "scal", "ledger")
 
     config: DemConfig
 
@@ -149,10 +149,10 @@ class DemState:
             bound = ((2 * rmax + skin + 0.95 * rmin) / (0.95 * rmin)) ** 3
             cap = int(min(max(1, n * (n - 1) // 2), math.ceil(n * bound / 2) + n))
         s.nbr_start = np.zeros(n + 1, np.int64)
+        s.nbr_i = np.zeros(cap, np.int64)
         s.nbr_j = np.zeros(cap, np.int64)
-        s.nbr_k = np.zeros(cap)
-        s.nbr_c = np.zeros(cap)
-        s.nbr_mt = np.zeros(cap)
+        s.nbr_f = np.zeros((N_PAIR_F, cap))
+        s.con = np.zeros(cap, np.int64)
         s.nbr_xi = np.zeros((cap, 4))
         s.old_start = np.zeros(n + 1, np.int64)
         s.old_j = np.zeros(cap, np.int64)
@@ -298,9 +298,9 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> 
     before = state.ledger.copy()
     st = K.run_steps(bp, bv, state.x, state.v, state.w, state.u, state.uw, state.x_build, state.box_build,
                      state.box_half, state.radius, state.mass, state.inv_mass, state.inv_inertia, state.kw,
-                     state.cw, state.mtw, state.nbr_start, state.nbr_j, state.nbr_k, state.nbr_c, state.nbr_mt,
-                     state.nbr_xi, state.old_start, state.old_j, state.old_xi, state.wall_xi, state.cell_head,
-                     state.cell_next, state.ncell, state.csize, state.acc, state.fpar, state.ipar,
+                     state.cw, state.mtw, state.nbr_start, state.nbr_i, state.nbr_j, state.nbr_f,
+                     state.nbr_xi, state.old_start, state.old_j, state.old_xi, state.wall_xi, state.con,
+                     state.cell_head, state.cell_next, state.ncell, state.csize, state.acc, state.fpar, state.ipar,
                      state.counters, state.scal, state.ledger, force, moment, contacts, led)
     if st != K.OK:
         _raise(state, st)
