@@ -2,7 +2,8 @@
 
 Runs, through :func:`rig.campaign.runner.run_campaign`, each campaign of
 :data:`REPLICA` that exists in ``data/campaigns/`` (the Sec. 3 rig campaign once it
-exists; the sdof demos are not part of the replica), each into ``DIR/<name>/``, then
+exists; the sdof demos are not part of the replica), each into ``DIR/<name>/``; then
+every CI bound of :mod:`analysis.check` (some simulate) into ``DIR/check.json``; then
 writes ``reports/tmpd-replica[-quick].pdf`` with :func:`analysis.report.build_report`
 from ``DIR``.  Running it again resumes: the runner skips every stored valid point.
 
@@ -77,12 +78,48 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
             print(f"tmpd replicate: {name}: error: {exc}", file=stream)
             continue
         runs.append({**s.to_dict(), "ok": s.ok, "error": None})
+    checks = run_checks(out / "check.json", stream)
     rep = build_report([out], report, prefer_quick=quick)
-    summary = {"quick": quick, "out": str(out.resolve()), "campaigns": runs, "absent": absent,
+    summary = {"quick": quick, "out": str(out.resolve()), "campaigns": runs, "absent": absent, "checks": checks,
                "report": {"pdf": str(rep.pdf), "page_count": len(rep.pages), "missing": rep.missing,
                           "pages": [p.to_dict() for p in rep.pages]},
                "ok": all(r["ok"] for r in runs), "wall_s": time.monotonic() - t0}
     return summary, rep
+
+
+def run_checks(path: Path, stream) -> dict:
+    """Every CI bound (:data:`analysis.check.CHECKS`, some of which simulate), stored as ``path``
+    in the ``tmpd check --json`` layout plus ``errors``, ``date`` and ``code_version``, for the report."""
+    import datetime as dt
+    import os
+
+    from analysis.check import CHECKS, load_bounds
+    from analysis.jsonio import dumps
+    from rig.campaign.store import code_version
+    from sim.errors import InputError
+
+    t0 = time.monotonic()
+    rows, errors = [], []
+    try:
+        cfg = load_bounds()
+        for check in CHECKS:
+            try:
+                rows += [b.row() for b in check(cfg)]
+            except InputError as exc:
+                errors.append({"check": check.__name__, "error": str(exc)})
+    except InputError as exc:
+        errors.append({"check": "load_bounds", "error": str(exc)})
+    doc = {"passed": not errors and all(r["passed"] for r in rows), "bounds": rows, "errors": errors,
+           "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "code_version": code_version()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text(dumps(doc))
+    os.replace(tmp, path)
+    n_ok = sum(r["passed"] for r in rows)
+    print(f"tmpd replicate: CI bounds: {n_ok} of {len(rows)} hold"
+          + (f"; {len(errors)} check(s) could not run" if errors else "") + f" ({time.monotonic() - t0:.1f} s) -> {path}",
+          file=stream)
+    return {"path": str(path), "passed": doc["passed"], "bounds": len(rows), "held": n_ok, "errors": errors}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -102,6 +139,9 @@ def run(args: argparse.Namespace) -> int:
     for name, why in res["absent"].items():
         print(f"{name:9s} not run: {why}")
     rep = res["report"]
+    ch = res["checks"]
+    print(f"CI bounds: {ch['held']} of {ch['bounds']} hold" + (f"; could not run: "
+          f"{', '.join(e['check'] for e in ch['errors'])}" if ch["errors"] else "") + f" ({ch['path']})")
     print(f"report: {rep['pdf']} ({rep['page_count']} pages; missing campaigns: "
           f"{', '.join(rep['missing']) or 'none'})")
     print(f"total wall time {res['wall_s']:.1f} s ({res['wall_s'] / 60:.1f} min)")

@@ -67,7 +67,6 @@ CRITICAL_RISE = 0.10
 REFINE_LIMIT = 0.10
 #: level (N) of Table 4 and of the Fig. 14 peak frequencies (Sec. 4.2 quotes 0.24 N)
 TABLE4_LEVEL = 0.24
-CONFIG_LABELS = {"baseline": "1 baseline", "pd": "2 PD", "absorber": "3 absorber", "tmpd": "4 TMPD"}
 
 
 def _project_root() -> Path:
@@ -736,6 +735,49 @@ def calibration_info() -> dict:
     return tomllib.loads(p.read_text()).get("calibration", {})
 
 
+#: the checks of analysis.check.CHECKS the report runs itself (modal analysis, seconds); the others
+#: simulate, so the report takes their rows from a stored ``check.json`` (``tmpd replicate`` writes it)
+REPORT_CHECKS = ("check_modal",)
+
+
+def ci_bounds(dirs: Sequence[Path]) -> tuple[list[dict], str, list[str]]:
+    """Every CI bound row (:class:`analysis.check.Bound`), where they come from, and the checks left out.
+
+    The modal checks (:data:`REPORT_CHECKS`) are recomputed now; the rows of every other check
+    come from the first ``check.json`` in ``dirs`` (``tmpd check --json`` output, or the one
+    ``tmpd replicate`` writes), else that check is listed as not run.
+    """
+    from analysis.check import CHECKS, load_bounds
+
+    cfg = load_bounds()
+    rows, skipped = [], []
+    for c in CHECKS:
+        if c.__name__ in REPORT_CHECKS:
+            rows += [b.row() for b in c(cfg)]
+        else:
+            skipped.append(c.__name__)
+    fresh = {r["check"] for r in rows}
+    source = f"{', '.join(REPORT_CHECKS)} recomputed now"
+    for d in dirs:
+        p = Path(d) / "check.json"
+        if not p.is_file():
+            continue
+        try:
+            doc = json.loads(p.read_text())
+            stored = [r for r in doc["bounds"] if r["check"] not in fresh]
+        except (OSError, ValueError, KeyError, TypeError):
+            source += f"; {p} unreadable"
+            break
+        when = doc.get("date") or _dt.datetime.fromtimestamp(p.stat().st_mtime, _dt.timezone.utc).strftime(
+            "%Y-%m-%d %H:%M UTC")
+        commit = (doc.get("code_version") or {}).get("git_commit")
+        rows += stored
+        source += f"; the others from {p} ({when}{', commit ' + commit[:10] if commit else ''})"
+        skipped = []
+        break
+    return rows, source, skipped
+
+
 def comparison_rows(rs: ResultSet, replica: dict[str, Value]) -> list[dict]:
     """Every number of ``paper_results.toml`` beside the replica's, in the paper's units."""
     from sim.parameters import UNITS
@@ -857,6 +899,8 @@ class Context:
     code_version: dict
     date: str
     prefer_quick: bool
+    bounds_source: str = ""
+    bounds_skipped: list = field(default_factory=list)
 
     def note(self, name: str) -> str:
         return fidelity_note(self.rs.get(name), self.defaults)
@@ -885,7 +929,6 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
         The PDF path, every page's title, kind and axes titles, the campaigns used and
         missing, the comparison rows and the CI bounds.
     """
-    from analysis.check import CHECKS, load_bounds
     from analysis.figures import pages
     from analysis.figures.layout import Book, error_page
     from analysis.modes_report import compute
@@ -900,12 +943,11 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
     defaults = fidelity_defaults()
     replica = replica_values(rs, modal, defaults)
     comparison = comparison_rows(rs, replica)
-    bounds_cfg = load_bounds()
-    bounds = [b.row() for check in CHECKS for b in check(bounds_cfg)]
+    bounds, bounds_source, bounds_skipped = ci_bounds(rs.dirs)
     cv = code_version()
     date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     ctx = Context(rs, modal, calibration_info(), load_inputs(), _paper(), defaults, replica, comparison,
-                  bounds, cv, date, prefer_quick)
+                  bounds, cv, date, prefer_quick, bounds_source, bounds_skipped)
     commit = (cv.get("git_commit") or "unknown")[:10] + ("+dirty" if cv.get("git_dirty") else "")
     footer = f"tmpd {cv.get('package') or '?'} · commit {commit} · {date}"
     meta = {"Title": "tmpd replica vs paper: On Vibration Suppression and Energy Dissipation Using TMPD",

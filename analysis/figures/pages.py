@@ -993,8 +993,11 @@ def bounds_page(book, ctx) -> None:
     col = [[None, None, None, None, GOOD if x["passed"] else BAD, None] for x in b]
     cap = [f"What to look at: the result column. {len(b) - len(failed)} of {len(b)} bounds hold"
            + (f"; broken: {', '.join(x['name'] for x in failed)}." if failed else ".")
-           + " These are the bounds tmpd check enforces in CI (data/check_bounds.toml, analysis.check.CHECKS), "
-             "recomputed now from the current inputs; values and limits are relative errors."]
+           + " These are the bounds tmpd check enforces in CI (data/check_bounds.toml, analysis.check.CHECKS); values "
+             f"and limits are relative errors. Source: {ctx.bounds_source}."
+           + (f" Not run by the report, because they simulate: {', '.join(ctx.bounds_skipped)}; store them with "
+              "'tmpd check --json > results/check.json' (tmpd replicate does) and rebuild the report."
+              if ctx.bounds_skipped else "")]
     with book.page("CI bounds (tmpd check)", cap, kind="table") as (fig, rect):
         draw_table(fig, rect, ["check", "name", "value", "limit", "result", "detail"], rows,
                    widths=[1.1, 2.2, 0.8, 0.8, 0.5, 4.6], fontsize=7.5, colours=col, row_height=0.26,

@@ -10,6 +10,7 @@ issue 6 documents stands in for it in one test.
 from __future__ import annotations
 
 import io
+import json
 import math
 import re
 import shutil
@@ -204,8 +205,11 @@ def replicated(tmp_path_factory):
     pd.DataFrame({"setting": ["reference", "soft", "coarse"], "wall_s": [100.0, 10.0, 3.0],
                   "error_amplitude": [0.0, 0.004, 0.03], "error_frequency": [0.0, 0.001, 0.002]}
                  ).to_csv(results / "bench_accuracy.csv", index=False)
+    import analysis.check
+
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr("analysis.report.campaign_file", lambda name: files / f"{name}.toml")
+        mp.setattr(analysis.check, "CHECKS", (analysis.check.check_modal,))  # the modal bounds only: seconds
         summary, rep = replicate(out=results, workers=1, report=root / "reports" / "r.pdf", stream=io.StringIO())
     return root, results, summary, rep
 
@@ -229,6 +233,9 @@ def test_replicate_runs_every_campaign_then_the_report(replicated):
     assert summary["report"]["page_count"] == len(rep.pages) and rep.pdf == root / "reports" / "r.pdf"
     assert summary["report"]["missing"] == {}  # sec3 is stored although its file is absent
     assert (results / "fig11" / "fig11.parquet").is_file()
+    # the CI bounds were stored beside the results, and the report says so
+    stored = json.loads((results / "check.json").read_text())
+    assert summary["checks"]["bounds"] == len(stored["bounds"]) == len(rep.bounds) > 0
     # the Sec. 3 compute time comes from run_wall_s, once per run: 4 configs x 3 levels x 2 bases x 2 s
     assert rep.campaigns["sec3"]["compute_s"] == pytest.approx(48.0)
     assert rep.campaigns["fig10"]["seed"] == 10 and rep.campaigns["fig10"]["points"] == 24
