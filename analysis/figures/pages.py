@@ -991,6 +991,10 @@ def bounds_page(book, ctx) -> None:
     rows = [[x["check"], x["name"], f"{100 * x['value']:.4f} %", f"{100 * x['limit']:.4f} %",
              "pass" if x["passed"] else "FAIL", x["detail"]] for x in b]
     col = [[None, None, None, None, GOOD if x["passed"] else BAD, None] for x in b]
+    for name in ctx.bounds_skipped:
+        rows.append([name, "(every bound of this check)", "-", "-", "not run",
+                     "simulates: stored rows needed (tmpd check --json > results/check.json)"])
+        col.append([None, None, None, None, WARN, None])
     cap = [f"What to look at: the result column. {len(b) - len(failed)} of {len(b)} bounds hold"
            + (f"; broken: {', '.join(x['name'] for x in failed)}." if failed else ".")
            + " These are the bounds tmpd check enforces in CI (data/check_bounds.toml, analysis.check.CHECKS); values "
