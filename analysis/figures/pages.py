@@ -159,7 +159,7 @@ def title_page(book, ctx) -> None:
             rows.append([name, what, t.path.name, str(t.n_points), _fmt(t.seed), f"{t.compute_s:.0f}",
                          ctx.note(name) or "defaults", commits])
             col.append([None, None, WARN if t.quick else GOOD, None, None, None, WARN if t.quick else None, None])
-        draw_table(fig, (left, bottom, right, top - 0.17), header, rows, widths=[0.55, 3.4, 1.15, 0.45, 0.4, 0.65, 3.4, 1.3],
+        draw_table(fig, (left, bottom, right, top - 0.17), header, rows, widths=[0.55, 3.1, 1.35, 0.45, 0.4, 0.8, 3.4, 1.3],
                    fontsize=7, colours=col, row_height=0.42, title="Campaigns", wrap_lines={1: 2, 6: 3, 7: 3})
         book.note("campaign table")
 
