@@ -99,11 +99,11 @@ class Fidelity:
     steady_window_tau: float
     stiffness_scale: float
     skin_fraction: float
-    max_substeps: int
+    max_macro_step: float
     liftoff_fraction: float
 
     def __post_init__(self):
-        for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles", "max_substeps"):
+        for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
             v = getattr(self, f)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise InputError(f"fidelity.{f} = {v!r}; valid: an integer >= 1")
@@ -111,7 +111,7 @@ class Fidelity:
             raise InputError(f"fidelity.steps_per_cycle = {self.steps_per_cycle}; valid: an integer >= 16")
         for f, hi in (("dem_dt_fraction", 0.1), ("steady_rtol", 1.0), ("duration_cap", 1e5),
                       ("steady_window_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0),
-                      ("liftoff_fraction", 1.0)):
+                      ("liftoff_fraction", 1.0), ("max_macro_step", 1.0)):
             v = getattr(self, f)
             if not (isinstance(v, (int, float)) and 0 < v <= hi):
                 raise InputError(f"fidelity.{f} = {v!r}; valid: a number in (0, {hi:g}]")
@@ -439,8 +439,8 @@ class _Marcher:
         fid, ex = scene.fidelity, scene.excitation
         self.T = 1.0 / ex.frequency
         n_per = fid.steps_per_cycle
-        if scene.uses_dem:  # macro steps short enough that the DEM takes at most max_substeps inside one
-            n_per = max(n_per, int(math.ceil(self.T / (fid.max_substeps * _dem_config(scene)[2]))))
+        if scene.uses_dem:  # macro steps no longer than max_macro_step: the coupling's energy error
+            n_per = max(n_per, int(math.ceil(self.T / fid.max_macro_step)))
         self.n_per = n_per
         H = self.T / n_per
         v0 = float(ex.base_motion(0.0)[1]) if ex.kind == "base" else 0.0
@@ -511,8 +511,13 @@ def _dem_config(scene: "Scene"):
         inputs = inputs.replace(note="fidelity.stiffness_scale",
                                 particles__kn_pp_coeff=inputs["particles.kn_pp_coeff"] * fid.stiffness_scale,
                                 particles__kn_pw_coeff=inputs["particles.kn_pw_coeff"] * fid.stiffness_scale)
+    base = DemConfig.from_inputs(inputs).numerics
+    # softened contacts overlap more (the peak overlap of an impact grows as stiffness^-0.4): the
+    # overlap that stops a run as invalid grows with them, up to 0.45 of the radius
+    max_ov = min(0.45, base.max_overlap_fraction * fid.stiffness_scale ** -0.4)
     cfg = DemConfig.from_inputs(inputs, dt_fraction=fid.dem_dt_fraction,
-                                dt_limit_fraction=max(0.1, fid.dem_dt_fraction), skin_fraction=fid.skin_fraction)
+                                dt_limit_fraction=max(0.1, fid.dem_dt_fraction), skin_fraction=fid.skin_fraction,
+                                max_overlap_fraction=max_ov)
     # largest expected impact speed: free fall over the box plus twice the enclosure's speed amplitude
     # in the particles-free linear response (an upper bound for the damped scene)
     v_enc = _enclosure_speed_bound(scene)
