@@ -1,0 +1,540 @@
+r"""The Sec. 3 campaign: the four configurations on the virtual shaker, beside the ideal base.
+
+Sec. 3.2 of the paper drives each configuration from its clamp "in swept sine mode in the
+frequency range of 4–12 Hz", the shaker voltage "adjusted based on the measurement of the
+accelerometer attached to the base" so that the base acceleration keeps its amplitude G = 0.15,
+0.25 and 0.3 m/s², and plots the RMS of the primary tip's absolute acceleration against
+frequency (Figs. 7–9), experiment beside simulation.  Here the experiment is the virtual rig
+(:mod:`rig.shaker`, :mod:`rig.sensors`, :mod:`rig.controller`, a stepped sine of
+:func:`rig.sine_test.run_stepped_sine`) and the simulation the same points with an ideal
+prescribed base (:class:`rig.sine_test.PrescribedBase`: same sensors, tracking filter and loop,
+no shaker).  The stepped sine replaces the paper's sweep: a sweep fast enough to run holds the
+level only away from the resonances (``tests/rig/test_rig_sine_test.py``).
+
+One campaign point is one stepped-sine run, ``(config, level, base)`` over the whole frequency
+grid in ascending order (phase-continuous from point to point, as on a real controller), and
+returns one row per grid frequency.  The campaign task is ``rig.sec3:sec3_sine``
+(``data/campaigns/sec3.toml``).
+
+The specimen
+------------
+Configurations without free particles (1, 3, and ``particles = "glued"``) use
+:func:`rig.coupled_specimen.linear_specimen`, the scene's modal model as an exact-ZOH
+:class:`~rig.specimen.LinearSpecimen`; configurations 2 and 4 with free particles use
+:class:`rig.coupled_specimen.CoupledSpecimen`, the coupled beam–DEM stepper (``specimen =
+"coupled"`` forces the latter for any configuration).  The DEM's time step is set once per run
+for the largest enclosure speed the particles-free linear model predicts over the grid at the
+target level (the scene is built at that grid frequency), so one time step is safe at every
+point.  Every run of a campaign starts from the same settled bed (``bed_seed``), rig and ideal
+alike; the sensor noise uses the point's seed.
+
+Point keys (all SI)
+-------------------
+``config``           baseline | pd | absorber | tmpd
+``level``            target base-acceleration amplitude G (m/s², peak)
+``frequencies``      the grid (Hz): a list, or a range ``{start, stop, step}`` (stop included)
+``base``             ``rig`` (shaker + loop), ``ideal`` (prescribed base + the same loop) or
+                     ``fixed`` (shaker at a fixed drive, no loop: the drive the loop needed at
+                     ``fixed_drive_at``, found by a one-point closed-loop run first)
+``particles``        free (DEM) | glued | auto (glued if the bed cannot lift off at the grid
+                     frequency of the largest enclosure speed, :class:`sim.coupled.Scene`); default free
+``specimen``         auto (default) | coupled
+``measure_cycles``   whole cycles per measurement (default 10)
+``min_dwell_s``      least time at each point before its measurement (s, default 0): the
+                     response's own transient decays with :math:`1/(\zeta\omega)` (3.5–4.5 s for
+                     the lightly damped modes here), which the control loop does not wait for
+``fixed_min_dwell_s`` the dwell of a ``fixed`` run (s, default 10): in open loop the driver
+                     waits only ``max(min_dwell_s, 2/f)``
+``fixed_drive_at``   frequency (Hz) whose closed-loop drive the ``fixed`` run holds; default
+                     the first grid frequency
+``n_sub``            substeps per co-simulation step handed to the specimen (default 1)
+``controller``       table of :class:`rig.controller.ControllerSettings` overrides
+``shaker``           table of :meth:`rig.shaker.Shaker.from_toml` overrides (e.g. ``voltage_limit``)
+``bed_seed``         seed of the settled particle bed (default 0)
+``inputs``           table of input overrides (dotted keys, SI)
+``fidelity``         table of ``data/fidelity.toml`` overrides (the DEM's stiffness and time step,
+                     the number of modes; ``steps_per_cycle`` and the steady-state keys do not
+                     apply: the rig's step and dwell set them)
+
+A hardware limit, the controller's abort band or a DEM error ends the run: the rows measured
+so far are kept, the rest of the grid is returned with ``measured = False``, and every row of
+the run carries the stop's message in ``failure`` (the campaign point is still "ok").
+
+Result columns (one row per grid frequency)
+-------------------------------------------
+See :data:`COLUMNS`; each is described there with its unit.  The campaign task adds the
+table-valued inputs it was given (``frequencies``, ``controller``, ``shaker``, ``inputs``) as
+JSON text columns.
+"""
+from __future__ import annotations
+
+import math
+import time
+import zlib
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from rig.campaign.tasks import register_task
+from sim.errors import InputError
+
+__all__ = ["BASES", "COLUMNS", "SEC3_PANELS", "build_scene", "campaign_controller", "make_specimen", "run_sec3",
+           "sec3_sine", "modal_peak_frequencies", "sec3_peaks", "sec3_shift", "plot_sec3",
+           "plot_control_error"]
+
+#: the three ways of driving the base
+BASES = ("rig", "ideal", "fixed")
+
+#: result columns of :func:`run_sec3` (and the campaign table), with their meaning and unit
+COLUMNS: dict[str, str] = {
+    "config": "configuration: baseline (1), pd (2), absorber (3), tmpd (4)",
+    "particles": "free (DEM), glued (rigid mass) or absent",
+    "level": "target base-acceleration amplitude G (m/s^2, peak)",
+    "base": "rig (shaker + sensors + loop), ideal (prescribed base + sensors + loop), fixed (shaker at a fixed drive)",
+    "frequency": "drive frequency (Hz)",
+    "measured": "False for grid points after a stop (their values are NaN)",
+    "rms_accel_abs": "RMS of the response channel, the primary tip's absolute acceleration, over the measured whole cycles (m/s^2)",
+    "tip_accel_amplitude": "drive-frequency component of the same channel (m/s^2, peak)",
+    "base_accel": "achieved control (table) amplitude, drive-frequency component (m/s^2, peak)",
+    "base_rms": "RMS of the control channel over the window (m/s^2)",
+    "control_error": "base_accel / level - 1 (-)",
+    "transmissibility_rms": "rms_accel_abs / (base_accel / sqrt 2): RMS tip response per RMS achieved base acceleration (-)",
+    "closed_form_rms": "modal closed form at the achieved base_accel (m/s^2; linear specimens only, NaN with the DEM)",
+    "drive_voltage": "drive amplitude at the amplifier input (V)",
+    "amplifier_voltage": "amplifier output amplitude (V; NaN for the ideal base)",
+    "current_peak": "largest coil current in the window (A; NaN for the ideal base)",
+    "displacement_pp": "table displacement peak-to-peak in the window (m; NaN for the ideal base)",
+    "time_to_converge": "from the start of the point to the last entry into the settle tolerance (s; NaN in open loop)",
+    "converged": "settled within the tolerance before measuring",
+    "alarm": "control error outside the alarm band",
+    "overshoot": "largest relative excursion of the control amplitude past the target (-; NaN in open loop)",
+    "t_start": "test time at the start of the point (s)",
+    "t_end": "test time at the end of its measurement (s)",
+    "cycles": "whole cycles measured",
+    "fixed_drive": "the held drive of a fixed run (V; NaN otherwise)",
+    "failure": "message of the stop (limit, abort band, DEM error) that ended this run; empty if none",
+    "failure_limit": "what stopped the run (stroke, amplifier voltage, amplifier current, abort band, simulator); empty if none",
+    "failure_frequency": "frequency at which it stopped (Hz; NaN if none)",
+    "specimen": "modal (LinearSpecimen) or coupled (CoupledSpecimen)",
+    "n_modes": "modes of the modal model",
+    "bed_seed": "seed of the settled bed (DEM runs; -1 without DEM)",
+    "noise_seed": "seed of the sensor noise",
+    "run_wall_s": "wall time of the whole run (s)",
+}
+
+_KEYS = {"config", "level", "frequencies", "base", "particles", "specimen", "measure_cycles", "min_dwell_s",
+         "fixed_min_dwell_s", "fixed_drive_at", "n_sub", "controller", "shaker", "bed_seed", "inputs",
+         "fidelity"}
+_REQUIRED = ("config", "level", "frequencies", "base")
+
+
+# --------------------------------------------------------------------------- inputs
+def grid(frequencies: Any) -> np.ndarray:
+    """The frequency grid (Hz): a list of numbers, or ``{start, stop, step}`` (stop included)."""
+    if isinstance(frequencies, Mapping):
+        from rig.campaign.spec import expand_range
+
+        vals = expand_range("frequencies", dict(frequencies))
+    else:
+        vals = frequencies
+    try:
+        f = np.asarray(vals, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"frequencies = {frequencies!r}; valid: a list of Hz or {{start, stop, step}}") from None
+    if f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(np.diff(f) <= 0):
+        raise InputError(f"frequencies = {frequencies!r}; valid: increasing frequencies > 0 Hz")
+    return f
+
+
+def _inputs(overrides: Mapping | None):
+    from sim.parameters import load_inputs
+
+    inputs = load_inputs()
+    if overrides:
+        inputs = inputs.replace(note="sec3 point", **{k.replace(".", "__"): v for k, v in dict(overrides).items()})
+    return inputs
+
+
+def build_scene(config: str, level: float, frequencies: Sequence[float], *, particles: str = "free",
+                fidelity: Mapping | None = None, inputs: Mapping | None = None, bed_seed: int = 0):
+    """The :class:`sim.coupled.Scene` of one run.
+
+    Its excitation (``base``, ``level``, at the grid frequency of the largest particles-free
+    enclosure speed) only sets the DEM's time step (see the module docstring) and, with
+    ``particles = "auto"``, whether the bed can lift off there (else it runs glued).
+    """
+    from sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
+
+    f = grid(frequencies)
+    inp = _inputs(inputs)
+    fid = Fidelity.load(**dict(fidelity or {}))
+    fw = float(f[0])
+    if config in ("pd", "tmpd") and particles != "glued" and f.size > 1:
+        probe = Scene(inp, config, Excitation("base", float(level), fw), fid, "free", seed=bed_seed)
+        speeds = []
+        for fi in f:
+            probe.excitation = Excitation("base", float(level), float(fi))
+            speeds.append(_enclosure_speed_bound(probe))
+        fw = float(f[int(np.argmax(speeds))])
+    return Scene(inp, config, Excitation("base", float(level), fw), fid, particles, seed=bed_seed)
+
+
+def make_specimen(scene, kind: str = "auto"):
+    """``(specimen, label)``: the modal model for a scene without DEM (``kind = "auto"``), else
+    the coupled stepper (:mod:`rig.coupled_specimen`)."""
+    from rig.coupled_specimen import CoupledSpecimen, linear_specimen
+
+    if kind not in ("auto", "coupled"):
+        raise InputError(f"specimen = {kind!r}; valid: 'auto' (modal model without DEM) or 'coupled'")
+    if kind == "auto" and not scene.uses_dem:
+        return linear_specimen(scene), "modal"
+    return CoupledSpecimen(scene), "coupled"
+
+
+def _controller(over: Mapping | None):
+    from rig.controller import ControllerSettings
+
+    over = dict(over or {})
+    valid = set(ControllerSettings.__dataclass_fields__)
+    bad = set(over) - valid
+    if bad:
+        raise InputError(f"controller: unknown key(s) {', '.join(sorted(bad))}; valid: {', '.join(sorted(valid))}")
+    return ControllerSettings(**over)
+
+
+def _shaker(over: Mapping | None):
+    from rig.shaker import Shaker
+
+    return Shaker.from_toml(**dict(over or {}))
+
+
+def _number(name: str, v: Any, lo: float = 0.0, strict: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < lo or (strict and v <= lo):
+        raise InputError(f"{name} = {v!r}; valid: a finite number {'>' if strict else '>='} {lo:g}")
+    return float(v)
+
+
+# --------------------------------------------------------------------------- one run
+def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, particles: str = "free",
+             specimen: str = "auto", measure_cycles: int = 10, min_dwell_s: float = 0.0,
+             fixed_min_dwell_s: float = 10.0, fixed_drive_at: float | None = None, n_sub: int = 1,
+             controller: Mapping | None = None, shaker: Mapping | None = None, bed_seed: int = 0,
+             inputs: Mapping | None = None, fidelity: Mapping | None = None, seed: int = 0):
+    """One stepped-sine run of the Sec. 3 campaign; a DataFrame with one row per grid frequency.
+
+    Parameters are the point keys of the module docstring; ``seed`` is the sensor-noise seed.
+    Returns a :class:`pandas.DataFrame` with the columns of :data:`COLUMNS` plus
+    ``fidelity_<key>`` for every fidelity setting; ``.attrs`` holds the driver's settings and
+    the failure dict (or None).
+    """
+    import pandas as pd
+
+    from rig.sine_test import PrescribedBase, run_stepped_sine
+
+    t_wall = time.perf_counter()
+    if base not in BASES:
+        raise InputError(f"base = {base!r}; valid: {', '.join(BASES)}")
+    f = grid(frequencies)
+    G = _number("level", level, strict=True)
+    if isinstance(measure_cycles, bool) or int(measure_cycles) != measure_cycles or measure_cycles < 1:
+        raise InputError(f"measure_cycles = {measure_cycles!r}; valid: an integer >= 1")
+    if isinstance(n_sub, bool) or int(n_sub) != n_sub or n_sub < 1:
+        raise InputError(f"n_sub = {n_sub!r}; valid: an integer >= 1")
+    dwell = _number("min_dwell_s", min_dwell_s)
+    fixed_dwell = _number("fixed_min_dwell_s", fixed_min_dwell_s)
+    if isinstance(bed_seed, bool) or not isinstance(bed_seed, int) or bed_seed < 0:
+        raise InputError(f"bed_seed = {bed_seed!r}; valid: an integer >= 0")
+    ctl = _controller(controller)
+    sc = build_scene(config, G, f, particles=particles, fidelity=fidelity, inputs=inputs, bed_seed=bed_seed)
+    sp, sp_kind = make_specimen(sc, specimen)
+    kw = dict(controller=ctl, seed=int(seed), measure_cycles=int(measure_cycles), n_sub=int(n_sub))
+    u_fixed = math.nan
+    ref_failure = None
+    if base == "ideal":
+        res = run_stepped_sine(PrescribedBase(), sp, f, G, min_dwell_s=dwell, **kw)
+    elif base == "rig":
+        res = run_stepped_sine(_shaker(shaker), sp, f, G, min_dwell_s=dwell, **kw)
+    else:
+        f_ref = float(f[0]) if fixed_drive_at is None else _number("fixed_drive_at", fixed_drive_at, strict=True)
+        ref = run_stepped_sine(_shaker(shaker), sp, [f_ref], G, min_dwell_s=0.0, **kw)
+        if ref.points:
+            u_fixed = ref.points[0].drive_voltage
+            res = run_stepped_sine(_shaker(shaker), sp, f, G, open_loop_drive=u_fixed,
+                                   min_dwell_s=max(dwell, fixed_dwell), **kw)
+        else:
+            res, ref_failure = ref, ref.failure
+    fail = res.failure or ref_failure
+    # closed form at the achieved amplitude (linear specimens)
+    by_f = {}
+    for p in res.points:
+        by_f[round(p.frequency_hz, 9)] = p
+    rows = []
+    fid = sc.fidelity.as_dict()
+    T = np.abs(sc.modal.transmissibility(f)) if not sc.uses_dem else np.full(f.size, np.nan)
+    common = dict(config=config, particles=sc.particles, level=G, base=base, specimen=sp_kind, n_modes=sc.modal.n,
+                  bed_seed=int(bed_seed) if sc.uses_dem else -1, noise_seed=int(seed), fixed_drive=u_fixed,
+                  failure=fail["message"] if fail else "", failure_limit=fail["limit"] if fail else "",
+                  failure_frequency=float(fail["frequency_hz"]) if fail else math.nan)
+    for i, fi in enumerate(f):
+        p = by_f.get(round(float(fi), 9))
+        row = dict(common, frequency=float(fi), measured=p is not None)
+        if p is None:
+            row.update({k: math.nan for k in ("rms_accel_abs", "tip_accel_amplitude", "base_accel", "base_rms",
+                                               "control_error", "transmissibility_rms", "closed_form_rms",
+                                               "drive_voltage", "amplifier_voltage", "current_peak",
+                                               "displacement_pp", "time_to_converge", "overshoot", "t_start",
+                                               "t_end", "cycles")})
+            row.update(converged=False, alarm=False)
+        else:
+            A = p.control_amplitude
+            row.update(rms_accel_abs=p.response_rms, tip_accel_amplitude=p.response_amplitude, base_accel=A,
+                       base_rms=p.control_rms, control_error=p.control_error,
+                       transmissibility_rms=p.response_rms / (A / math.sqrt(2)) if A > 0 else math.nan,
+                       closed_form_rms=float(T[i] * A / math.sqrt(2)), drive_voltage=p.drive_voltage,
+                       amplifier_voltage=p.amplifier_voltage, current_peak=p.current_peak,
+                       displacement_pp=p.displacement_pp, time_to_converge=p.time_to_converge,
+                       converged=bool(p.converged), alarm=bool(p.alarm), overshoot=p.overshoot,
+                       t_start=p.t_start, t_end=p.t_end, cycles=p.cycles)
+        rows.append(row)
+    wall = time.perf_counter() - t_wall
+    df = pd.DataFrame(rows)
+    df["run_wall_s"] = wall
+    for k, v in fid.items():
+        df[f"fidelity_{k}"] = v
+    df = df[[c for c in COLUMNS if c in df.columns] + [c for c in df.columns if c not in COLUMNS]]
+    df.attrs.update(settings=res.settings, failure=fail, shaker=res.shaker, specimen=res.specimen)
+    return df
+
+
+# --------------------------------------------------------------------------- campaign task
+def _check_point(point: dict) -> dict:
+    unknown = set(point) - _KEYS
+    if unknown:
+        raise InputError(f"sec3 point: unknown key(s) {', '.join(sorted(unknown))}; valid: {', '.join(sorted(_KEYS))}")
+    for k in _REQUIRED:
+        if k not in point:
+            raise InputError(f"sec3 point: missing key {k!r}")
+    kw = {k: v for k, v in point.items() if k not in ("config", "level", "frequencies", "base")}
+    if not kw.get("fidelity"):
+        kw.pop("fidelity", None)
+    return kw
+
+
+def _validate(point: dict) -> None:
+    from sim.coupled import Excitation, Fidelity, Scene
+
+    kw = _check_point(point)
+    if point["base"] not in BASES:
+        raise InputError(f"base = {point['base']!r}; valid: {', '.join(BASES)}")
+    f = grid(point["frequencies"])
+    G = _number("level", point["level"], strict=True)
+    Scene(_inputs(kw.get("inputs")), point["config"], Excitation("base", G, float(f[0])),
+          Fidelity.load(**dict(kw.get("fidelity") or {})), kw.get("particles", "free"))
+    _controller(kw.get("controller"))
+    _shaker(kw.get("shaker"))
+    if kw.get("specimen", "auto") not in ("auto", "coupled"):
+        raise InputError(f"specimen = {kw['specimen']!r}; valid: 'auto' or 'coupled'")
+
+
+def _warmup() -> None:
+    import sim.dem  # noqa: F401
+
+
+@register_task("sec3_sine", validate=_validate, warmup=_warmup)
+def sec3_sine(point: dict, seed: int):
+    """One Sec. 3 stepped-sine run (module docstring): rows per grid frequency."""
+    import json
+
+    kw = _check_point(point)
+    df = run_sec3(point["config"], point["level"], point["frequencies"], point["base"], seed=seed, **kw)
+    # table-valued inputs (the grid, controller and shaker overrides) as JSON text, so that the
+    # campaign table keeps them as plain columns
+    for k, v in point.items():
+        if k != "fidelity" and isinstance(v, (dict, list)):
+            df[k] = json.dumps(v, sort_keys=True)
+    return df
+
+
+def campaign_controller(config: str = "baseline", base: str = "rig") -> dict:
+    """The controller overrides of the full Sec. 3 campaign's case ``(config, base)``
+    (``data/campaigns/sec3.toml``; the first level's), for runs outside the campaign that must use
+    the same loop (``tmpd check``)."""
+    import tomllib
+
+    from sim.parameters import data_dir
+
+    path = data_dir() / "campaigns" / "sec3.toml"
+    doc = tomllib.loads(path.read_text())
+    scene = doc.get("scene", {})
+    for case in doc.get("sweep", {}).get("case", []):
+        if case.get("config") == config and case.get("base") == base:
+            return dict(case.get("controller", scene.get("controller", {})))
+    raise InputError(f"{path}: no case with config = {config!r}, base = {base!r}")
+
+
+# --------------------------------------------------------------------------- peaks and shift
+def modal_peak_frequencies(config: str, inputs: Mapping | None = None, n_modes: int = 2) -> dict:
+    """Natural frequencies (Hz) of the modes in 4–12 Hz: ``{mode: (f_fixed, f_free)}``.
+
+    ``f_fixed`` with the particles glued to the floor, ``f_free`` with no particle in contact
+    (the same number for configurations without particles).
+    """
+    from sim.structure import build
+
+    inp = _inputs(inputs)
+    has_p = config in ("pd", "tmpd")
+    free = build(inp, config, "free").beam.modes(n_modes).frequency
+    fixed = build(inp, config, "fixed").beam.modes(n_modes).frequency if has_p else free
+    return {k + 1: (float(fixed[k]), float(free[k])) for k in range(n_modes) if 4.0 <= free[k] <= 12.0}
+
+
+def sec3_peaks(table, *, value: str = "rms_accel_abs", margin: float = 0.03,
+               keys: Sequence[str] = ("config", "level", "base"), inputs: Mapping | None = None):
+    """Refined resonance peaks of every curve of a Sec. 3 table (:func:`analysis.frf.peak_table`).
+
+    Each mode is sought in the band between its particles-fixed and particles-free natural
+    frequency (:func:`modal_peak_frequencies`) widened by ``margin`` on both sides.  Rows not
+    measured are left out.  Returns the peak table (columns ``keys``, ``mode``, ``frequency``,
+    ``amplitude``, ``resolution``, ..., see :func:`analysis.frf.peak_table`) plus
+    ``f_fixed`` and ``f_free`` (Hz).
+    """
+    import pandas as pd
+
+    from analysis.frf import peak_table
+
+    t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
+    t = t.rename(columns={value: "_value"})[list(keys) + ["frequency", "_value"]].dropna()
+    refs = {c: modal_peak_frequencies(c, inputs) for c in t["config"].unique()}
+
+    def bands(ident):
+        return {m: (lo * (1 - margin), hi * (1 + margin)) for m, (lo, hi) in refs[ident["config"]].items()}
+
+    out = peak_table(t, bands, keys=keys, value="_value")
+    out["f_fixed"] = [refs[c][m][0] for c, m in zip(out["config"], out["mode"])]
+    out["f_free"] = [refs[c][m][1] for c, m in zip(out["config"], out["mode"])]
+    return pd.DataFrame(out)
+
+
+def sec3_shift(peaks):
+    """Peak frequency against level per (config, base, mode) (:func:`analysis.frf.frequency_shift`)
+    with ``position`` = (f − f_fixed)/(f_free − f_fixed) for the configurations with particles
+    (0: bed locked to the floor, 1: no particle in contact), NaN for the others."""
+    import pandas as pd
+
+    from analysis.frf import frequency_shift
+
+    parts = []
+    for (cfg, base), p in peaks.groupby(["config", "base"], sort=True):
+        lim = {int(m): (float(a), float(b)) for m, a, b in zip(p["mode"], p["f_fixed"], p["f_free"]) if a != b}
+        s = frequency_shift(p, keys=("config", "base", "mode"), limits=lim if lim else None)
+        if "position" not in s.columns:
+            s["position"] = math.nan
+        parts.append(s)
+    return pd.concat(parts, ignore_index=True)
+
+
+# --------------------------------------------------------------------------- figures
+#: default panels of :func:`plot_sec3`: Fig. 7–9 (a) PD beside the baseline, (b) TMPD beside the
+#: baseline and the particles-free absorber
+SEC3_PANELS: tuple[tuple[str, ...], ...] = (("baseline", "pd"), ("baseline", "absorber", "tmpd"))
+_COLOURS = {"baseline": "0.35", "pd": "tab:blue", "absorber": "tab:green", "tmpd": "tab:red"}
+
+
+def _axes_grid(target, nrows: int, ncols: int):
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    if target is None:
+        fig = plt.figure(figsize=(5.0 * ncols, 3.2 * nrows))
+        target = fig
+    if isinstance(target, Figure):
+        axes = np.asarray(target.subplots(nrows, ncols, squeeze=False))
+        return target, axes
+    axes = np.asarray(target, dtype=object)
+    if axes.ndim == 0:
+        axes = axes.reshape(1, 1)
+    if axes.ndim == 1:
+        axes = axes.reshape(nrows, ncols) if axes.size == nrows * ncols else axes.reshape(1, -1)
+    if axes.shape != (nrows, ncols):
+        raise InputError(f"plot_sec3: {axes.shape} axes given; valid: {nrows} x {ncols} (levels x panels)")
+    return axes.flat[0].figure, axes
+
+
+def plot_sec3(table, target=None, *, levels: Sequence[float] | None = None,
+              panels: Sequence[Sequence[str]] = SEC3_PANELS, value: str = "rms_accel_abs",
+              log: bool = True):
+    """Figs. 7–9 from a Sec. 3 table: the rig's FRFs (solid, markers) beside the ideal base's (dashed).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame  The campaign table (or :func:`run_sec3` frames concatenated);
+        needs ``config``, ``level``, ``base``, ``frequency``, ``measured`` and ``value``.
+    target : matplotlib Figure, array of Axes, or None
+        A Figure gets ``len(levels) x len(panels)`` subplots; an array of Axes must have that
+        shape (rows: levels, columns: panels); None makes a new Figure.
+    levels : list of float, optional  Rows, default every level in the table.
+    panels : list of lists of config names  One column each (default :data:`SEC3_PANELS`);
+        a configuration missing from the table is skipped.
+    value : str  Column plotted (default the RMS absolute tip acceleration, m/s²).
+    log : bool  Logarithmic response axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
+    lv = sorted(t["level"].unique()) if levels is None else list(levels)
+    fig, axes = _axes_grid(target, len(lv), len(panels))
+    for i, G in enumerate(lv):
+        tl = t[np.isclose(t["level"], G)]
+        for j, panel in enumerate(panels):
+            ax = axes[i, j]
+            for cfg in panel:
+                for base, style in (("rig", dict(ls="-", marker="o", ms=2.5)), ("ideal", dict(ls="--"))):
+                    c = tl[(tl["config"] == cfg) & (tl["base"] == base)].sort_values("frequency")
+                    if c.empty:
+                        continue
+                    ax.plot(c["frequency"], c[value], color=_COLOURS.get(cfg), lw=1.0,
+                            label=f"{cfg}, {'rig' if base == 'rig' else 'ideal base'}", **style)
+            ax.set_title(f"G = {G:g} m/s$^2$: " + " / ".join(panel), fontsize=9)
+            ax.set_xlabel("frequency (Hz)")
+            ax.set_ylabel("RMS tip acceleration (m/s$^2$)" if value == "rms_accel_abs" else value)
+            if log:
+                ax.set_yscale("log")
+            ax.grid(True, lw=0.3, alpha=0.5)
+            if ax.lines:
+                ax.legend(fontsize=7)
+    return fig
+
+
+def plot_control_error(table, ax=None, *, configs: Sequence[str] = ("baseline", "absorber"),
+                       level: float | None = None, band: float = 0.02):
+    """The loop against a fixed drive: control error (%) vs frequency, with the ±``band`` lines.
+
+    Plots the ``rig`` (closed loop, solid) and ``fixed`` (dashed) rows of ``table`` for
+    ``configs`` at ``level`` (default the highest level with fixed rows).  Returns the Axes.
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        ax = plt.figure(figsize=(6, 3.5)).add_subplot()
+    t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
+    if level is None:
+        fx = t[t["base"] == "fixed"]
+        level = float(fx["level"].max()) if not fx.empty else float(t["level"].max())
+    t = t[np.isclose(t["level"], level)]
+    for cfg in configs:
+        for base, ls in (("rig", "-"), ("fixed", "--")):
+            c = t[(t["config"] == cfg) & (t["base"] == base)].sort_values("frequency")
+            if not c.empty:
+                ax.plot(c["frequency"], 100 * c["control_error"], ls=ls, marker="o", ms=2.5, lw=1.0,
+                        color=_COLOURS.get(cfg), label=f"{cfg}, {'loop' if base == 'rig' else 'fixed drive'}")
+    for s in (-1, 1):
+        ax.axhline(100 * s * band, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("control error (%)")
+    ax.set_title(f"base acceleration held by the loop vs a fixed drive, G = {level:g} m/s$^2$", fontsize=9)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    if ax.lines:
+        ax.legend(fontsize=7)
+    return ax
