@@ -748,16 +748,23 @@ def ci_bounds(dirs: Sequence[Path]) -> tuple[list[dict], str, list[str]]:
     ``tmpd replicate`` writes), else that check is listed as not run.
     """
     from analysis.check import CHECKS, load_bounds
+    from sim.errors import InputError
 
-    cfg = load_bounds()
-    rows, skipped = [], []
+    rows, skipped, problems = [], [], []
+    try:
+        cfg = load_bounds()
+    except InputError as exc:  # a malformed bounds file: the page says so, the report goes on
+        cfg, problems = None, [f"the bounds file does not load: {exc}"]
     for c in CHECKS:
-        if c.__name__ in REPORT_CHECKS:
-            rows += [b.row() for b in c(cfg)]
-        else:
+        if cfg is not None and c.__name__ in REPORT_CHECKS:
+            try:
+                rows += [b.row() for b in c(cfg)]
+            except InputError as exc:
+                problems.append(f"{c.__name__} failed: {exc}")
+        elif c.__name__ not in REPORT_CHECKS:
             skipped.append(c.__name__)
     fresh = {r["check"] for r in rows}
-    source = f"{', '.join(REPORT_CHECKS)} recomputed now"
+    source = f"{', '.join(REPORT_CHECKS)} recomputed now" + "".join(f"; {p}" for p in problems)
     for d in dirs:
         p = Path(d) / "check.json"
         if not p.is_file():
