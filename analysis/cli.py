@@ -9,7 +9,8 @@ functions::
 Every module is imported to build the parser, so a subcommand module keeps
 its heavy imports (numba kernels, pandas, matplotlib) inside ``run``.  Errors a user can fix (bad input, a
 malformed data file) are :class:`sim.errors.InputError` and print as one line,
-without a traceback.
+without a traceback (exit 2); the project's own run-time stops (``sim.dem.DemError``, the rig's
+``RigStop``) print one line too (exit 3).
 """
 from __future__ import annotations
 
@@ -55,6 +56,13 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"tmpd {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:
+        # the project's own run-time stops (a DEM run gone invalid, a rig limit) name what happened
+        # in their message: one line, exit 3; anything else keeps its traceback
+        if type(exc).__module__.split(".")[0] not in ("sim", "rig", "analysis"):
+            raise
+        print(f"tmpd {args.command}: stopped: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print(f"tmpd {args.command}: interrupted", file=sys.stderr)
         return 130
