@@ -13,9 +13,11 @@ The rig hands over the table acceleration held over the step (a float) or over `
 substeps (``n`` values, each the substep's mean).  Each substep of ``dt / n`` is ``k`` macro steps
 ``H = dt / (n k)`` of the coupled stepper with the base acceleration constant at that substep's
 value (``a0 = a1``; the stepper's first-order hold is then exact for the held input);
-``k = ceil((dt / n) / max_macro_step)``, 1 unless ``max_macro_step`` asks for finer steps.
-At the rig's 2048 Hz a single macro step per rig step gives 170–512 steps per drive cycle over
-4–12 Hz (the fidelity file's default for prescribed runs is 400).
+``k = ceil((dt / n) / max_macro_step)``.  ``max_macro_step`` defaults to the fidelity's
+``max_macro_step`` when the DEM runs (the particle force is held over a macro step, so the
+coupling's energy error grows with its length; ``data/fidelity.toml``), and to one macro step per
+substep without DEM (the modal step is exact for the held input).  At the rig's 2048 Hz one
+macro step per rig step gives 170–512 steps per drive cycle over 4–12 Hz.
 
 Masses and the reaction (the protocol's convention)
 ---------------------------------------------------
@@ -123,8 +125,8 @@ class CoupledSpecimen:
     ----------
     scene : sim.coupled.Scene  Any configuration; its excitation is not used (the rig drives the
         base), its fidelity sets the modes and the DEM numerics, its seed the settled bed.
-    max_macro_step : float, optional  Largest macro step (s); default one macro step per rig
-        substep.
+    max_macro_step : float, optional  Largest macro step (s); default the scene's
+        ``fidelity.max_macro_step`` with the DEM, one macro step per rig substep without.
     name : str, optional
     """
 
@@ -136,6 +138,8 @@ class CoupledSpecimen:
         if max_macro_step is not None and not (math.isfinite(max_macro_step) and max_macro_step > 0):
             raise InputError(f"max_macro_step = {max_macro_step!r} s; valid: a finite number > 0 s")
         self.scene = scene
+        if max_macro_step is None and scene.uses_dem:
+            max_macro_step = getattr(scene.fidelity, "max_macro_step", None)
         self.max_macro_step = max_macro_step
         M, g2 = _residual_mass(scene)
         if scene.uses_dem:

@@ -162,7 +162,9 @@ def test_dem_state_round_trip_is_bit_identical(dem_scene):
     assert max(abs(r.reaction_force) for r in rest) < 0.05 * particle_mass(INPUTS) * 9.81
     [sp.step(float(x), DT) for x in acc[:60]]
     s = sp.get_state()
-    assert s.dem is not None and s.macro_step == pytest.approx(DT)
+    # macro steps no longer than the fidelity's max_macro_step: whole fractions of the rig's step
+    k = math.ceil(DT / dem_scene.fidelity.max_macro_step)
+    assert s.dem is not None and s.macro_per_substep == k and s.macro_step == pytest.approx(DT / k)
     cont = [sp.step(float(x), DT) for x in acc[60:]]
     sp.set_state(s)
     assert [sp.step(float(x), DT) for x in acc[60:]] == cont
