@@ -16,15 +16,18 @@ Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
     B, V  <- box_pos[s], box_vel[s]                  # enclosure at t_n
     if two largest box-relative displacements since build > skin: rebuild list
     F_i   <- m_i g                                   # accumulators
+    wall_con[k] <- the particles touching wall k, in particle order (one flat pass over the particles)
     con   <- the listed pairs (i<j) with overlap, in list order (one flat pass over the pairs)
     for pairs in con:                                # Eqs. 12-18, velocities u = v^(n-1/2) + a^(n-1) dt/2
         F_i, F_j, T_i, T_j += contact force, torques (Eq. 19)
+    for walls k = x-, x+, y-, y+, floor, ceiling:    # wall velocity V; normal along a fixed axis
+        for particles i in wall_con[k]: F_i, T_i += wall contact force; force, moment on the enclosure
     for particles i:
-        for the six walls with overlap: F_i, T_i += wall contact force (wall velocity V)
         v^(n+1/2) = v^(n-1/2) + F_i/m_i dt ;  w^(n+1/2) = w^(n-1/2) + T_i/I_i dt     # Eq. 20
-        ledger += works with vbar = (v^(n-1/2) + v^(n+1/2))/2, wbar likewise
+        ledger += particle-particle and gravity works with vbar = (v^(n-1/2) + v^(n+1/2))/2, wbar likewise
         x^(n+1) = x^n + v^(n+1/2) dt                                                # Eq. 21
         displacement since build, NaN check
+    ledger += the wall contacts' works with the same vbar, wbar (walls in order, particles in order)
     outputs[s] <- force and moment of the particles on the enclosure, contact counts, ledger
 
 Energy accounting.  ``1/2 m |v^(n+1/2)|^2 - 1/2 m |v^(n-1/2)|^2 = F^n . vbar^n dt``
@@ -70,6 +73,9 @@ _drop_stale_cache()
 
 from .contact import contact_force
 from .neighbours import P_C, P_K, P_KST, P_MT, P_OV, P_RS, build_all_pairs, build_verlet, pair_constants, transfer_history
+
+#: columns of the per-particle work array ``acc`` (see :func:`run_steps`)
+N_ACC = 21
 
 # ledger slots
 W_ENC_FC, W_ENC_SW, W_GRAV = 0, 1, 2
@@ -161,11 +167,272 @@ def _coulomb_cap(fn, t2, mu, kst):
     return mf / math.sqrt(t2)
 
 
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _wall_offset(wall, half_l, half_w, height):
+    """Wall ``wall`` (0-5: x-, x+, y-, y+, floor, ceiling) is at ``l_axis = sg (off - dist)`` in box
+    coordinates: the distance of a centre ``l`` from it is ``off - sg l_axis``. Returns (axis, sg, off)."""
+    axis = wall >> 1
+    sg = 1.0 if wall & 1 else -1.0
+    if axis == 0:
+        off = half_l
+    elif axis == 1:
+        off = half_w
+    else:
+        off = height if wall & 1 else 0.0
+    return axis, sg, off
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _wall_contacts(wall, cnt, wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc,
+                   b, vb, half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model):
+    """The contacts of wall ``wall`` with the particles listed in ``wall_con[wall, :cnt]``.
+
+    The normal ``n = sg e_axis`` (centre to wall) is a fixed axis, so the contact law is written in
+    the frame ``(axis, p, q)`` (cyclic): the slip has no normal component, no root or division
+    finds the normal.  Adds the force to ``acc[:, 0:3]``, the torque to ``acc[:, 12:15]``; keeps
+    the dashpot force, normal force and tangential force ``(fd, f_axis, ft_p, ft_q)`` in ``wall_f``
+    for the ledger.  Returns (status, slot, value, force on the enclosure (3), moment about B (3),
+    tangential spring energy).
+    """
+    axis, sg, off = _wall_offset(wall, half_l, half_w, height)
+    kp = (axis + 1) % 3
+    kq = (axis + 2) % 3
+    fb0 = 0.0
+    fb1 = 0.0
+    fb2 = 0.0
+    mb0 = 0.0
+    mb1 = 0.0
+    mb2 = 0.0
+    ut_sum = 0.0
+    for c in range(cnt):
+        i = np.uint64(wall_con[wall, c])
+        ri = radius[i]
+        lk = x[i, axis] - b[axis]
+        lp = x[i, kp] - b[kp]
+        lq = x[i, kq] - b[kq]
+        dist = off - sg * lk
+        delta = ri - dist
+        if delta > maxov * ri:
+            return OVERLAP, c, delta / ri, fb0, fb1, fb2, mb0, mb1, mb2, ut_sum
+        rsg = sg * ri
+        # Eq. 18 with the wall at rest in its own frame: u - V + r w x n
+        vk = u[i, axis] - vb[axis]
+        vp = u[i, kp] - vb[kp] + rsg * uw[i, kq]
+        vq = u[i, kq] - vb[kq] - rsg * uw[i, kp]
+        if model == 0:
+            sd = math.sqrt(delta)
+            fs = kw[i] * delta * sd
+            fn = max(fs + cw[i] * math.sqrt(sd) * (sg * vk), 0.0)
+            fd = fn - fs
+            f = _coulomb_cap(fn, vp * vp + vq * vq, mu, sod * mtw[i])
+            ftp = -f * vp
+            ftq = -f * vq
+        else:
+            if axis == 0:
+                nx, ny, nz, vx, vy, vz = sg, 0.0, 0.0, vk, vp, vq
+            elif axis == 1:
+                nx, ny, nz, vx, vy, vz = 0.0, sg, 0.0, vq, vk, vp
+            else:
+                nx, ny, nz, vx, vy, vz = 0.0, 0.0, sg, vp, vq, vk
+            fs, fd, ft0, ft1, ft2, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, kw[i], cw[i], mtw[i], mu, ktr,
+                                                      alpha, stick, dt, model, wall_xi, 6 * i + wall)
+            fn = fs + fd
+            ftp = ft1 if kp == 1 else (ft2 if kp == 2 else ft0)
+            ftq = ft2 if kq == 2 else (ft0 if kq == 0 else ft1)
+            ut_sum += ut
+        fk = -sg * fn
+        tp = -rsg * ftq
+        tq = rsg * ftp
+        wall_f[wall, 0, c] = fd
+        wall_f[wall, 1, c] = fk
+        wall_f[wall, 2, c] = ftp
+        wall_f[wall, 3, c] = ftq
+        # force and torque on the particle, global frame
+        if axis == 0:
+            f0, f1, f2 = fk, ftp, ftq
+            t0, t1, t2 = 0.0, tp, tq
+            p0, p1, p2 = lk + sg * dist, lp, lq
+        elif axis == 1:
+            f0, f1, f2 = ftq, fk, ftp
+            t0, t1, t2 = tq, 0.0, tp
+            p0, p1, p2 = lq, lk + sg * dist, lp
+        else:
+            f0, f1, f2 = ftp, ftq, fk
+            t0, t1, t2 = tp, tq, 0.0
+            p0, p1, p2 = lp, lq, lk + sg * dist
+        acc[i, 0] += f0
+        acc[i, 1] += f1
+        acc[i, 2] += f2
+        acc[i, 12] += t0
+        acc[i, 13] += t1
+        acc[i, 14] += t2
+        # on the enclosure, moment about B; contact point c - B = l + dist n
+        fb0 -= f0
+        fb1 -= f1
+        fb2 -= f2
+        mb0 -= p1 * f2 - p2 * f1
+        mb1 -= p2 * f0 - p0 * f2
+        mb2 -= p0 * f1 - p1 * f0
+    return OK, 0, 0.0, fb0, fb1, fb2, mb0, mb1, mb2, ut_sum
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _wall_powers(wall, cnt, wall_con, wall_f, radius, acc, vb):
+    """Powers (W) of wall ``wall``'s contacts with the step-mean velocities ``acc[:, 15:21]``:
+    dashpot, tangential (force and torque on the slip), enclosure (wall force . V)."""
+    axis = wall >> 1
+    sg = 1.0 if wall & 1 else -1.0
+    kp = (axis + 1) % 3
+    kq = (axis + 2) % 3
+    e_dn = 0.0
+    e_wt = 0.0
+    e_enc = 0.0
+    for c in range(cnt):
+        i = np.uint64(wall_con[wall, c])
+        rsg = sg * radius[i]
+        fd = wall_f[wall, 0, c]
+        fk = wall_f[wall, 1, c]
+        ftp = wall_f[wall, 2, c]
+        ftq = wall_f[wall, 3, c]
+        rk = acc[i, 15 + axis] - vb[axis]
+        rp = acc[i, 15 + kp] - vb[kp]
+        rq = acc[i, 15 + kq] - vb[kq]
+        e_dn -= sg * fd * rk
+        e_wt += ftp * rp + ftq * rq - rsg * ftq * acc[i, 18 + kp] + rsg * ftp * acc[i, 18 + kq]
+        e_enc += fk * vb[axis] + ftp * vb[kp] + ftq * vb[kq]
+    return e_dn, e_wt, e_enc
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _all_wall_contacts(wcnt, wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, b, vb,
+                       half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model):
+    """:func:`_wall_contacts` of the six walls in order, each with its wall number a constant.
+    Returns (status, particle, value, force on the enclosure (3), moment (3), spring energy floor/ceiling, side)."""
+    fb0 = 0.0
+    fb1 = 0.0
+    fb2 = 0.0
+    mb0 = 0.0
+    mb1 = 0.0
+    mb2 = 0.0
+    ut_fc = 0.0
+    ut_sw = 0.0
+    st, slot, val, g0, g1, g2, h0, h1, h2, ut = _wall_contacts(
+        0, wcnt[0], wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, b, vb,
+        half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+    if st != OK:
+        return st, wall_con[0, slot], val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+    fb0 += g0
+    fb1 += g1
+    fb2 += g2
+    mb0 += h0
+    mb1 += h1
+    mb2 += h2
+    ut_sw += ut
+    st, slot, val, g0, g1, g2, h0, h1, h2, ut = _wall_contacts(
+        1, wcnt[1], wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, b, vb,
+        half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+    if st != OK:
+        return st, wall_con[1, slot], val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+    fb0 += g0
+    fb1 += g1
+    fb2 += g2
+    mb0 += h0
+    mb1 += h1
+    mb2 += h2
+    ut_sw += ut
+    st, slot, val, g0, g1, g2, h0, h1, h2, ut = _wall_contacts(
+        2, wcnt[2], wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, b, vb,
+        half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+    if st != OK:
+        return st, wall_con[2, slot], val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+    fb0 += g0
+    fb1 += g1
+    fb2 += g2
+    mb0 += h0
+    mb1 += h1
+    mb2 += h2
+    ut_sw += ut
+    st, slot, val, g0, g1, g2, h0, h1, h2, ut = _wall_contacts(
+        3, wcnt[3], wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, b, vb,
+        half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+    if st != OK:
+        return st, wall_con[3, slot], val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+    fb0 += g0
+    fb1 += g1
+    fb2 += g2
+    mb0 += h0
+    mb1 += h1
+    mb2 += h2
+    ut_sw += ut
+    st, slot, val, g0, g1, g2, h0, h1, h2, ut = _wall_contacts(
+        4, wcnt[4], wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, b, vb,
+        half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+    if st != OK:
+        return st, wall_con[4, slot], val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+    fb0 += g0
+    fb1 += g1
+    fb2 += g2
+    mb0 += h0
+    mb1 += h1
+    mb2 += h2
+    ut_fc += ut
+    st, slot, val, g0, g1, g2, h0, h1, h2, ut = _wall_contacts(
+        5, wcnt[5], wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, b, vb,
+        half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+    if st != OK:
+        return st, wall_con[5, slot], val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+    fb0 += g0
+    fb1 += g1
+    fb2 += g2
+    mb0 += h0
+    mb1 += h1
+    mb2 += h2
+    ut_fc += ut
+    return OK, 0, 0.0, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _all_wall_powers(wcnt, wall_con, wall_f, radius, acc, vb):
+    """:func:`_wall_powers` of the six walls in order: (dashpot, tangential, enclosure) powers of the
+    floor and ceiling, then of the side walls (W)."""
+    e_dn_fc = 0.0
+    e_wt_fc = 0.0
+    e_enc_fc = 0.0
+    e_dn_sw = 0.0
+    e_wt_sw = 0.0
+    e_enc_sw = 0.0
+    e_dn, e_wt, e_enc = _wall_powers(0, wcnt[0], wall_con, wall_f, radius, acc, vb)
+    e_dn_sw += e_dn
+    e_wt_sw += e_wt
+    e_enc_sw += e_enc
+    e_dn, e_wt, e_enc = _wall_powers(1, wcnt[1], wall_con, wall_f, radius, acc, vb)
+    e_dn_sw += e_dn
+    e_wt_sw += e_wt
+    e_enc_sw += e_enc
+    e_dn, e_wt, e_enc = _wall_powers(2, wcnt[2], wall_con, wall_f, radius, acc, vb)
+    e_dn_sw += e_dn
+    e_wt_sw += e_wt
+    e_enc_sw += e_enc
+    e_dn, e_wt, e_enc = _wall_powers(3, wcnt[3], wall_con, wall_f, radius, acc, vb)
+    e_dn_sw += e_dn
+    e_wt_sw += e_wt
+    e_enc_sw += e_enc
+    e_dn, e_wt, e_enc = _wall_powers(4, wcnt[4], wall_con, wall_f, radius, acc, vb)
+    e_dn_fc += e_dn
+    e_wt_fc += e_wt
+    e_enc_fc += e_enc
+    e_dn, e_wt, e_enc = _wall_powers(5, wcnt[5], wall_con, wall_f, radius, acc, vb)
+    e_dn_fc += e_dn
+    e_wt_fc += e_wt
+    e_enc_fc += e_enc
+    return e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw
+
+
 @njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
 def run_steps(box_pos, box_vel,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
-              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con,
+              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, wall_con, wall_f,
               cell_head, cell_next, ncell, csize, acc,
               fpar, ipar, counters, scal, ledger,
               out_force, out_moment, out_contacts, out_ledger):
@@ -215,6 +482,7 @@ def run_steps(box_pos, box_vel,
     mu, alpha, ktr, stick = fpar[F_MU], fpar[F_ALPHA], fpar[F_KTR], fpar[F_STICK]
     dt = fpar[F_DT]
     hdt = 0.5 * dt
+    sod = stick / dt
     skin = fpar[F_SKIN]
     maxov = fpar[F_MAXOV]
     model = ipar[I_MODEL]
@@ -223,6 +491,9 @@ def run_steps(box_pos, box_vel,
     rec_m = out_moment.shape[0] > 0
     rec_c = out_contacts.shape[0] > 0
     rec_l = out_ledger.shape[0] > 0
+    bvec = np.zeros(3)
+    vbox = np.zeros(3)
+    wcnt = np.zeros(6, np.int64)
 
     for s in range(nsteps):
         b0 = box_pos[s, 0]
@@ -240,12 +511,61 @@ def run_steps(box_pos, box_vel,
                 counters[C_BAD_STEP] = counters[C_STEPS]
                 return st
 
+        # accumulators; the particles touching each wall, in particle order (no branch per wall)
+        bvec[0] = b0
+        bvec[1] = b1
+        bvec[2] = b2
+        vbox[0] = v0b
+        vbox[1] = v1b
+        vbox[2] = v2b
+        n0 = 0
+        n1 = 0
+        n2 = 0
+        n3 = 0
+        n4 = 0
+        n5 = 0
         for i in range(n):
             acc[i, 0] = mass[i] * gx
             acc[i, 1] = mass[i] * gy
             acc[i, 2] = mass[i] * gz
-            for q in range(3, 12):
+            for q in range(3, 15):
                 acc[i, q] = 0.0
+            ri = radius[i]
+            l0 = x[i, 0] - b0
+            l1 = x[i, 1] - b1
+            l2 = x[i, 2] - b2
+            wall_con[0, n0] = i
+            n0 += l0 + half_l < ri
+            wall_con[1, n1] = i
+            n1 += half_l - l0 < ri
+            wall_con[2, n2] = i
+            n2 += l1 + half_w < ri
+            wall_con[3, n3] = i
+            n3 += half_w - l1 < ri
+            wall_con[4, n4] = i
+            n4 += l2 < ri
+            wall_con[5, n5] = i
+            n5 += height - l2 < ri
+        if model == 1:  # a tangential spring that separated from its wall starts from zero next time
+            for i in range(n):
+                l0 = x[i, 0] - b0
+                l1 = x[i, 1] - b1
+                l2 = x[i, 2] - b2
+                for wall in range(6):
+                    axis, sg, off = _wall_offset(wall, half_l, half_w, height)
+                    lk = l0 if axis == 0 else (l1 if axis == 1 else l2)
+                    hrow = 6 * i + wall
+                    if not (off - sg * lk < radius[i]) and wall_xi[hrow, 3] != 0.0:
+                        wall_xi[hrow, 0] = 0.0
+                        wall_xi[hrow, 1] = 0.0
+                        wall_xi[hrow, 2] = 0.0
+                        wall_xi[hrow, 3] = 0.0
+        wcnt[0] = n0
+        wcnt[1] = n1
+        wcnt[2] = n2
+        wcnt[3] = n3
+        wcnt[4] = n4
+        wcnt[5] = n5
 
         # ---------------- particle-particle contacts ----------------
         # (1) the listed pairs that overlap, in list order (one flat loop, no branch per pair)
@@ -355,27 +675,24 @@ def run_steps(box_pos, box_vel,
             acc[j, 10] += c1
             acc[j, 11] += c2
 
-        # ------------- walls, kick, ledger, drift (one pass per particle) -------------
-        n_floor = 0
-        n_ceil = 0
-        n_side = 0
-        ut_fc = 0.0
-        ut_sw = 0.0
-        fb0 = 0.0
-        fb1 = 0.0
-        fb2 = 0.0
-        mb0 = 0.0
-        mb1 = 0.0
-        mb2 = 0.0
-        e_enc_fc = 0.0
-        e_enc_sw = 0.0
+        # ---------------- wall contacts (six analytic planes, Eqs. 12-18) ----------------
+        st, bad, val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw = _all_wall_contacts(
+            wcnt, wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, bvec, vbox,
+            half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+        if st != OK:
+            counters[C_STATUS] = st
+            counters[C_BAD_STEP] = counters[C_STEPS]
+            counters[C_BAD_PARTICLE] = bad
+            scal[S_BAD_VALUE] = val
+            return st
+        n_floor = wcnt[4]
+        n_ceil = wcnt[5]
+        n_side = wcnt[0] + wcnt[1] + wcnt[2] + wcnt[3]
+
+        # ---------------- kick, ledger, drift (one pass per particle) ----------------
         e_grav = 0.0
         e_dn_pp = 0.0
-        e_dn_fc = 0.0
-        e_dn_sw = 0.0
         e_wt_pp = 0.0
-        e_wt_fc = 0.0
-        e_wt_sw = 0.0
         d1max = 0.0
         d2max = 0.0
         db0 = b0 - box_build[0]
@@ -383,138 +700,18 @@ def run_steps(box_pos, box_vel,
         db2 = b2 - box_build[2]
         for i in range(n):
             ri = radius[i]
-            l0 = x[i, 0] - b0
-            l1 = x[i, 1] - b1
-            l2 = x[i, 2] - b2
-            ui0 = u[i, 0]
-            ui1 = u[i, 1]
-            ui2 = u[i, 2]
-            wi0 = uw[i, 0]
-            wi1 = uw[i, 1]
-            wi2 = uw[i, 2]
-            # per category wall sums: total force, damping force, tangential force, torque
-            ac0 = 0.0
-            ac1 = 0.0
-            ac2 = 0.0
-            dc0 = 0.0
-            dc1 = 0.0
-            dc2 = 0.0
-            tc0 = 0.0
-            tc1 = 0.0
-            tc2 = 0.0
-            qc0 = 0.0
-            qc1 = 0.0
-            qc2 = 0.0
-            asw0 = 0.0
-            asw1 = 0.0
-            asw2 = 0.0
-            dsw0 = 0.0
-            dsw1 = 0.0
-            dsw2 = 0.0
-            tsw0 = 0.0
-            tsw1 = 0.0
-            tsw2 = 0.0
-            qsw0 = 0.0
-            qsw1 = 0.0
-            qsw2 = 0.0
-            # cheap pre-filter: most particles touch no wall (Mindlin must visit to clear histories)
-            dmin = min(min(l0 + half_l, half_l - l0), min(l1 + half_w, half_w - l1), min(l2, height - l2))
-            nwall = 6 if (dmin < ri or model == 1) else 0
-            for wall in range(nwall):
-                axis = wall >> 1
-                upper = wall & 1
-                if axis == 0:
-                    dist = half_l - l0 if upper else l0 + half_l
-                elif axis == 1:
-                    dist = half_w - l1 if upper else l1 + half_w
-                else:
-                    dist = height - l2 if upper else l2
-                delta = ri - dist
-                hrow = 6 * i + wall
-                if delta <= 0.0:
-                    if model == 1 and wall_xi[hrow, 3] != 0.0:
-                        wall_xi[hrow, 0] = 0.0
-                        wall_xi[hrow, 1] = 0.0
-                        wall_xi[hrow, 2] = 0.0
-                        wall_xi[hrow, 3] = 0.0
-                    continue
-                if delta > maxov * ri:
-                    counters[C_STATUS] = OVERLAP
-                    counters[C_BAD_STEP] = counters[C_STEPS]
-                    counters[C_BAD_PARTICLE] = i
-                    scal[S_BAD_VALUE] = delta / ri
-                    return OVERLAP
-                sgn = 1.0 if upper else -1.0  # normal from the centre towards the wall
-                nx = sgn if axis == 0 else 0.0
-                ny = sgn if axis == 1 else 0.0
-                nz = sgn if axis == 2 else 0.0
-                vx = ui0 - v0b + ri * (wi1 * nz - wi2 * ny)
-                vy = ui1 - v1b + ri * (wi2 * nx - wi0 * nz)
-                vz = ui2 - v2b + ri * (wi0 * ny - wi1 * nx)
-                fs, fd, ftx, fty, ftz, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, kw[i], cw[i], mtw[i],
-                                                          mu, ktr, alpha, stick, dt, model, wall_xi, hrow)
-                fn = fs + fd
-                f0 = ftx - fn * nx
-                f1 = fty - fn * ny
-                f2 = ftz - fn * nz
-                t0 = ri * (ny * ftz - nz * fty)
-                t1 = ri * (nz * ftx - nx * ftz)
-                t2 = ri * (nx * fty - ny * ftx)
-                # force and moment on the enclosure about B; contact point c - B = l + dist n
-                fb0 -= f0
-                fb1 -= f1
-                fb2 -= f2
-                p0 = l0 + dist * nx
-                p1 = l1 + dist * ny
-                p2 = l2 + dist * nz
-                mb0 -= p1 * f2 - p2 * f1
-                mb1 -= p2 * f0 - p0 * f2
-                mb2 -= p0 * f1 - p1 * f0
-                if axis == 2:
-                    ac0 += f0
-                    ac1 += f1
-                    ac2 += f2
-                    dc0 -= fd * nx
-                    dc1 -= fd * ny
-                    dc2 -= fd * nz
-                    tc0 += ftx
-                    tc1 += fty
-                    tc2 += ftz
-                    qc0 += t0
-                    qc1 += t1
-                    qc2 += t2
-                    ut_fc += ut
-                    if upper:
-                        n_ceil += 1
-                    else:
-                        n_floor += 1
-                else:
-                    asw0 += f0
-                    asw1 += f1
-                    asw2 += f2
-                    dsw0 -= fd * nx
-                    dsw1 -= fd * ny
-                    dsw2 -= fd * nz
-                    tsw0 += ftx
-                    tsw1 += fty
-                    tsw2 += ftz
-                    qsw0 += t0
-                    qsw1 += t1
-                    qsw2 += t2
-                    ut_sw += ut
-                    n_side += 1
-            # kick (Eq. 20)
+            # kick (Eq. 20): particle-particle and wall forces, gravity
             im = inv_mass[i]
             ii = inv_inertia[i]
-            a0 = (acc[i, 0] + acc[i, 3] + acc[i, 6] + ac0 + asw0) * im
-            a1 = (acc[i, 1] + acc[i, 4] + acc[i, 7] + ac1 + asw1) * im
-            a2 = (acc[i, 2] + acc[i, 5] + acc[i, 8] + ac2 + asw2) * im
+            a0 = (acc[i, 0] + acc[i, 3] + acc[i, 6]) * im
+            a1 = (acc[i, 1] + acc[i, 4] + acc[i, 7]) * im
+            a2 = (acc[i, 2] + acc[i, 5] + acc[i, 8]) * im
             tp0 = ri * acc[i, 9]
             tp1 = ri * acc[i, 10]
             tp2 = ri * acc[i, 11]
-            al0 = (tp0 + qc0 + qsw0) * ii
-            al1 = (tp1 + qc1 + qsw1) * ii
-            al2 = (tp2 + qc2 + qsw2) * ii
+            al0 = (tp0 + acc[i, 12]) * ii
+            al1 = (tp1 + acc[i, 13]) * ii
+            al2 = (tp2 + acc[i, 14]) * ii
             vo0 = v[i, 0]
             vo1 = v[i, 1]
             vo2 = v[i, 2]
@@ -533,21 +730,17 @@ def run_steps(box_pos, box_vel,
             wb0 = wo0 + al0 * hdt
             wb1 = wo1 + al1 * hdt
             wb2 = wo2 + al2 * hdt
-            # ledger: powers with the mean velocities
+            # ledger: powers with the mean velocities (the walls' below, from these)
             e_grav += mass[i] * (gx * vb0 + gy * vb1 + gz * vb2)
             e_dn_pp += acc[i, 3] * vb0 + acc[i, 4] * vb1 + acc[i, 5] * vb2
             e_wt_pp += (acc[i, 6] * vb0 + acc[i, 7] * vb1 + acc[i, 8] * vb2
                         + tp0 * wb0 + tp1 * wb1 + tp2 * wb2)
-            if nwall:
-                r0 = vb0 - v0b
-                r1 = vb1 - v1b
-                r2 = vb2 - v2b
-                e_dn_fc += dc0 * r0 + dc1 * r1 + dc2 * r2
-                e_dn_sw += dsw0 * r0 + dsw1 * r1 + dsw2 * r2
-                e_wt_fc += tc0 * r0 + tc1 * r1 + tc2 * r2 + qc0 * wb0 + qc1 * wb1 + qc2 * wb2
-                e_wt_sw += tsw0 * r0 + tsw1 * r1 + tsw2 * r2 + qsw0 * wb0 + qsw1 * wb1 + qsw2 * wb2
-                e_enc_fc += ac0 * v0b + ac1 * v1b + ac2 * v2b
-                e_enc_sw += asw0 * v0b + asw1 * v1b + asw2 * v2b
+            acc[i, 15] = vb0
+            acc[i, 16] = vb1
+            acc[i, 17] = vb2
+            acc[i, 18] = wb0
+            acc[i, 19] = wb1
+            acc[i, 20] = wb2
             v[i, 0] = vn0
             v[i, 1] = vn1
             v[i, 2] = vn2
@@ -584,6 +777,8 @@ def run_steps(box_pos, box_vel,
                     d1max = dsq
                 else:
                     d2max = dsq
+        e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw = _all_wall_powers(wcnt, wall_con, wall_f, radius,
+                                                                                   acc, vbox)
 
         p_wall = e_enc_fc + e_enc_sw
         ledger[W_ENC_FC] += e_enc_fc * dt
