@@ -106,14 +106,14 @@ def check_sec3_rig(bounds: dict) -> list[Bound]:
     same points.  The controller settings are the Sec. 3 campaign's (``data/campaigns/sec3.toml``,
     its rig case of the configuration).
     """
-    from rig.sec3 import campaign_controller, modal_peak_frequencies, run_sec3, sec3_peaks
+    from rig.sec3 import campaign_controller, modal_peak_frequencies, peak_grid, run_sec3, sec3_peaks
 
     b = bounds["sec3_rig_peaks"]
     step, n = float(b["step_hz"]), int(b["half_points"])
     out, errors = [], []
     for config in b["configs"]:
         modes = modal_peak_frequencies(config)
-        grid = sorted({round(step * (round(f / step) + k), 9) for f, _ in modes.values() for k in range(-n, n + 1)})
+        grid = peak_grid(config, step, n)
         table = run_sec3(config, float(b["level"]), grid, "rig", min_dwell_s=float(b["min_dwell_s"]), seed=0,
                          controller=campaign_controller(config))
         if table["failure"].iloc[0]:

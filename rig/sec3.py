@@ -79,7 +79,7 @@ from rig.campaign.tasks import register_task
 from sim.errors import InputError
 
 __all__ = ["BASES", "COLUMNS", "SEC3_PANELS", "build_scene", "campaign_controller", "make_specimen", "run_sec3",
-           "sec3_sine", "modal_peak_frequencies", "sec3_peaks", "sec3_shift", "plot_sec3",
+           "sec3_sine", "modal_peak_frequencies", "peak_grid", "sec3_peaks", "sec3_shift", "plot_sec3",
            "plot_control_error"]
 
 #: the three ways of driving the base
@@ -386,6 +386,14 @@ def modal_peak_frequencies(config: str, inputs: Mapping | None = None, n_modes: 
     free = build(inp, config, "free").beam.modes(n_modes).frequency
     fixed = build(inp, config, "fixed").beam.modes(n_modes).frequency if has_p else free
     return {k + 1: (float(fixed[k]), float(free[k])) for k in range(n_modes) if 4.0 <= free[k] <= 12.0}
+
+
+def peak_grid(config: str, step_hz: float, half_points: int, inputs: Mapping | None = None) -> list[float]:
+    """A grid of multiples of ``step_hz`` (Hz): the ``half_points`` points either side of each
+    natural frequency of ``config`` in 4–12 Hz (and the nearest one), ascending."""
+    modes = modal_peak_frequencies(config, inputs)
+    step = float(step_hz)
+    return sorted({round(step * (round(f / step) + k), 9) for lo, f in modes.values() for k in range(-half_points, half_points + 1)})
 
 
 def sec3_peaks(table, *, value: str = "rms_accel_abs", margin: float = 0.03,

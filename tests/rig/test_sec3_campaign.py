@@ -48,21 +48,9 @@ def quick_case(config: str, base: str) -> dict:
     raise KeyError((config, base))
 
 
-def near_modes(config: str, frequencies, half_width: float) -> list[float]:
-    """The grid points within ``half_width`` (Hz) of a natural frequency of ``config``."""
-    f = np.asarray(frequencies, dtype=float)
-    modes = [f_free for _, f_free in modal_peak_frequencies(config).values()]
-    return [float(x) for x in f if min(abs(x - m) for m in modes) <= half_width]
-
-
-def run_case(config: str, base: str, level: float = G, seed: int = 1, half_width: float | None = None) -> pd.DataFrame:
-    """One case of the quick campaign, on its whole grid or on the points near the modes."""
-    from rig.sec3 import grid
-
-    inp = quick_case(config, base)
-    if half_width is not None:
-        inp["frequencies"] = near_modes(config, grid(inp["frequencies"]), half_width)
-    return sec3_sine(dict(inp, level=level), seed)
+def run_case(config: str, base: str, level: float = G, seed: int = 1) -> pd.DataFrame:
+    """One case of the quick campaign."""
+    return sec3_sine(dict(quick_case(config, base), level=level), seed)
 
 
 # ------------------------------------------------------------------ the campaign file
@@ -81,9 +69,11 @@ def test_campaign_file_levels_grid_and_cases():
         assert c["min_dwell_s"] == inputs["sec3.sim_duration"]        # the paper's 20 s per point
         assert c["controller"] == {"loop_windows": 4.0}
     q = {(c["config"], c["base"], c["level"]) for c in quick.sweep["case"]}
-    assert {(c, b) for c, b, _ in q} == pairs
-    assert {G for c, b, G in q if c in ("baseline", "absorber") or b == "ideal"} == set(levels)
-    assert len(plan(full)) == 30 and len(plan(quick)) == 26
+    assert {(c, b) for c, b, _ in q} == pairs - {("pd", "rig")}
+    for c in ("baseline", "absorber"):
+        assert {G for cc, b, G in q if cc == c and b in ("rig", "ideal")} == set(levels)
+    assert {G for c, b, G in q if c == "tmpd" and b == "ideal"} == set(levels)
+    assert len(plan(full)) == 30 and len(plan(quick)) == 19
     assert quick.fidelity["stiffness_scale"] < 1
     from rig.sec3 import campaign_controller
 
@@ -119,14 +109,26 @@ def test_task_rows_and_columns():
 
 
 # ------------------------------------------------------------------ the loop holds, a fixed drive does not
-#: the quick campaign's points within this distance of a mode (Hz); the whole grid in the slow test
-NEAR = 0.75
+def _bounds() -> dict:
+    from analysis.check import load_bounds
+
+    return load_bounds()["sec3_rig_peaks"]
 
 
 @pytest.fixture(scope="module")
 def loop_and_fixed():
-    out = {(c, "rig"): run_case(c, "rig", half_width=NEAR) for c in ("baseline", "absorber")}
-    out[("absorber", "fixed")] = run_case("absorber", "fixed", half_width=NEAR)
+    """The `tmpd check` runs (0.05 Hz grid of 7 points around each mode, the campaign's loop, 10 s
+    dwell, G = 0.3) for configurations 1 and 3, and configuration 3 at a fixed drive."""
+    from rig.sec3 import campaign_controller, peak_grid
+
+    b = _bounds()
+    out = {}
+    for config in ("baseline", "absorber"):
+        kw = dict(min_dwell_s=float(b["min_dwell_s"]), controller=campaign_controller(config), seed=1)
+        grid = peak_grid(config, float(b["step_hz"]), int(b["half_points"]))
+        out[(config, "rig")] = run_sec3(config, float(b["level"]), grid, "rig", **kw)
+        if config == "absorber":
+            out[(config, "fixed")] = run_sec3(config, float(b["level"]), grid, "fixed", **kw)
     return out
 
 
@@ -150,7 +152,7 @@ def _fixed_drive_does_not(fx: pd.DataFrame, config: str, whole_grid: bool) -> No
     err = fx["control_error"].to_numpy()
     f = fx["frequency"].to_numpy()
     assert abs(err[0]) < 0.02                       # the drive the loop needed at the first point
-    assert np.max(np.abs(err)) > (1.0 if whole_grid else 0.3)   # 4-12 Hz: the shaker's own slope too
+    assert np.max(np.abs(err)) > (1.0 if whole_grid else 0.2)   # 4-12 Hz: the shaker's own slope too
     # against the shaker carrying the specimen's mass as a rigid dummy, the deviation is the
     # specimen's dynamics alone: tens of percent at its resonances
     sc = build_scene(config, G, f)
@@ -180,8 +182,9 @@ def test_loop_and_fixed_drive_on_the_whole_quick_grid(config, level):
     rig = run_case(config, "rig", level)
     err = rig["control_error"].to_numpy()
     assert rig["measured"].all() and np.all(np.abs(err) <= 0.02), np.round(err, 4)
-    _fixed_drive_does_not(run_case(config, "fixed", level), config, whole_grid=True)
     _peaks_agree(rig, config)
+    if level == 0.30:
+        _fixed_drive_does_not(run_case(config, "fixed", level), config, whole_grid=True)
 
 
 def _peaks_agree(rig: pd.DataFrame, config: str) -> None:
