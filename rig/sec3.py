@@ -52,9 +52,9 @@ Point keys (all SI)
 ``shaker``           table of :meth:`rig.shaker.Shaker.from_toml` overrides (e.g. ``voltage_limit``)
 ``bed_seed``         seed of the settled particle bed (default 0)
 ``inputs``           table of input overrides (dotted keys, SI)
-``fidelity``         table of ``data/fidelity.toml`` overrides (the DEM's stiffness and time step,
-                     the number of modes; ``steps_per_cycle`` and the steady-state keys do not
-                     apply: the rig's step and dwell set them)
+``fidelity``         table of ``data/fidelity.toml`` overrides (the DEM's stiffness, time step and
+                     ``max_macro_step``, the number of modes; ``steps_per_cycle`` and the
+                     steady-state keys do not apply: the rig's step and dwell set them)
 
 A hardware limit, the controller's abort band or a DEM error ends the run: the rows measured
 so far are kept, the rest of the grid is returned with ``measured = False``, and every row of
@@ -65,12 +65,27 @@ Result columns (one row per grid frequency)
 See :data:`COLUMNS`; each is described there with its unit.  The campaign task adds the
 table-valued inputs it was given (``frequencies``, ``controller``, ``shaker``, ``inputs``) as
 JSON text columns.
+
+Analysis and figures
+--------------------
+:func:`sec3_peaks` refines the resonance peaks of every ``(config, level, base)`` curve inside
+each mode's particles-fixed-to-free band (:func:`analysis.frf.peak_table`); :func:`sec3_shift`
+tabulates the peak frequency against level with its position in that band (the paper's
+observation: toward the particles-free frequency as the level rises).  :func:`plot_sec3` draws
+Figs. 7–9 (rig solid, ideal base dashed; one row per level) into a Figure or an array of Axes;
+:func:`plot_control_error` the loop against the fixed drive.  For example::
+
+    import pandas as pd
+    from rig.sec3 import plot_sec3, plot_control_error, sec3_peaks, sec3_shift
+    table = pd.read_parquet("results/sec3/sec3-quick.parquet")
+    fig = plot_sec3(table)                      # or plot_sec3(table, fig) / plot_sec3(table, axes)
+    plot_control_error(table)                   # a new Axes, or plot_control_error(table, ax)
+    shift = sec3_shift(sec3_peaks(table))
 """
 from __future__ import annotations
 
 import math
 import time
-import zlib
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -401,8 +416,9 @@ def sec3_peaks(table, *, value: str = "rms_accel_abs", margin: float = 0.03,
     """Refined resonance peaks of every curve of a Sec. 3 table (:func:`analysis.frf.peak_table`).
 
     Each mode is sought in the band between its particles-fixed and particles-free natural
-    frequency (:func:`modal_peak_frequencies`) widened by ``margin`` on both sides.  Rows not
-    measured are left out.  Returns the peak table (columns ``keys``, ``mode``, ``frequency``,
+    frequency (:func:`modal_peak_frequencies`) widened by ``margin`` on both sides; a mode whose
+    band holds no point of a curve's grid is not sought on that curve.  Rows not measured are
+    left out.  Returns the peak table (columns ``keys``, ``mode``, ``frequency``,
     ``amplitude``, ``resolution``, ..., see :func:`analysis.frf.peak_table`) plus
     ``f_fixed`` and ``f_free`` (Hz).
     """
@@ -413,14 +429,18 @@ def sec3_peaks(table, *, value: str = "rms_accel_abs", margin: float = 0.03,
     t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
     t = t.rename(columns={value: "_value"})[list(keys) + ["frequency", "_value"]].dropna()
     refs = {c: modal_peak_frequencies(c, inputs) for c in t["config"].unique()}
-
-    def bands(ident):
-        return {m: (lo * (1 - margin), hi * (1 + margin)) for m, (lo, hi) in refs[ident["config"]].items()}
-
-    out = peak_table(t, bands, keys=keys, value="_value")
+    parts = []
+    for _, curve in t.groupby(list(keys), sort=True):
+        f = curve["frequency"].to_numpy(float)
+        bands = {m: (lo * (1 - margin), hi * (1 + margin)) for m, (lo, hi) in refs[curve["config"].iloc[0]].items()}
+        bands = {m: b for m, b in bands.items() if np.any((f >= b[0]) & (f <= b[1]))}   # modes the grid covers
+        if bands:
+            parts.append(peak_table(curve, bands, keys=keys, value="_value"))
+    cols = list(keys) + ["mode", "frequency", "amplitude"]
+    out = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
     out["f_fixed"] = [refs[c][m][0] for c, m in zip(out["config"], out["mode"])]
     out["f_free"] = [refs[c][m][1] for c, m in zip(out["config"], out["mode"])]
-    return pd.DataFrame(out)
+    return out
 
 
 def sec3_shift(peaks):
