@@ -473,7 +473,7 @@ def _axes_grid(target, nrows: int, ncols: int):
     from matplotlib.figure import Figure
 
     if target is None:
-        fig = plt.figure(figsize=(5.0 * ncols, 3.2 * nrows))
+        fig = plt.figure(figsize=(5.0 * ncols, 3.2 * nrows), layout="constrained")
         target = fig
     if isinstance(target, Figure):
         axes = np.asarray(target.subplots(nrows, ncols, squeeze=False))
@@ -525,7 +525,8 @@ def plot_sec3(table, target=None, *, levels: Sequence[float] | None = None,
                     ax.plot(c["frequency"], c[value], color=_COLOURS.get(cfg), lw=1.0,
                             label=f"{cfg}, {'rig' if base == 'rig' else 'ideal base'}", **style)
             ax.set_title(f"G = {G:g} m/s$^2$: " + " / ".join(panel), fontsize=9)
-            ax.set_xlabel("frequency (Hz)")
+            if i == len(lv) - 1:
+                ax.set_xlabel("frequency (Hz)")
             ax.set_ylabel("RMS tip acceleration (m/s$^2$)" if value == "rms_accel_abs" else value)
             if log:
                 ax.set_yscale("log")
@@ -540,12 +541,14 @@ def plot_control_error(table, ax=None, *, configs: Sequence[str] = ("baseline", 
     """The loop against a fixed drive: control error (%) vs frequency, with the ±``band`` lines.
 
     Plots the ``rig`` (closed loop, solid) and ``fixed`` (dashed) rows of ``table`` for
-    ``configs`` at ``level`` (default the highest level with fixed rows).  Returns the Axes.
+    ``configs`` at ``level`` (default the highest level with fixed rows) on a symmetric-log axis,
+    linear within ±``band`` (the loop's few tenths of a percent stay visible beside the fixed
+    drive's hundreds).  Returns the Axes.
     """
     import matplotlib.pyplot as plt
 
     if ax is None:
-        ax = plt.figure(figsize=(6, 3.5)).add_subplot()
+        ax = plt.figure(figsize=(6, 3.5), layout="constrained").add_subplot()
     t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
     if level is None:
         fx = t[t["base"] == "fixed"]
@@ -559,6 +562,7 @@ def plot_control_error(table, ax=None, *, configs: Sequence[str] = ("baseline", 
                         color=_COLOURS.get(cfg), label=f"{cfg}, {'loop' if base == 'rig' else 'fixed drive'}")
     for s in (-1, 1):
         ax.axhline(100 * s * band, color="k", lw=0.6, ls=":")
+    ax.set_yscale("symlog", linthresh=100 * band)
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("control error (%)")
     ax.set_title(f"base acceleration held by the loop vs a fixed drive, G = {level:g} m/s$^2$", fontsize=9)
