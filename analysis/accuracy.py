@@ -112,7 +112,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"), help="results folder (default results/)")
     parser.add_argument("--tolerance", type=float, default=0.01, help="error bound for the default (default 0.01)")
     parser.add_argument("--analyse-only", action="store_true", help="do not run; analyse the stored table")
-    parser.add_argument("--json", action="store_true", help="print JSON: summary rows, chosen setting, files")
 
 
 def run(args) -> int:
@@ -135,16 +134,23 @@ def run(args) -> int:
                                workers=args.workers, out=out / CAMPAIGN, stream=sys.stderr)
         if getattr(summary, "failed", 0):
             print(f"tmpd bench accuracy: {summary.failed} points failed; analysing the others", file=sys.stderr)
-    if not table_path.exists():
+    points = sorted((table_path.parent / "points").glob("*.parquet"))
+    if table_path.exists():
+        table, partial = pd.read_parquet(table_path), None
+    elif points:  # an interrupted run: analyse the points stored so far
+        table = pd.concat([pd.read_parquet(f) for f in points], ignore_index=True)
+        table = table[table["fidelity_duration_cap"].notna()] if "fidelity_duration_cap" in table else table
+        partial = len(table)
+    else:
         raise InputError(f"{table_path}: no stored table; run `tmpd bench accuracy{' --quick' if args.quick else ''}` first")
-    per, summary = compare(pd.read_parquet(table_path))
+    per, summary = compare(table)
     chosen = choose(summary, args.tolerance)
     folder = table_path.parent
     per.to_csv(folder / "accuracy.csv", index=False)
     summary.to_csv(folder / "accuracy_summary.csv", index=False)
     plot(summary, chosen, folder / "accuracy_pareto.png", args.tolerance)
     if args.json:
-        print(dumps({"table": str(table_path), "summary": summary.to_dict(orient="records"),
+        print(dumps({"table": str(table_path), "partial_points": partial, "summary": summary.to_dict(orient="records"),
                      "per_point": per.to_dict(orient="records"), "chosen": chosen, "tolerance": args.tolerance,
                      "files": [str(folder / f) for f in ("accuracy.csv", "accuracy_summary.csv", "accuracy_pareto.png")]}))
         return 0
@@ -152,6 +158,9 @@ def run(args) -> int:
     for _, r in summary.iterrows():
         print(f"{r.setting:26s} {r.time:9.1f} {r.speedup:9.2f} {100 * r.amplitude_err:9.3f}% "
               f"{100 * r.dissipated_err:9.3f}% {100 * r.work_err:8.3f}% {100 * r.worst_err:8.3f}%{'  pareto' if r.pareto else ''}")
+    if partial is not None:
+        print(f"partial: {partial} stored points of an interrupted run; points analysed: "
+              + ", ".join(sorted(per['point_name'].unique())))
     print(f"fastest within {100 * args.tolerance:g} % at every point: {chosen or 'none'}")
     print(f"written: {folder / 'accuracy.csv'}, {folder / 'accuracy_summary.csv'}, {folder / 'accuracy_pareto.png'}")
     return 0

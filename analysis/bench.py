@@ -10,18 +10,22 @@ first runs one drive cycle untimed (so the bed is in its shaken regime), then
 times the next cycle (or ``--steps`` steps), best of ``--repeat``, as CPU time
 of this process (``us_per_step_wall`` is the wall-clock figure).
 
-The sub-choice (``dem``) leaves room for other benchmarks (``accuracy``).
+``tmpd bench accuracy [--quick] [--json] [--workers N] [--out DIR] [--tolerance T]
+[--analyse-only]``: speed against error of the fidelity settings (:mod:`analysis.accuracy`).
 """
 from __future__ import annotations
 
 import argparse
 import json
 
-BENCHES = ("dem",)
+BENCHES = ("dem", "accuracy")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("which", choices=BENCHES, help="what to benchmark: dem (the DEM engine)")
+    from analysis import accuracy
+
+    parser.add_argument("which", choices=BENCHES,
+                        help="what to benchmark: dem (the DEM engine), accuracy (fidelity settings: speed against error)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     parser.add_argument("--steps", type=int, default=None,
                         help="timed steps per level (default: one whole drive cycle)")
@@ -29,6 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--freq", type=float, default=10.0, help="drive frequency (Hz, default 10)")
     parser.add_argument("--levels", type=float, nargs="+", default=[0.5, 3.0], metavar="G",
                         help="acceleration amplitudes in g (default 0.5 3)")
+    group = parser.add_argument_group("bench accuracy")
+    accuracy.add_arguments(group)
 
 
 def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0)) -> dict:
@@ -95,6 +101,10 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.which == "accuracy":
+        from analysis import accuracy
+
+        return accuracy.run(args)
     if args.which == "dem":
         res = bench_dem(args.steps, args.repeat, args.freq, tuple(args.levels))
         if args.json:
