@@ -97,6 +97,7 @@ def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
     ax.axhline(tolerance, color="k", lw=0.8, ls="--", label=f"tolerance {100 * tolerance:g} %")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("CPU time over all points (s)")
     ax.set_ylabel("worst relative error over points and metrics")
     ax.set_title("Speed against error of the fidelity settings (red: Pareto front)")
