@@ -15,7 +15,6 @@ Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
 
     B, V  <- box_pos[s], box_vel[s]                  # enclosure at t_n
     if two largest box-relative displacements since build > skin: rebuild list
-    F_i   <- m_i g                                   # accumulators
     wall_con[k] <- the particles touching wall k, in particle order (one flat pass over the particles)
     for the listed pairs (i<j) with overlap, in list order:  # one flat loop over the pairs, Eqs. 12-18
         F_i, F_j, T_i, T_j += contact force, torques (Eq. 19)   # with u = v^(n-1/2) + a^(n-1) dt/2
@@ -23,6 +22,7 @@ Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
         for particles i in wall_con[k]: F_i, T_i += wall contact force; force, moment on the enclosure
     for particles i:
         v^(n+1/2) = v^(n-1/2) + F_i/m_i dt ;  w^(n+1/2) = w^(n-1/2) + T_i/I_i dt     # Eq. 20
+        F_i <- m_i g, T_i <- 0                       # the accumulators of the next step
         ledger += particle-particle and gravity works with vbar = (v^(n-1/2) + v^(n+1/2))/2, wbar likewise
         x^(n+1) = x^n + v^(n+1/2) dt                                                # Eq. 21
         displacement since build, NaN check
@@ -496,6 +496,12 @@ def run_steps(box_pos, box_vel,
     vbox = np.zeros(3)
     wcnt = np.zeros(6, np.int64)
 
+    for i in range(n):  # accumulators of the first step (the kick resets them for the next)
+        acc[i, 0] = mass[i] * gx
+        acc[i, 1] = mass[i] * gy
+        acc[i, 2] = mass[i] * gz
+        for q in range(3, 15):
+            acc[i, q] = 0.0
     for s in range(nsteps):
         b0 = box_pos[s, 0]
         b1 = box_pos[s, 1]
@@ -512,7 +518,7 @@ def run_steps(box_pos, box_vel,
                 counters[C_BAD_STEP] = counters[C_STEPS]
                 return st
 
-        # accumulators; the particles touching each wall, in particle order (no branch per wall)
+        # the particles touching each wall, in particle order (no branch per wall)
         bvec[0] = b0
         bvec[1] = b1
         bvec[2] = b2
@@ -526,11 +532,6 @@ def run_steps(box_pos, box_vel,
         n4 = 0
         n5 = 0
         for i in range(n):
-            acc[i, 0] = mass[i] * gx
-            acc[i, 1] = mass[i] * gy
-            acc[i, 2] = mass[i] * gz
-            for q in range(3, 15):
-                acc[i, q] = 0.0
             ri = radius[i]
             l0 = x[i, 0] - b0
             l1 = x[i, 1] - b1
@@ -699,15 +700,30 @@ def run_steps(box_pos, box_vel,
             # kick (Eq. 20): particle-particle and wall forces, gravity
             im = inv_mass[i]
             ii = inv_inertia[i]
-            a0 = (acc[i, 0] + acc[i, 3] + acc[i, 6]) * im
-            a1 = (acc[i, 1] + acc[i, 4] + acc[i, 7]) * im
-            a2 = (acc[i, 2] + acc[i, 5] + acc[i, 8]) * im
+            fs0 = acc[i, 0]
+            fs1 = acc[i, 1]
+            fs2 = acc[i, 2]
+            fd0 = acc[i, 3]
+            fd1 = acc[i, 4]
+            fd2 = acc[i, 5]
+            ft0 = acc[i, 6]
+            ft1 = acc[i, 7]
+            ft2 = acc[i, 8]
             tp0 = ri * acc[i, 9]
             tp1 = ri * acc[i, 10]
             tp2 = ri * acc[i, 11]
             al0 = (tp0 + acc[i, 12]) * ii
             al1 = (tp1 + acc[i, 13]) * ii
             al2 = (tp2 + acc[i, 14]) * ii
+            mi = mass[i]
+            acc[i, 0] = mi * gx  # the accumulators of the next step
+            acc[i, 1] = mi * gy
+            acc[i, 2] = mi * gz
+            for q in range(3, 15):
+                acc[i, q] = 0.0
+            a0 = (fs0 + fd0 + ft0) * im
+            a1 = (fs1 + fd1 + ft1) * im
+            a2 = (fs2 + fd2 + ft2) * im
             vo0 = v[i, 0]
             vo1 = v[i, 1]
             vo2 = v[i, 2]
@@ -727,9 +743,9 @@ def run_steps(box_pos, box_vel,
             wb1 = wo1 + al1 * hdt
             wb2 = wo2 + al2 * hdt
             # ledger: powers with the mean velocities (the walls' below, from these)
-            e_grav += mass[i] * (gx * vb0 + gy * vb1 + gz * vb2)
-            e_dn_pp += acc[i, 3] * vb0 + acc[i, 4] * vb1 + acc[i, 5] * vb2
-            e_wt_pp += (acc[i, 6] * vb0 + acc[i, 7] * vb1 + acc[i, 8] * vb2
+            e_grav += mi * (gx * vb0 + gy * vb1 + gz * vb2)
+            e_dn_pp += fd0 * vb0 + fd1 * vb1 + fd2 * vb2
+            e_wt_pp += (ft0 * vb0 + ft1 * vb1 + ft2 * vb2
                         + tp0 * wb0 + tp1 * wb1 + tp2 * wb2)
             acc[i, 15] = vb0
             acc[i, 16] = vb1
