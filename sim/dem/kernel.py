@@ -16,8 +16,9 @@ Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
     B, V  <- box_pos[s], box_vel[s]                  # enclosure at t_n
     if two largest box-relative displacements since build > skin: rebuild list
     wall_con[k] <- the particles touching wall k, in particle order (one flat pass over the particles)
-    for the listed pairs (i<j) with overlap, in list order:  # one flat loop over the pairs, Eqs. 12-18
-        F_i, F_j, T_i, T_j += contact force, torques (Eq. 19)   # with u = v^(n-1/2) + a^(n-1) dt/2
+    con   <- the listed pairs (i<j) with overlap, in list order (one flat pass over the pairs)
+    for pairs in con:                                # Eqs. 12-18, velocities u = v^(n-1/2) + a^(n-1) dt/2
+        F_i, F_j, T_i, T_j += contact force, torques (Eq. 19)
     for walls k = x-, x+, y-, y+, floor, ceiling:    # wall velocity V; normal along a fixed axis
         for particles i in wall_con[k]: F_i, T_i += wall contact force; force, moment on the enclosure
     for particles i:
@@ -164,6 +165,87 @@ def _coulomb_cap(fn, t2, mu, kst):
     if mf * mf >= kst * kst * t2:
         return kst
     return mf / math.sqrt(t2)
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _pp_geometry(c, con, nbr_i, nbr_j, nbr_f, x):
+    """Contact ``c`` of the compacted list: (pair, i, j, unit normal i -> j, overlap delta,
+    delta^(3/2), delta^(1/4)) -- the part with the roots and the division."""
+    a = np.uint64(con[c])
+    i = np.uint64(nbr_i[a])
+    j = np.uint64(nbr_j[a])
+    d0 = x[j, 0] - x[i, 0]
+    d1 = x[j, 1] - x[i, 1]
+    d2 = x[j, 2] - x[i, 2]
+    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    inv = 1.0 / dist
+    delta = nbr_f[P_RS, a] - dist
+    sd = math.sqrt(delta)
+    return a, i, j, d0 * inv, d1 * inv, d2 * inv, delta, delta * sd, math.sqrt(sd)
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _pp_slip(i, j, nx, ny, nz, u, uw, radius):
+    """Eq. 18: velocity of i's contact point relative to j's, ``u_i - u_j + (r_i w_i + r_j w_j) x n``."""
+    ri = radius[i]
+    rj = radius[j]
+    s0 = ri * uw[i, 0] + rj * uw[j, 0]
+    s1 = ri * uw[i, 1] + rj * uw[j, 1]
+    s2 = ri * uw[i, 2] + rj * uw[j, 2]
+    return (u[i, 0] - u[j, 0] + (s1 * nz - s2 * ny),
+            u[i, 1] - u[j, 1] + (s2 * nx - s0 * nz),
+            u[i, 2] - u[j, 2] + (s0 * ny - s1 * nx))
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _pp_normal(g, u, uw, radius, nbr_f):
+    """Hertz-Tsuji normal force of a contact from :func:`_pp_geometry`'s ``g`` (Eqs. 12, 16, 18):
+    (pair, i, j, normal, delta, spring and dashpot parts, F_n >= 0, tangential slip velocity)."""
+    a, i, j, nx, ny, nz, delta, dsd, q = g
+    vx, vy, vz = _pp_slip(i, j, nx, ny, nz, u, uw, radius)
+    fs = nbr_f[P_K, a] * dsd
+    vn = vx * nx + vy * ny + vz * nz
+    fn = max(fs + nbr_f[P_C, a] * q * vn, 0.0)  # no tension
+    return a, i, j, nx, ny, nz, delta, fs, fn - fs, fn, vx - vn * nx, vy - vn * ny, vz - vn * nz
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _pp_accumulate(acc, i, j, nx, ny, nz, fs, fd, ftx, fty, ftz):
+    """Add a contact's spring, dashpot and tangential forces on i (minus on j) and its torques
+    divided by the radius, ``n x F_t`` on both (Eq. 19), to ``acc``."""
+    e0 = fs * nx
+    e1 = fs * ny
+    e2 = fs * nz
+    acc[i, 0] -= e0
+    acc[i, 1] -= e1
+    acc[i, 2] -= e2
+    acc[j, 0] += e0
+    acc[j, 1] += e1
+    acc[j, 2] += e2
+    e0 = fd * nx
+    e1 = fd * ny
+    e2 = fd * nz
+    acc[i, 3] -= e0
+    acc[i, 4] -= e1
+    acc[i, 5] -= e2
+    acc[j, 3] += e0
+    acc[j, 4] += e1
+    acc[j, 5] += e2
+    acc[i, 6] += ftx
+    acc[i, 7] += fty
+    acc[i, 8] += ftz
+    acc[j, 6] -= ftx
+    acc[j, 7] -= fty
+    acc[j, 8] -= ftz
+    c0 = ny * ftz - nz * fty
+    c1 = nz * ftx - nx * ftz
+    c2 = nx * fty - ny * ftx
+    acc[i, 9] += c0
+    acc[i, 10] += c1
+    acc[i, 11] += c2
+    acc[j, 9] += c0
+    acc[j, 10] += c1
+    acc[j, 11] += c2
 
 
 @njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
@@ -431,7 +513,7 @@ def _all_wall_powers(wcnt, wall_con, wall_f, radius, acc, vb):
 def run_steps(box_pos, box_vel,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
-              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, wall_con, wall_f,
+              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, wall_con, wall_f,
               cell_head, cell_next, ncell, csize, acc,
               fpar, ipar, counters, scal, ledger,
               out_force, out_moment, out_contacts, out_ledger):
@@ -456,9 +538,10 @@ def run_steps(box_pos, box_vel,
         m, kg, 1/kg, 1/(kg m^2).
     kw, cw, mtw : (n,) float64
         Wall stiffness (N/m^1.5), wall dashpot ``alpha sqrt(m k)``, tangential mass (kg).
-    nbr_* , old_*, wall_xi, wall_con, wall_f, cell_*, ncell, csize, acc :
+    nbr_* , old_*, wall_xi, con, wall_con, wall_f, cell_*, ncell, csize, acc :
         Neighbour list and per-pair constants (see :mod:`sim.dem.neighbours`), histories (m) and
-        work arrays: ``wall_con[k]`` the particles touching wall ``k`` this step, ``wall_f`` their
+        work arrays: ``con`` (2 longer than the list) the listed pairs in contact this step, in
+        list order, ``wall_con[k]`` the particles touching wall ``k`` this step, ``wall_f`` their
         contact forces (see :func:`_wall_contacts`); ``acc`` columns 0-2 particle-particle spring
         plus wall forces, 3-5 particle-particle dashpot, 6-8 particle-particle tangential force,
         9-11 particle-particle torques divided by the particle's radius, 12-14 wall torques,
@@ -570,23 +653,9 @@ def run_steps(box_pos, box_vel,
         wcnt[5] = n5
 
         # ---------------- particle-particle contacts ----------------
-        # one flat loop over the listed pairs; the overlapping ones get the contact law (Eqs. 12-18)
+        # (1) the listed pairs that overlap, in list order (one flat loop, no branch per pair)
         npairs = counters[C_NPAIRS]
-        if model == 1:  # a tangential spring that separated starts from zero next time
-            for a in range(npairs):
-                i = np.uint64(nbr_i[a])
-                j = np.uint64(nbr_j[a])
-                d0 = x[j, 0] - x[i, 0]
-                d1 = x[j, 1] - x[i, 1]
-                d2 = x[j, 2] - x[i, 2]
-                rs = nbr_f[P_RS, a]
-                if d0 * d0 + d1 * d1 + d2 * d2 >= rs * rs and nbr_xi[a, 3] != 0.0:
-                    nbr_xi[a, 0] = 0.0
-                    nbr_xi[a, 1] = 0.0
-                    nbr_xi[a, 2] = 0.0
-                    nbr_xi[a, 3] = 0.0
-        n_pp = 0
-        ut_pp = 0.0
+        nc = 0
         for a in range(npairs):
             i = np.uint64(nbr_i[a])
             j = np.uint64(nbr_j[a])
@@ -594,83 +663,56 @@ def run_steps(box_pos, box_vel,
             d1 = x[j, 1] - x[i, 1]
             d2 = x[j, 2] - x[i, 2]
             rs = nbr_f[P_RS, a]
-            dd = d0 * d0 + d1 * d1 + d2 * d2
-            if not (dd >= rs * rs):
-                n_pp += 1
-                dist = math.sqrt(dd)
-                inv = 1.0 / dist
-                nx = d0 * inv
-                ny = d1 * inv
-                nz = d2 * inv
-                delta = nbr_f[P_RS, a] - dist
+            con[nc] = a
+            nc += not (d0 * d0 + d1 * d1 + d2 * d2 >= rs * rs)
+        n_pp = nc
+        ut_pp = 0.0
+        # (2) their contact law (Eqs. 12-18), in that order
+        if model == 0 and nc > 0:
+            # Software-pipelined over three contacts: the geometry (the roots) of contact c + 2 and
+            # the normal force of contact c + 1 are computed alongside the friction and the
+            # accumulation of contact c, so their long dependency chains overlap.
+            con[nc] = con[nc - 1]  # the look-ahead past the last contact reads a valid one
+            con[nc + 1] = con[nc - 1]
+            g = _pp_geometry(0, con, nbr_i, nbr_j, nbr_f, x)
+            h = _pp_normal(g, u, uw, radius, nbr_f)
+            g = _pp_geometry(1, con, nbr_i, nbr_j, nbr_f, x)
+            for c in range(nc):
+                a, i, j, nx, ny, nz, delta, fs, fd, fn, tx, ty, tz = h
+                h = _pp_normal(g, u, uw, radius, nbr_f)
+                g = _pp_geometry(c + 2, con, nbr_i, nbr_j, nbr_f, x)
                 if delta > nbr_f[P_OV, a]:
                     counters[C_STATUS] = OVERLAP
                     counters[C_BAD_STEP] = counters[C_STEPS]
                     counters[C_BAD_PARTICLE] = i
                     scal[S_BAD_VALUE] = delta / min(radius[i], radius[j])
                     return OVERLAP
-                ri = radius[i]
-                rj = radius[j]
-                # Eq. 18: u_i - u_j + (r_i w_i + r_j w_j) x n
-                s0 = ri * uw[i, 0] + rj * uw[j, 0]
-                s1 = ri * uw[i, 1] + rj * uw[j, 1]
-                s2 = ri * uw[i, 2] + rj * uw[j, 2]
-                vx = u[i, 0] - u[j, 0] + (s1 * nz - s2 * ny)
-                vy = u[i, 1] - u[j, 1] + (s2 * nx - s0 * nz)
-                vz = u[i, 2] - u[j, 2] + (s0 * ny - s1 * nx)
-                if model == 0:
-                    # Hertz-Tsuji + regularised Coulomb (sim.dem.contact.coulomb_contact)
-                    sd = math.sqrt(delta)
-                    fs = nbr_f[P_K, a] * delta * sd
-                    vn = vx * nx + vy * ny + vz * nz
-                    fn = max(fs + nbr_f[P_C, a] * math.sqrt(sd) * vn, 0.0)
-                    fd = fn - fs
-                    tx = vx - vn * nx
-                    ty = vy - vn * ny
-                    tz = vz - vn * nz
-                    f = _coulomb_cap(fn, tx * tx + ty * ty + tz * tz, mu, nbr_f[P_KST, a])
-                    ftx = -f * tx
-                    fty = -f * ty
-                    ftz = -f * tz
-                else:
-                    fs, fd, ftx, fty, ftz, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, nbr_f[P_K, a],
-                                                              nbr_f[P_C, a], nbr_f[P_MT, a], mu, ktr, alpha, stick,
-                                                              dt, model, nbr_xi, a)
-                    ut_pp += ut
-                e0 = fs * nx
-                e1 = fs * ny
-                e2 = fs * nz
-                acc[i, 0] -= e0
-                acc[i, 1] -= e1
-                acc[i, 2] -= e2
-                acc[j, 0] += e0
-                acc[j, 1] += e1
-                acc[j, 2] += e2
-                e0 = fd * nx
-                e1 = fd * ny
-                e2 = fd * nz
-                acc[i, 3] -= e0
-                acc[i, 4] -= e1
-                acc[i, 5] -= e2
-                acc[j, 3] += e0
-                acc[j, 4] += e1
-                acc[j, 5] += e2
-                acc[i, 6] += ftx
-                acc[i, 7] += fty
-                acc[i, 8] += ftz
-                acc[j, 6] -= ftx
-                acc[j, 7] -= fty
-                acc[j, 8] -= ftz
-                # torque r (n x F_t) on both (Eq. 19), booked divided by the radius
-                c0 = ny * ftz - nz * fty
-                c1 = nz * ftx - nx * ftz
-                c2 = nx * fty - ny * ftx
-                acc[i, 9] += c0
-                acc[i, 10] += c1
-                acc[i, 11] += c2
-                acc[j, 9] += c0
-                acc[j, 10] += c1
-                acc[j, 11] += c2
+                f = _coulomb_cap(fn, tx * tx + ty * ty + tz * tz, mu, nbr_f[P_KST, a])
+                _pp_accumulate(acc, i, j, nx, ny, nz, fs, fd, -f * tx, -f * ty, -f * tz)
+        elif model == 1:
+            c = 0
+            for a in range(npairs):  # a tangential spring that separated starts from zero next time
+                if c < nc and con[c] == a:
+                    c += 1
+                elif nbr_xi[a, 3] != 0.0:
+                    nbr_xi[a, 0] = 0.0
+                    nbr_xi[a, 1] = 0.0
+                    nbr_xi[a, 2] = 0.0
+                    nbr_xi[a, 3] = 0.0
+            for c in range(nc):
+                a, i, j, nx, ny, nz, delta, dsd, q = _pp_geometry(c, con, nbr_i, nbr_j, nbr_f, x)
+                if delta > nbr_f[P_OV, a]:
+                    counters[C_STATUS] = OVERLAP
+                    counters[C_BAD_STEP] = counters[C_STEPS]
+                    counters[C_BAD_PARTICLE] = i
+                    scal[S_BAD_VALUE] = delta / min(radius[i], radius[j])
+                    return OVERLAP
+                vx, vy, vz = _pp_slip(i, j, nx, ny, nz, u, uw, radius)
+                fs, fd, ftx, fty, ftz, ut = contact_force(nx, ny, nz, delta, vx, vy, vz, nbr_f[P_K, a],
+                                                          nbr_f[P_C, a], nbr_f[P_MT, a], mu, ktr, alpha, stick,
+                                                          dt, model, nbr_xi, a)
+                ut_pp += ut
+                _pp_accumulate(acc, i, j, nx, ny, nz, fs, fd, ftx, fty, ftz)
 
         # ---------------- wall contacts (six analytic planes, Eqs. 12-18) ----------------
         st, bad, val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw = _all_wall_contacts(
