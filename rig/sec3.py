@@ -379,7 +379,12 @@ def campaign_controller(config: str = "baseline", base: str = "rig") -> dict:
     from sim.parameters import data_dir
 
     path = data_dir() / "campaigns" / "sec3.toml"
-    doc = tomllib.loads(path.read_text())
+    try:
+        doc = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: campaign file not found (the Sec. 3 controller settings live there)") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: malformed TOML: {exc}") from None
     scene = doc.get("scene", {})
     for case in doc.get("sweep", {}).get("case", []):
         if case.get("config") == config and case.get("base") == base:

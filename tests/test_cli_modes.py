@@ -46,8 +46,7 @@ def test_check_passes_and_reports_every_bound():
 
 
 def test_check_fails_naming_the_broken_bound(tmp_path):
-    for f in data_dir().glob("*.toml"):
-        shutil.copy(f, tmp_path / f.name)
+    shutil.copytree(data_dir(), tmp_path, dirs_exist_ok=True)
     text = (tmp_path / "check_bounds.toml").read_text()
     (tmp_path / "check_bounds.toml").write_text(text.replace("[paper_frequency]\nlimit = 0.01", "[paper_frequency]\nlimit = 0.0001"))
     r = tmpd("check", env={"TMPD_DATA_DIR": str(tmp_path)})
@@ -67,8 +66,7 @@ def test_bad_arguments_give_one_line(args, message):
 
 
 def test_malformed_data_file_gives_one_line(tmp_path):
-    for f in data_dir().glob("*.toml"):
-        shutil.copy(f, tmp_path / f.name)
+    shutil.copytree(data_dir(), tmp_path, dirs_exist_ok=True)
     (tmp_path / "assumed.toml").write_text((tmp_path / "assumed.toml").read_text() + "\n[oops\n")
     r = tmpd("modes", env={"TMPD_DATA_DIR": str(tmp_path)})
     assert r.returncode == 2 and "assumed.toml: malformed TOML" in r.stderr
@@ -80,8 +78,7 @@ def test_calibration_reproduces_the_stored_file(tmp_path):
     readings (rotary inertias only) cannot reach 1 %, the kept reading reaches it on all four."""
     from sim.calibration import calibrate, write_calibrated
 
-    for f in data_dir().glob("*.toml"):
-        shutil.copy(f, tmp_path / f.name)
+    shutil.copytree(data_dir(), tmp_path, dirs_exist_ok=True)
     report = calibrate(tmp_path)
     stored = tomllib.loads((data_dir() / "calibrated.toml").read_text())
     assert report["chosen"] == stored["calibration"]["chosen"]

@@ -11,8 +11,7 @@ from sim.parameters import INPUT_SCHEMA, RESULT_SCHEMA, data_dir, load_inputs, l
 
 @pytest.fixture
 def data_copy(tmp_path):
-    for f in data_dir().glob("*.toml"):
-        shutil.copy(f, tmp_path / f.name)
+    shutil.copytree(data_dir(), tmp_path, dirs_exist_ok=True)
     return tmp_path
 
 
