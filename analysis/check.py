@@ -5,7 +5,6 @@ Each check returns :class:`Bound` rows; the command prints them all and exits
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -38,15 +37,10 @@ _KNOWN = {"analytic_vs_fe": {"limit", "modes", "elements_per_segment", "reason"}
 
 
 def load_bounds(path: Path | None = None) -> dict:
-    from sim.parameters import data_dir
+    from sim.parameters import data_dir, read_toml
 
     path = path or data_dir() / "check_bounds.toml"
-    try:
-        doc = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: bounds file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    doc = read_toml(path, "bounds file")
     for name, tab in doc.items():
         if name not in _KNOWN:
             raise InputError(f"{path.name}: unknown check {name!r}; valid: {', '.join(_KNOWN)}")

@@ -374,17 +374,10 @@ def campaign_controller(config: str = "baseline", base: str = "rig") -> dict:
     """The controller overrides of the full Sec. 3 campaign's case ``(config, base)``
     (``data/campaigns/sec3.toml``; the first level's), for runs outside the campaign that must use
     the same loop (``tmpd check``)."""
-    import tomllib
-
-    from sim.parameters import data_dir
+    from sim.parameters import data_dir, read_toml
 
     path = data_dir() / "campaigns" / "sec3.toml"
-    try:
-        doc = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: campaign file not found (the Sec. 3 controller settings live there)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    doc = read_toml(path, "campaign file (the Sec. 3 controller settings live there)")
     scene = doc.get("scene", {})
     for case in doc.get("sweep", {}).get("case", []):
         if case.get("config") == config and case.get("base") == base:

@@ -47,7 +47,6 @@ static sag included).  Exceeding one raises :class:`ShakerLimitError`.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
@@ -57,6 +56,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from sim.errors import InputError
+from sim.parameters import read_toml
 
 __all__ = [
     "GRAVITY",
@@ -183,12 +183,7 @@ def load_hardware(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
     are :class:`~sim.errors.InputError` naming the file, key, value and what is valid.
     """
     p = Path(path) if path is not None else default_hardware_path()
-    try:
-        raw = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise InputError(f"hardware file {p} not found; valid: a TOML file like data/shaker.toml") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"hardware file {p} is not valid TOML: {exc}") from None
+    raw = read_toml(p, "hardware file (valid: a TOML file like data/shaker.toml)")
     unknown = set(raw) - set(HARDWARE_SCHEMA)
     if unknown:
         raise InputError(f"{p}: unknown section(s) {sorted(unknown)}; valid: {sorted(HARDWARE_SCHEMA)}")

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 import time
-import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from typing import NamedTuple
 from pathlib import Path
@@ -40,7 +39,7 @@ import numpy as np
 
 from sim.errors import InputError
 from sim.modal import ModalSystem
-from sim.parameters import Inputs, data_dir
+from sim.parameters import Inputs, data_dir, read_toml
 from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
 
 PARTICLE_MODES = ("free", "glued", "auto")
@@ -120,12 +119,7 @@ class Fidelity:
     def load(cls, path: Path | None = None, **overrides) -> "Fidelity":
         """``data/fidelity.toml`` (value/unit/reason entries), overridden by keyword arguments."""
         path = path or data_dir() / "fidelity.toml"
-        try:
-            doc = tomllib.loads(Path(path).read_text())
-        except FileNotFoundError:
-            raise InputError(f"{path}: fidelity file not found") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{path}: malformed TOML: {exc}") from None
+        doc = read_toml(path, "fidelity file")
         names = {f.name for f in fields(cls)}
         for key in list(doc) + list(overrides):
             if key not in names:

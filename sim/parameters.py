@@ -186,12 +186,14 @@ def _flatten(table: Mapping, prefix: str = "") -> Iterator[tuple[str, dict]]:
             raise InputError(f"{key}: expected a table with 'value' and 'unit', got {v!r}")
 
 
-def _read_toml(path: Path) -> dict:
+def read_toml(path: str | Path, what: str = "data file") -> dict:
+    """Parse a TOML file; a missing or malformed file is an :class:`InputError` naming it."""
+    path = Path(path)
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
-        raise InputError(f"{path}: data file not found") from None
+        raise InputError(f"{path}: {what} not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: malformed TOML: {exc}") from None
 
@@ -241,7 +243,7 @@ _ENTRY_KEYS = {
 def _read_entries(path: Path, kind: str, schema: Mapping[str, Spec], skip: tuple[str, ...] = ()) -> dict[str, Entry]:
     required, optional = _ENTRY_KEYS[kind]
     out: dict[str, Entry] = {}
-    doc = {k: v for k, v in _read_toml(path).items() if k not in skip}
+    doc = {k: v for k, v in read_toml(path).items() if k not in skip}
     for key, tab in _flatten(doc):
         where = f"{path.name}: {key}"
         if key not in schema:
