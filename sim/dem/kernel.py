@@ -15,7 +15,7 @@ Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
 
     B, V  <- box_pos[s], box_vel[s]                  # enclosure at t_n
     if two largest box-relative displacements since build > skin: rebuild list
-    wall_con[k] <- the particles touching wall k, in particle order (one flat pass over the particles)
+    wall_con[k] <- the particles touching wall k, in particle order (of those near it at the list build)
     con   <- the listed pairs (i<j) with overlap, in list order (one flat pass over the pairs)
     for pairs in con:                                # Eqs. 12-18, velocities u = v^(n-1/2) + a^(n-1) dt/2
         F_i, F_j, T_i, T_j += contact force, torques (Eq. 19)
@@ -72,7 +72,8 @@ def _drop_stale_cache() -> None:
 _drop_stale_cache()
 
 from .contact import contact_force
-from .neighbours import P_C, P_K, P_KST, P_MT, P_OV, P_RS, build_all_pairs, build_verlet, pair_constants, transfer_history
+from .neighbours import (P_C, P_K, P_KST, P_MT, P_OV, P_RS, build_all_pairs, build_verlet, pair_constants,
+                         transfer_history)
 
 #: columns of the per-particle work array ``acc`` (see :func:`run_steps`)
 N_ACC = 21
@@ -110,7 +111,7 @@ OK, NONFINITE, OVERLAP, LIST_FULL = 0, 1, 2, 3
 @njit(cache=True)
 def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, counters, scal,
              x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
-             old_start, old_j, old_xi, cell_head, cell_next, ncell, csize):
+             old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand):
     n = x.shape[0]
     model = ipar[I_MODEL]
     if model == 1:
@@ -132,6 +133,10 @@ def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, cou
         return LIST_FULL
     pair_constants(n, nbr_start, nbr_j, radius, mass, inv_mass, inv_inertia, fpar[F_CPP], fpar[F_ALPHA],
                    fpar[F_STICK] / fpar[F_DT], fpar[F_MAXOV], nbr_i, nbr_f)
+    # brute force is never rebuilt: every particle is a candidate for every wall
+    margin = math.inf if ipar[I_MODE] == 1 else fpar[F_SKIN]
+    _wall_candidates(x, radius, bx, by, bz, 0.5 * fpar[F_L], 0.5 * fpar[F_W], fpar[F_H], margin, wall_cand,
+                     wall_ncand)
     if model == 1:
         if counters[C_NPAIRS] > 0 or counters[C_REBUILDS] > 0:
             transfer_history(n, old_start, old_j, old_xi, nbr_start, nbr_j, nbr_xi)
@@ -261,6 +266,35 @@ def _wall_offset(wall, half_l, half_w, height):
     else:
         off = height if wall & 1 else 0.0
     return axis, sg, off
+
+
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _wall_candidates(x, radius, bx, by, bz, half_l, half_w, height, margin, wall_cand, wall_ncand):
+    """At a list build: ``wall_cand[k, :wall_ncand[k]]`` the particles closer than their radius plus
+    ``margin`` to wall ``k`` (in particle order).  Until the next build no particle moves more than
+    the skin relative to the enclosure, so with ``margin`` = skin no other particle can touch it."""
+    for wall in range(6):
+        axis, sg, off = _wall_offset(wall, half_l, half_w, height)
+        b = bx if axis == 0 else (by if axis == 1 else bz)
+        m = 0
+        for i in range(x.shape[0]):
+            wall_cand[wall, m] = i
+            m += off - sg * (x[i, axis] - b) < radius[i] + margin
+        wall_ncand[wall] = m
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _wall_list(wall, wall_cand, wall_ncand, x, radius, b, half_l, half_w, height, wall_con):
+    """The candidates of wall ``wall`` that touch it now (enclosure at ``b``), in particle order, into
+    ``wall_con[wall]`` (no branch per particle); returns their number."""
+    axis, sg, off = _wall_offset(wall, half_l, half_w, height)
+    bk = b[axis]
+    m = 0
+    for c in range(wall_ncand[wall]):
+        i = np.uint64(wall_cand[wall, c])
+        wall_con[wall, m] = i
+        m += off - sg * (x[i, axis] - bk) < radius[i]
+    return m
 
 
 @njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
@@ -513,8 +547,8 @@ def _all_wall_powers(wcnt, wall_con, wall_f, radius, acc, vb):
 def run_steps(box_pos, box_vel,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
-              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, wall_con, wall_f,
-              cell_head, cell_next, ncell, csize, acc,
+              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, wall_cand, wall_ncand,
+              wall_con, wall_f, cell_head, cell_next, ncell, csize, acc,
               fpar, ipar, counters, scal, ledger,
               out_force, out_moment, out_contacts, out_ledger):
     """Advance the particles by ``box_pos.shape[0]`` steps; return a status code (0 = ok).
@@ -538,10 +572,11 @@ def run_steps(box_pos, box_vel,
         m, kg, 1/kg, 1/(kg m^2).
     kw, cw, mtw : (n,) float64
         Wall stiffness (N/m^1.5), wall dashpot ``alpha sqrt(m k)``, tangential mass (kg).
-    nbr_* , old_*, wall_xi, con, wall_con, wall_f, cell_*, ncell, csize, acc :
+    nbr_* , old_*, wall_xi, con, wall_cand, wall_ncand, wall_con, wall_f, cell_*, ncell, csize, acc :
         Neighbour list and per-pair constants (see :mod:`sim.dem.neighbours`), histories (m) and
         work arrays: ``con`` (2 longer than the list) the listed pairs in contact this step, in
-        list order, ``wall_con[k]`` the particles touching wall ``k`` this step, ``wall_f`` their
+        list order, ``wall_cand[k, :wall_ncand[k]]`` the particles that can touch wall ``k`` before
+        the next list build, ``wall_con[k]`` those touching it this step, ``wall_f`` their
         contact forces (see :func:`_wall_contacts`); ``acc`` columns 0-2 particle-particle spring
         plus wall forces, 3-5 particle-particle dashpot, 6-8 particle-particle tangential force,
         9-11 particle-particle torques divided by the particle's radius, 12-14 wall torques,
@@ -595,42 +630,25 @@ def run_steps(box_pos, box_vel,
         if counters[C_FORCE_REBUILD] != 0 or (verlet and scal[S_D1] + scal[S_D2] > skin):
             st = _rebuild(x, radius, mass, inv_mass, inv_inertia, b0, b1, b2, fpar, ipar, counters, scal,
                           x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
-                          old_start, old_j, old_xi, cell_head, cell_next, ncell, csize)
+                          old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand)
             if st != OK:
                 counters[C_STATUS] = st
                 counters[C_BAD_STEP] = counters[C_STEPS]
                 return st
 
-        # the particles touching each wall, in particle order (no branch per wall)
+        # the particles touching each wall (of those near it at the list build), in particle order
         bvec[0] = b0
         bvec[1] = b1
         bvec[2] = b2
         vbox[0] = v0b
         vbox[1] = v1b
         vbox[2] = v2b
-        n0 = 0
-        n1 = 0
-        n2 = 0
-        n3 = 0
-        n4 = 0
-        n5 = 0
-        for i in range(n):
-            ri = radius[i]
-            l0 = x[i, 0] - b0
-            l1 = x[i, 1] - b1
-            l2 = x[i, 2] - b2
-            wall_con[0, n0] = i
-            n0 += l0 + half_l < ri
-            wall_con[1, n1] = i
-            n1 += half_l - l0 < ri
-            wall_con[2, n2] = i
-            n2 += l1 + half_w < ri
-            wall_con[3, n3] = i
-            n3 += half_w - l1 < ri
-            wall_con[4, n4] = i
-            n4 += l2 < ri
-            wall_con[5, n5] = i
-            n5 += height - l2 < ri
+        wcnt[0] = _wall_list(0, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
+        wcnt[1] = _wall_list(1, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
+        wcnt[2] = _wall_list(2, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
+        wcnt[3] = _wall_list(3, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
+        wcnt[4] = _wall_list(4, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
+        wcnt[5] = _wall_list(5, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
         if model == 1:  # a tangential spring that separated from its wall starts from zero next time
             for i in range(n):
                 l0 = x[i, 0] - b0
@@ -645,12 +663,6 @@ def run_steps(box_pos, box_vel,
                         wall_xi[hrow, 1] = 0.0
                         wall_xi[hrow, 2] = 0.0
                         wall_xi[hrow, 3] = 0.0
-        wcnt[0] = n0
-        wcnt[1] = n1
-        wcnt[2] = n2
-        wcnt[3] = n3
-        wcnt[4] = n4
-        wcnt[5] = n5
 
         # ---------------- particle-particle contacts ----------------
         # (1) the listed pairs that overlap, in list order (one flat loop, no branch per pair)
@@ -814,7 +826,7 @@ def run_steps(box_pos, box_vel,
             x[i, 0] = xn0
             x[i, 1] = xn1
             x[i, 2] = xn2
-            chk = xn0 + xn1 + xn2 + vn0 + vn1 + vn2 + wn0 + wn1 + wn2
+            chk = ((xn0 + xn1) + (xn2 + vn0)) + ((vn1 + vn2) + (wn0 + wn1)) + wn2  # a short chain
             if not (abs(chk) < 1e300):
                 counters[C_STATUS] = NONFINITE
                 counters[C_BAD_STEP] = counters[C_STEPS]

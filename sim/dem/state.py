@@ -83,8 +83,9 @@ class DemState:
 
     _ARRAYS = ("x", "v", "w", "u", "uw", "x_build", "box_build", "box_half", "radius", "mass", "inv_mass",
                "inertia", "inv_inertia", "kw", "cw", "mtw", "nbr_start", "nbr_i", "nbr_j", "nbr_f",
-               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "con", "wall_con", "wall_f", "cell_head",
-               "cell_next", "ncell", "csize", "acc", "fpar", "ipar", "counters", "scal", "ledger")
+               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "con", "wall_cand", "wall_ncand", "wall_con",
+               "wall_f", "cell_head", "cell_next", "ncell", "csize", "acc", "fpar", "ipar", "counters", "scal",
+               "ledger")
 
     config: DemConfig
 
@@ -161,6 +162,8 @@ class DemState:
         s.cell_head = np.zeros(int(np.prod(ncell)), np.int64)
         s.cell_next = np.zeros(n, np.int64)
         s.acc = np.zeros((n, K.N_ACC))
+        s.wall_cand = np.zeros((6, n), np.int64)
+        s.wall_ncand = np.zeros(6, np.int64)
         s.wall_con = np.zeros((6, n), np.int64)
         s.wall_f = np.zeros((6, 4, n))
         b = np.array(box_pos, dtype=np.float64).reshape(3)
@@ -302,7 +305,7 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> 
                      state.box_half, state.radius, state.mass, state.inv_mass, state.inv_inertia, state.kw,
                      state.cw, state.mtw, state.nbr_start, state.nbr_i, state.nbr_j, state.nbr_f,
                      state.nbr_xi, state.old_start, state.old_j, state.old_xi, state.wall_xi, state.con,
-                     state.wall_con, state.wall_f,
+                     state.wall_cand, state.wall_ncand, state.wall_con, state.wall_f,
                      state.cell_head, state.cell_next, state.ncell, state.csize, state.acc, state.fpar, state.ipar,
                      state.counters, state.scal, state.ledger, force, moment, contacts, led)
     if st != K.OK:
