@@ -826,17 +826,19 @@ def run_steps(box_pos, box_vel,
             x[i, 0] = xn0
             x[i, 1] = xn1
             x[i, 2] = xn2
-            chk = ((xn0 + xn1) + (xn2 + vn0)) + ((vn1 + vn2) + (wn0 + wn1)) + wn2  # a short chain
+            e0 = xn0 - x_build[i, 0] - db0
+            e1 = xn1 - x_build[i, 1] - db1
+            e2 = xn2 - x_build[i, 2] - db2
+            dsq = e0 * e0 + e1 * e1 + e2 * e2
+            # a NaN or infinity in x or v (x^(n+1) = x^n + v dt carries v's) makes the squared
+            # displacement non-finite, one in w the sum; so does a displacement above 1e150 m
+            chk = dsq + ((wn0 + wn1) + wn2)
             if not (abs(chk) < 1e300):
                 counters[C_STATUS] = NONFINITE
                 counters[C_BAD_STEP] = counters[C_STEPS]
                 counters[C_BAD_PARTICLE] = i
                 scal[S_BAD_VALUE] = chk
                 return NONFINITE
-            e0 = xn0 - x_build[i, 0] - db0
-            e1 = xn1 - x_build[i, 1] - db1
-            e2 = xn2 - x_build[i, 2] - db2
-            dsq = e0 * e0 + e1 * e1 + e2 * e2
             if dsq > d2max:
                 if dsq > d1max:
                     d2max = d1max
