@@ -100,7 +100,8 @@ I_MODEL, I_MODE = 0, 1
 N_IPAR = 2
 # counters
 C_STEPS, C_REBUILDS, C_NPAIRS, C_STATUS, C_BAD_STEP, C_BAD_PARTICLE, C_SUM_PP, C_FORCE_REBUILD, C_SUM_WALL = range(9)
-N_COUNTERS = 9
+C_LAST_PP = 9  # particle-particle contacts of the last step
+N_COUNTERS = 10
 # scalars
 S_T0, S_D1, S_D2, S_BAD_VALUE = range(4)
 N_SCAL = 4
@@ -173,20 +174,23 @@ def _coulomb_cap(fn, t2, mu, kst):
 
 
 @njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
-def _pp_geometry(c, con, nbr_i, nbr_j, nbr_f, x):
-    """Contact ``c`` of the compacted list: (pair, i, j, unit normal i -> j, overlap delta,
-    delta^(3/2), delta^(1/4)) -- the part with the roots and the division."""
-    a = np.uint64(con[c])
-    i = np.uint64(nbr_i[a])
-    j = np.uint64(nbr_j[a])
-    d0 = x[j, 0] - x[i, 0]
-    d1 = x[j, 1] - x[i, 1]
-    d2 = x[j, 2] - x[i, 2]
-    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+def _pp_roots(a, i, j, d0, d1, d2, dd, nbr_f):
+    """(pair, i, j, unit normal i -> j, overlap delta, delta^(3/2), delta^(1/4)) of a contact with
+    separation ``d`` (i -> j) and squared distance ``dd`` -- the part with the roots and the division."""
+    dist = math.sqrt(dd)
     inv = 1.0 / dist
     delta = nbr_f[P_RS, a] - dist
     sd = math.sqrt(delta)
     return a, i, j, d0 * inv, d1 * inv, d2 * inv, delta, delta * sd, math.sqrt(sd)
+
+
+@njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _pp_geometry_kept(c, con, nbr_i, nbr_j, nbr_f, con_d):
+    """:func:`_pp_roots` of contact ``c`` of the compacted list, with the separation and squared
+    distance the pair pass kept in ``con_d``."""
+    a = np.uint64(con[c])
+    return _pp_roots(a, np.uint64(nbr_i[a]), np.uint64(nbr_j[a]), con_d[0, c], con_d[1, c], con_d[2, c], con_d[3, c],
+                     nbr_f)
 
 
 @njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
@@ -204,7 +208,7 @@ def _pp_slip(i, j, nx, ny, nz, u, uw, radius):
 
 @njit(cache=True, inline="always", fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
 def _pp_normal(g, u, uw, radius, nbr_f):
-    """Hertz-Tsuji normal force of a contact from :func:`_pp_geometry`'s ``g`` (Eqs. 12, 16, 18):
+    """Hertz-Tsuji normal force of a contact from :func:`_pp_geometry_kept`'s ``g`` (Eqs. 12, 16, 18):
     (pair, i, j, normal, delta, spring and dashpot parts, F_n >= 0, tangential slip velocity)."""
     a, i, j, nx, ny, nz, delta, dsd, q = g
     vx, vy, vz = _pp_slip(i, j, nx, ny, nz, u, uw, radius)
@@ -547,8 +551,8 @@ def _all_wall_powers(wcnt, wall_con, wall_f, radius, acc, vb):
 def run_steps(box_pos, box_vel,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
-              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, wall_cand, wall_ncand,
-              wall_con, wall_f, cell_head, cell_next, ncell, csize, acc,
+              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, con_d, wall_cand,
+              wall_ncand, wall_con, wall_f, cell_head, cell_next, ncell, csize, acc,
               fpar, ipar, counters, scal, ledger,
               out_force, out_moment, out_contacts, out_ledger):
     """Advance the particles by ``box_pos.shape[0]`` steps; return a status code (0 = ok).
@@ -572,15 +576,16 @@ def run_steps(box_pos, box_vel,
         m, kg, 1/kg, 1/(kg m^2).
     kw, cw, mtw : (n,) float64
         Wall stiffness (N/m^1.5), wall dashpot ``alpha sqrt(m k)``, tangential mass (kg).
-    nbr_* , old_*, wall_xi, con, wall_cand, wall_ncand, wall_con, wall_f, cell_*, ncell, csize, acc :
+    nbr_* , old_*, wall_xi, con, con_d, wall_cand, wall_ncand, wall_con, wall_f, cell_*, ncell, csize, acc :
         Neighbour list and per-pair constants (see :mod:`sim.dem.neighbours`), histories (m) and
         work arrays: ``con`` (2 longer than the list) the listed pairs in contact this step, in
-        list order, ``wall_cand[k, :wall_ncand[k]]`` the particles that can touch wall ``k`` before
-        the next list build, ``wall_con[k]`` those touching it this step, ``wall_f`` their
-        contact forces (see :func:`_wall_contacts`); ``acc`` columns 0-2 particle-particle spring
-        plus wall forces, 3-5 particle-particle dashpot, 6-8 particle-particle tangential force,
-        9-11 particle-particle torques divided by the particle's radius, 12-14 wall torques,
-        15-20 step-mean velocities and angular velocities (for the wall works).
+        list order, ``con_d`` (4 rows) their separation vectors and squared distances (m, m^2),
+        ``wall_cand[k, :wall_ncand[k]]`` the particles that can touch wall ``k`` before the next
+        list build, ``wall_con[k]`` those touching it this step, ``wall_f`` their contact forces
+        (see :func:`_wall_contacts`); ``acc`` columns 0-2 particle-particle spring plus wall
+        forces, 3-5 particle-particle dashpot, 6-8 particle-particle tangential force, 9-11
+        particle-particle torques divided by the particle's radius, 12-14 wall torques, 15-20
+        step-mean velocities and angular velocities (for the wall works).
     fpar, ipar : float64, int64 arrays
         Parameters (slots ``F_*``, ``I_*`` of this module; SI).
     counters, scal, ledger : int64, float64, float64 arrays
@@ -665,18 +670,50 @@ def run_steps(box_pos, box_vel,
                         wall_xi[hrow, 3] = 0.0
 
         # ---------------- particle-particle contacts ----------------
-        # (1) the listed pairs that overlap, in list order (one flat loop, no branch per pair)
+        # (1) the listed pairs that overlap, in list order (one flat loop, no branch per pair), and
+        # their separations and squared distances (con_d): in a dense bed (the last step had at least
+        # one contact per particle) kept by the pass itself, else computed after it for the few
+        # contacts (the same numbers either way).
         npairs = counters[C_NPAIRS]
+        keep = counters[C_LAST_PP] >= n
         nc = 0
-        for a in range(npairs):
-            i = np.uint64(nbr_i[a])
-            j = np.uint64(nbr_j[a])
-            d0 = x[j, 0] - x[i, 0]
-            d1 = x[j, 1] - x[i, 1]
-            d2 = x[j, 2] - x[i, 2]
-            rs = nbr_f[P_RS, a]
-            con[nc] = a
-            nc += not (d0 * d0 + d1 * d1 + d2 * d2 >= rs * rs)
+        if keep:
+            for a in range(npairs):
+                i = np.uint64(nbr_i[a])
+                j = np.uint64(nbr_j[a])
+                d0 = x[j, 0] - x[i, 0]
+                d1 = x[j, 1] - x[i, 1]
+                d2 = x[j, 2] - x[i, 2]
+                rs = nbr_f[P_RS, a]
+                dd = d0 * d0 + d1 * d1 + d2 * d2
+                con[nc] = a
+                con_d[0, nc] = d0
+                con_d[1, nc] = d1
+                con_d[2, nc] = d2
+                con_d[3, nc] = dd
+                nc += not (dd >= rs * rs)
+        else:
+            for a in range(npairs):
+                i = np.uint64(nbr_i[a])
+                j = np.uint64(nbr_j[a])
+                d0 = x[j, 0] - x[i, 0]
+                d1 = x[j, 1] - x[i, 1]
+                d2 = x[j, 2] - x[i, 2]
+                rs = nbr_f[P_RS, a]
+                con[nc] = a
+                nc += not (d0 * d0 + d1 * d1 + d2 * d2 >= rs * rs)
+            for c in range(nc):
+                a = np.uint64(con[c])
+                i = np.uint64(nbr_i[a])
+                j = np.uint64(nbr_j[a])
+                d0 = x[j, 0] - x[i, 0]
+                d1 = x[j, 1] - x[i, 1]
+                d2 = x[j, 2] - x[i, 2]
+                con_d[0, c] = d0
+                con_d[1, c] = d1
+                con_d[2, c] = d2
+                con_d[3, c] = d0 * d0 + d1 * d1 + d2 * d2
+        counters[C_LAST_PP] = nc
         n_pp = nc
         ut_pp = 0.0
         # (2) their contact law (Eqs. 12-18), in that order
@@ -686,13 +723,16 @@ def run_steps(box_pos, box_vel,
             # accumulation of contact c, so their long dependency chains overlap.
             con[nc] = con[nc - 1]  # the look-ahead past the last contact reads a valid one
             con[nc + 1] = con[nc - 1]
-            g = _pp_geometry(0, con, nbr_i, nbr_j, nbr_f, x)
+            for r in range(4):
+                con_d[r, nc] = con_d[r, nc - 1]
+                con_d[r, nc + 1] = con_d[r, nc - 1]
+            g = _pp_geometry_kept(0, con, nbr_i, nbr_j, nbr_f, con_d)
             h = _pp_normal(g, u, uw, radius, nbr_f)
-            g = _pp_geometry(1, con, nbr_i, nbr_j, nbr_f, x)
+            g = _pp_geometry_kept(1, con, nbr_i, nbr_j, nbr_f, con_d)
             for c in range(nc):
                 a, i, j, nx, ny, nz, delta, fs, fd, fn, tx, ty, tz = h
                 h = _pp_normal(g, u, uw, radius, nbr_f)
-                g = _pp_geometry(c + 2, con, nbr_i, nbr_j, nbr_f, x)
+                g = _pp_geometry_kept(c + 2, con, nbr_i, nbr_j, nbr_f, con_d)
                 if delta > nbr_f[P_OV, a]:
                     counters[C_STATUS] = OVERLAP
                     counters[C_BAD_STEP] = counters[C_STEPS]
@@ -712,7 +752,7 @@ def run_steps(box_pos, box_vel,
                     nbr_xi[a, 2] = 0.0
                     nbr_xi[a, 3] = 0.0
             for c in range(nc):
-                a, i, j, nx, ny, nz, delta, dsd, q = _pp_geometry(c, con, nbr_i, nbr_j, nbr_f, x)
+                a, i, j, nx, ny, nz, delta, dsd, q = _pp_geometry_kept(c, con, nbr_i, nbr_j, nbr_f, con_d)
                 if delta > nbr_f[P_OV, a]:
                     counters[C_STATUS] = OVERLAP
                     counters[C_BAD_STEP] = counters[C_STEPS]

@@ -83,9 +83,9 @@ class DemState:
 
     _ARRAYS = ("x", "v", "w", "u", "uw", "x_build", "box_build", "box_half", "radius", "mass", "inv_mass",
                "inertia", "inv_inertia", "kw", "cw", "mtw", "nbr_start", "nbr_i", "nbr_j", "nbr_f",
-               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "con", "wall_cand", "wall_ncand", "wall_con",
-               "wall_f", "cell_head", "cell_next", "ncell", "csize", "acc", "fpar", "ipar", "counters", "scal",
-               "ledger")
+               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "con", "con_d", "wall_cand", "wall_ncand",
+               "wall_con", "wall_f", "cell_head", "cell_next", "ncell", "csize", "acc", "fpar", "ipar", "counters",
+               "scal", "ledger")
 
     config: DemConfig
 
@@ -154,6 +154,7 @@ class DemState:
         s.nbr_j = np.zeros(cap, np.int64)
         s.nbr_f = np.zeros((N_PAIR_F, cap))
         s.con = np.zeros(cap + 2, np.int64)
+        s.con_d = np.zeros((4, cap + 2))
         s.nbr_xi = np.zeros((cap, 4))
         s.old_start = np.zeros(n + 1, np.int64)
         s.old_j = np.zeros(cap, np.int64)
@@ -305,7 +306,7 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> 
                      state.box_half, state.radius, state.mass, state.inv_mass, state.inv_inertia, state.kw,
                      state.cw, state.mtw, state.nbr_start, state.nbr_i, state.nbr_j, state.nbr_f,
                      state.nbr_xi, state.old_start, state.old_j, state.old_xi, state.wall_xi, state.con,
-                     state.wall_cand, state.wall_ncand, state.wall_con, state.wall_f,
+                     state.con_d, state.wall_cand, state.wall_ncand, state.wall_con, state.wall_f,
                      state.cell_head, state.cell_next, state.ncell, state.csize, state.acc, state.fpar, state.ipar,
                      state.counters, state.scal, state.ledger, force, moment, contacts, led)
     if st != K.OK:
