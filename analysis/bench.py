@@ -8,7 +8,8 @@ neighbour-list rebuilds per 1000 steps.  The numba compile (or cache load)
 time is measured apart, on a one-step run before the timed ones.  Each level
 first runs one drive cycle untimed (so the bed is in its shaken regime), then
 times the next cycle (or ``--steps`` steps), best of ``--repeat``, as CPU time
-of this process (``us_per_step_wall`` is the wall-clock figure).
+of this process (``us_per_step_wall`` is the wall-clock figure); also the
+particle-particle and wall contacts per step and the neighbour-list size.
 
 ``tmpd bench accuracy [--quick] [--json] [--workers N] [--out DIR] [--tolerance T]
 [--analyse-only]``: speed against error of the fidelity settings (:mod:`analysis.accuracy`).
@@ -45,6 +46,7 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
     import numpy as np
 
     from sim.dem import DemConfig, DemState, advance
+    from sim.dem import kernel as K
     from sim.dem.initial import random_positions, settle
     from sim.dem.shake import Drive
     from sim.errors import InputError
@@ -87,6 +89,8 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
             best_wall = min(best_wall, w1 - w0)
             contacts = (int(s.counters[6] + s.counters[8]) - c0) / n_t
             pp = (int(s.counters[6]) - int(state.counters[6])) / n_t
+            wall = (int(s.counters[K.C_SUM_WALL]) - int(state.counters[K.C_SUM_WALL])) / n_t
+            listed = int(s.counters[K.C_NPAIRS])
             rebuilds = 1000.0 * (s.rebuilds - r0) / n_t
         us = 1e6 * best / n_t
         out["levels"].append({
@@ -94,6 +98,7 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
             "us_per_step": us, "us_per_step_wall": 1e6 * best_wall / n_t,
             "particle_steps_per_s": cfg.particles.count * n_t / best,
             "contacts_per_step": contacts, "pp_contacts_per_step": pp,
+            "wall_contacts_per_step": wall, "listed_pairs_at_end": listed,
             "rebuilds_per_1000_steps": rebuilds,
             "simulated_s_per_wall_s": n_t * dt / best,
         })
@@ -122,5 +127,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {lv['accel_g']:5.2g}g {lv['dt_s'] * 1e6:8.4f} {lv['us_per_step']:8.2f} "
                   f"{lv['us_per_step_wall']:8.2f} {lv['particle_steps_per_s']:17.3e} {lv['contacts_per_step']:14.1f} "
                   f"{lv['rebuilds_per_1000_steps']:14.2f} {lv['simulated_s_per_wall_s']:10.4f}")
+        for lv in res["levels"]:
+            print(f"  {lv['accel_g']:5.2g}g: {lv['pp_contacts_per_step']:.1f} particle-particle + "
+                  f"{lv['wall_contacts_per_step']:.1f} wall contacts per step, {lv['listed_pairs_at_end']} listed pairs")
         return 0
     return 2  # pragma: no cover - argparse restricts the choice
