@@ -109,7 +109,9 @@ def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
 
 def add_arguments(parser) -> None:
     parser.add_argument("--quick", action="store_true", help="the campaign's quick version (shorter runs)")
-    parser.add_argument("--workers", type=int, default=None, help="local worker processes (default all cores)")
+    from rig.campaign.cli import positive_int
+
+    parser.add_argument("--workers", type=positive_int, default=None, help="local worker processes (default all cores)")
     parser.add_argument("--out", type=Path, default=Path("results"), help="results folder (default results/)")
     parser.add_argument("--tolerance", type=float, default=0.01, help="error bound for the default (default 0.01)")
     parser.add_argument("--analyse-only", action="store_true", help="do not run; analyse the stored table")

@@ -18,18 +18,10 @@ import sys
 import time
 from pathlib import Path
 
+from rig.campaign.cli import positive_int
+
 #: the campaigns of the replica, in the paper's order
 REPLICA = ("sec3", "fig10", "fig11", "table3", "fig14", "fig15")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: valid: an integer >= 1") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: valid: an integer >= 1")
-    return n
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the campaigns' [quick] versions (coarse grids, short caps); report tmpd-replica-quick.pdf")
     parser.add_argument("--out", metavar="DIR", default="results",
                         help="results directory: each campaign goes to DIR/<name>/ (default results/)")
-    parser.add_argument("--workers", type=_positive_int, metavar="N", default=None,
+    parser.add_argument("--workers", type=positive_int, metavar="N", default=None,
                         help="local worker processes per campaign (default: all cores; 1 = in this process)")
     parser.add_argument("--report", metavar="PDF", default=None,
                         help="the report to write (default reports/tmpd-replica[-quick].pdf)")

@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1 (e.g. ``--workers``)."""
     try:
         n = int(text)
     except ValueError:
@@ -22,7 +23,7 @@ def _positive_int(text: str) -> int:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="campaign TOML file")
     parser.add_argument("--quick", action="store_true", help="apply the file's [quick] overrides")
-    parser.add_argument("--workers", type=_positive_int, metavar="N", default=None,
+    parser.add_argument("--workers", type=positive_int, metavar="N", default=None,
                         help="local worker processes (default: all cores; 1 = in this process), "
                              "or LocalCluster workers with --scheduler local")
     parser.add_argument("--scheduler", metavar="ADDR", default=None,
