@@ -228,12 +228,10 @@ class CoupledSpecimen:
         st, k = self._st, self._k
         phi = self.scene.modal.phi_tip
         v0 = float(phi @ st.etad) + st.gv
-        out = None
+        held = np.repeat(a, k)  # k macro steps per substep, the base acceleration held over each
+        zero = np.zeros(held.size)
         try:
-            for aj in a:
-                aj = float(aj)
-                for _ in range(k):
-                    out = st.step(0.0, 0.0, aj, aj)
+            out = st.march(zero, zero, held, held)
         except RuntimeError as err:
             from sim.dem.state import DemError
 
@@ -242,7 +240,7 @@ class CoupledSpecimen:
             raise
         v1 = float(phi @ st.etad) + st.gv
         self._time = st.t
-        return SpecimenStep(float(out.reaction_force), (v1 - v0) / dt)
+        return SpecimenStep(float(out.reaction_force[-1]), (v1 - v0) / dt)
 
     def get_state(self) -> CoupledState:
         """A copy of the state (module docstring); the rest state before the first step."""

@@ -323,6 +323,7 @@ class CoupledStepper:
         self.m_p = particle_mass(scene.inputs) if scene.uses_dem else 0.0
         self.grav = scene.inputs["gravity"]
         self.dem, self.n_sub = (None, 0)
+        self._work = None  # the compiled loop's DEM work arrays, made at the first step
         if scene.uses_dem:
             self.dem, self.n_sub = _make_dem(scene, H, dem_state)
         self.t = 0.0
@@ -347,38 +348,45 @@ class CoupledStepper:
     def step(self, force0: float = 0.0, force1: float = 0.0, a0: float = 0.0, a1: float = 0.0) -> "StepOutput":
         """One macro step with the point force at x = L1 going linearly from ``force0`` to ``force1`` (N)
         and the base acceleration from ``a0`` to ``a1`` (m/s²)."""
-        m, H = self.s.modal, self.H
-        eta, etad = self.eta, self.etad
-        N0, N1 = self.modal_drive(force0, a0), self.modal_drive(force1, a1)
-        P_ext0 = force0 * float(m.phi_tip @ etad) - a0 * float(m.gamma @ etad)
-        P_d0 = m.damping_power(etad)
-        if self.dem is not None:
-            from sim.dem import advance_constant_acceleration
+        out = self.march(np.array([force0], float), np.array([force1], float), np.array([a0], float),
+                         np.array([a1], float))
+        return StepOutput(*(float(o[0]) for o in out))
 
-            z_e = self.enclosure_z()
-            v_e = float(m.phi_enc @ etad) + self.gv
-            a_e = float(m.phi_enc @ (N0 + m.phi_enc * self.Np - 2 * m.zeta * m.omega * etad - m.omega**2 * eta)) + a0
-            res = advance_constant_acceleration(self.dem, self.n_sub, (0.0, 0.0, z_e), (0.0, 0.0, v_e),
-                                                (0.0, 0.0, a_e))
-            self.Fp = float(res.force_mean[2])
-            self.Np = self.Fp + self.m_p * self.grav
-        w_e0 = float(m.phi_enc @ eta)
-        Nh = m.phi_enc * self.Np
-        m.step(self.disc, eta, etad, N0 + Nh, N1 + Nh)
-        self.W_pb += self.Np * (float(m.phi_enc @ eta) - w_e0)
-        P_ext1 = force1 * float(m.phi_tip @ etad) - a1 * float(m.gamma @ etad)
-        self.W_ext += 0.5 * H * (P_ext0 + P_ext1)
-        self.E_damp += 0.5 * H * (P_d0 + m.damping_power(etad))
-        # base motion, exact for a linear acceleration over the step
-        self.gb += self.gv * H + (2 * a0 + a1) * H * H / 6.0
-        self.gv += 0.5 * (a0 + a1) * H
-        self.t += H
-        etadd = N1 + Nh - 2 * m.zeta * m.omega * etad - m.omega**2 * eta
-        tip_rel = float(m.phi_tip @ etadd)
-        # force of the structure on the base: -(M a_g + Σ Γ η̈) from the beam and bodies, plus the
-        # particles' dynamic force, which the enclosure passes down to the clamp
-        reaction = -(self.s.structure.beam.total_mass * a1 + float(m.gamma @ etadd)) + self.Np
-        return StepOutput(float(m.phi_tip @ eta), float(m.phi_enc @ eta), tip_rel + a1, reaction)
+    def march(self, force0, force1, a0, a1) -> "StepOutput":
+        """``len(force0)`` macro steps, step k with the force going linearly from ``force0[k]`` to
+        ``force1[k]`` (N) and the base acceleration from ``a0[k]`` to ``a1[k]`` (m/s²): the same numbers
+        as that many :meth:`step` calls, in one compiled loop (:mod:`sim.coupled_kernel`). Returns a
+        :class:`StepOutput` of arrays, one value per step (at its end)."""
+        from sim import coupled_kernel as CK
+
+        f0, f1, g0, g1 = (np.ascontiguousarray(x, dtype=np.float64) for x in (force0, force1, a0, a1))
+        n = f0.shape[0]
+        if f0.ndim != 1 or any(x.shape != f0.shape for x in (f1, g0, g1)):
+            raise InputError(f"force0, force1, a0, a1 shapes {[np.shape(x) for x in (force0, force1, a0, a1)]}; "
+                             "valid: four 1-D arrays of one length")
+        m, H = self.s.modal, self.H
+        sc = np.array([self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb])
+        outs = tuple(np.empty(n) for _ in range(4))
+        d = self.disc
+        args = (f0, f1, g0, g1, self.eta, self.etad, sc, d.Phi, d.G0, d.G1, m.omega, m.zeta, m.phi_tip, m.phi_enc,
+                m.gamma, H)
+        M = self.s.structure.beam.total_mass
+        if self.dem is not None:
+            if self._work is None:
+                from sim.dem import kernel as K
+
+                self._work = (np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)),
+                              np.zeros((self.n_sub, 3)), np.zeros((0, 4), np.int64), np.zeros((0, K.N_LEDGER)))
+            status, _ = CK.march(*args, self.m_p, self.grav, M, self.n_sub, self.dem.kernel_arrays(), *self._work,
+                                 *outs)
+        else:
+            status, _ = CK.march_modal(*args, M, *outs)
+        self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb = (float(x) for x in sc)
+        if status != 0:
+            from sim.dem.state import _raise
+
+            _raise(self.dem, status)
+        return StepOutput(*outs)
 
     def ledger(self) -> dict:
         """The run's energies so far (J); see README for the keys."""
@@ -456,17 +464,13 @@ class _Marcher:
         k_idx = np.arange(1, n_per + 1)
         sin_t, cos_t = np.sin(w * H * k_idx), np.cos(w * H * k_idx)
         drive = ex.value(H * np.arange(n_per + 1))  # one period of the drive, exact at every step end
+        d0, d1, zero = drive[:-1], drive[1:], np.zeros(n_per)
         amps, hist, per_cycle = [], [], []
         steady = False
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
-            xs = np.empty(n_per)
-            xe = np.empty(n_per)
-            aa = np.empty(n_per)
-            for k in range(n_per):
-                d0, d1 = drive[k], drive[k + 1]
-                out = st.step(d0, d1, 0.0, 0.0) if ex.kind == "force" else st.step(0.0, 0.0, d0, d1)
-                xs[k], xe[k], aa[k] = out.tip, out.enclosure, out.tip_accel_abs
+            out = st.march(d0, d1, zero, zero) if ex.kind == "force" else st.march(zero, zero, d0, d1)
+            xs, xe, aa = out.tip, out.enclosure, out.tip_accel_abs
             per_cycle.append((xs @ sin_t, xs @ cos_t, xe @ sin_t, xe @ cos_t, xs @ xs, aa @ aa))
             amps.append(2.0 / n_per * math.hypot(per_cycle[-1][0], per_cycle[-1][1]))
             if record:

@@ -115,3 +115,23 @@ def test_coupled_dem_ledger_closes_and_rest_is_weight(tmp_path, monkeypatch):
     assert led["dissipation_particles"] >= 0 and led["dissipation_pp"] >= 0
     # the DEM's wall work is the beam's particle work apart from the weight's offset and the coupling error
     assert abs(led["work_external"]) > 10 * abs(led["particles_stored_change"])
+
+
+def test_compiled_march_equals_single_steps(tmp_path, monkeypatch):
+    """CoupledStepper.march (the compiled macro loop) gives the numbers of as many step() calls, bit for
+    bit, with the DEM running: the stepper's state goes in and out of the loop intact."""
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+    scene = Scene(INPUTS, "tmpd", Excitation("force", 0.3, 5.7), fast(stiffness_scale=1e-3), seed=2)
+    H = 1.0 / 5.7 / 100
+    n = 60
+    f = 0.3 * np.sin(2 * np.pi * 5.7 * H * np.arange(n + 1))
+    a, b = scene.stepper(H), scene.stepper(H)
+    assert a.dem is not None and a.n_sub > 1
+    out = a.march(f[:-1], f[1:], np.zeros(n), np.zeros(n))
+    singles = [b.step(f[k], f[k + 1]) for k in range(n)]
+    assert np.array_equal(out.tip, [s.tip for s in singles])
+    assert np.array_equal(out.reaction_force, [s.reaction_force for s in singles])
+    assert a.ledger() == b.ledger()
+    assert np.array_equal(a.dem.x, b.dem.x) and np.array_equal(a.eta, b.eta)
+    with pytest.raises(InputError, match="force0, force1, a0, a1 shapes"):
+        a.march(f[:3], f[:2], np.zeros(3), np.zeros(3))

@@ -235,6 +235,16 @@ class DemState:
             setattr(s, name, getattr(self, name).copy())
         return s
 
+    def kernel_arrays(self) -> tuple:
+        """The state's arrays in the order :func:`sim.dem.kernel.run_steps` takes them (``x`` to
+        ``ledger``), for compiled loops that call the kernel themselves (``sim.coupled_kernel``)."""
+        return (self.x, self.v, self.w, self.u, self.uw, self.x_build, self.box_build, self.box_half,
+                self.radius, self.mass, self.inv_mass, self.inv_inertia, self.kw, self.cw, self.mtw,
+                self.nbr_start, self.nbr_i, self.nbr_j, self.nbr_f, self.nbr_xi, self.old_start, self.old_j,
+                self.old_xi, self.wall_xi, self.con, self.con_d, self.wall_cand, self.wall_ncand, self.wall_con,
+                self.wall_f, self.cell_head, self.cell_next, self.ncell, self.csize, self.acc, self.fpar,
+                self.ipar, self.counters, self.scal, self.ledger)
+
     def energy_array(self) -> np.ndarray:
         """Stored energies (J) in :data:`sim.dem.ledger.STORED_NAMES` order, at the half step."""
         out = np.zeros(6)
@@ -302,13 +312,7 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> 
     contacts = np.zeros((s, 4), np.int64) if "contacts" in record else _EMPTY4I
     led = np.zeros((s, K.N_LEDGER)) if "ledger" in record else _EMPTYL
     before = state.ledger.copy()
-    st = K.run_steps(bp, bv, state.x, state.v, state.w, state.u, state.uw, state.x_build, state.box_build,
-                     state.box_half, state.radius, state.mass, state.inv_mass, state.inv_inertia, state.kw,
-                     state.cw, state.mtw, state.nbr_start, state.nbr_i, state.nbr_j, state.nbr_f,
-                     state.nbr_xi, state.old_start, state.old_j, state.old_xi, state.wall_xi, state.con,
-                     state.con_d, state.wall_cand, state.wall_ncand, state.wall_con, state.wall_f,
-                     state.cell_head, state.cell_next, state.ncell, state.csize, state.acc, state.fpar, state.ipar,
-                     state.counters, state.scal, state.ledger, force, moment, contacts, led)
+    st = K.run_steps(bp, bv, *state.kernel_arrays(), force, moment, contacts, led)
     if st != K.OK:
         _raise(state, st)
     return StepResult(steps=s, force_mean=force.mean(axis=0) if s else np.zeros(3),

@@ -181,7 +181,7 @@ def test_dem_error_becomes_a_rig_stop(dem_scene, monkeypatch):
     def boom(*a, **k):
         raise DemError("overlap of particle 7 is 0.06 of its radius")
 
-    monkeypatch.setattr(sp.stepper, "step", boom)
+    monkeypatch.setattr(sp.stepper, "march", boom)
     with pytest.raises(SimulatorStop, match="overlap of particle 7") as exc:
         sp.step(0.1, DT)
     assert isinstance(exc.value, RigStop) and exc.value.limit == "simulator"

@@ -1,0 +1,148 @@
+"""Compiled macro-step loop of the coupled beam-DEM stepper (:class:`sim.coupled.CoupledStepper`).
+
+:func:`march` performs ``len(f0)`` macro steps exactly as that many calls of
+``CoupledStepper.step`` would (same operations in the same order, so the same numbers), but inside
+numba: the enclosure path for the DEM substeps, the DEM kernel (:func:`sim.dem.kernel.run_steps`),
+the exact first-order-hold modal step and the ledger sums, with no Python between macro steps. At a
+softened contact stiffness a macro step holds only a few DEM substeps and the Python loop around
+them cost about as much as the DEM itself (profile of ``tmpd run --config tmpd --force 0.11 --freq
+5.70 --fidelity stiffness_scale=0.001 --fidelity dem_dt_fraction=0.05``: 1.9 s in the kernel,
+1.6 s around it for 9658 macro steps).
+
+Units: SI throughout (m, s, N, J); modal coordinates are mass-normalised.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from sim.dem import kernel as K
+
+# slots of the scalar state ``sc``
+T, GB, GV, FP, NP, W_EXT, E_DAMP, W_PB = range(8)
+N_SCALARS = 8
+
+
+@njit(cache=True)
+def _dot(a, b):
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True)
+def _drive(k, f0s, f1s, a0s, a1s, etad, phi_tip, gamma, c2, N0, N1):
+    """Modal drives at both ends of step k (in N0, N1), the drive's power and the damping power at its
+    start (W)."""
+    f0, f1, a0, a1 = f0s[k], f1s[k], a0s[k], a1s[k]
+    for i in range(etad.shape[0]):
+        N0[i] = phi_tip[i] * f0 - gamma[i] * a0
+        N1[i] = phi_tip[i] * f1 - gamma[i] * a1
+    P_ext0 = f0 * _dot(phi_tip, etad) - a0 * _dot(gamma, etad)
+    P_d0 = 0.0
+    for i in range(etad.shape[0]):
+        P_d0 += c2[i] * etad[i] ** 2
+    return P_ext0, P_d0
+
+
+@njit(cache=True)
+def _beam(k, f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, c2, w2, phi_tip, phi_enc, gamma, H, total_mass,
+          N0, N1, P_ext0, P_d0, out_tip, out_enc, out_acc, out_reaction):
+    """Step k of the beam with the particles' dynamic force ``sc[NP]`` held; ledger sums and outputs."""
+    n = eta.shape[0]
+    f1, a0, a1 = f1s[k], a0s[k], a1s[k]
+    Np = sc[NP]
+    w_e0 = _dot(phi_enc, eta)
+    for i in range(n):
+        nh = phi_enc[i] * Np
+        n0 = N0[i] + nh
+        n1 = N1[i] + nh
+        e = Phi[i, 0, 0] * eta[i] + Phi[i, 0, 1] * etad[i] + G0[i, 0] * n0 + G1[i, 0] * (n1 - n0)
+        d = Phi[i, 1, 0] * eta[i] + Phi[i, 1, 1] * etad[i] + G0[i, 1] * n0 + G1[i, 1] * (n1 - n0)
+        eta[i] = e
+        etad[i] = d
+    sc[W_PB] += Np * (_dot(phi_enc, eta) - w_e0)
+    P_ext1 = f1 * _dot(phi_tip, etad) - a1 * _dot(gamma, etad)
+    sc[W_EXT] += 0.5 * H * (P_ext0 + P_ext1)
+    P_d1 = 0.0
+    for i in range(n):
+        P_d1 += c2[i] * etad[i] ** 2
+    sc[E_DAMP] += 0.5 * H * (P_d0 + P_d1)
+    sc[GB] += sc[GV] * H + (2 * a0 + a1) * H * H / 6.0
+    sc[GV] += 0.5 * (a0 + a1) * H
+    sc[T] += H
+    tip_rel = 0.0
+    g_dd = 0.0
+    for i in range(n):
+        dd = N1[i] + phi_enc[i] * Np - c2[i] * etad[i] - w2[i] * eta[i]
+        tip_rel += phi_tip[i] * dd
+        g_dd += gamma[i] * dd
+    out_tip[k] = _dot(phi_tip, eta)
+    out_enc[k] = _dot(phi_enc, eta)
+    out_acc[k] = tip_rel + a1
+    out_reaction[k] = -(total_mass * a1 + g_dd) + Np
+
+
+@njit(cache=True)
+def march_modal(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, phi_enc, gamma, H,
+                total_mass, out_tip, out_enc, out_acc, out_reaction):
+    """:func:`march` without particles (no DEM): the beam alone."""
+    N0 = np.empty(eta.shape[0])
+    N1 = np.empty(eta.shape[0])
+    c2 = 2.0 * zeta * omega
+    w2 = omega**2
+    for k in range(f0s.shape[0]):
+        P_ext0, P_d0 = _drive(k, f0s, f1s, a0s, a1s, etad, phi_tip, gamma, c2, N0, N1)
+        _beam(k, f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, c2, w2, phi_tip, phi_enc, gamma, H, total_mass,
+              N0, N1, P_ext0, P_d0, out_tip, out_enc, out_acc, out_reaction)
+    return 0, f0s.shape[0]
+
+
+@njit(cache=True)
+def march(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, phi_enc, gamma, H, m_p, grav,
+          total_mass, n_sub, dem, bp, bv, force, moment, contacts, led, out_tip, out_enc, out_acc, out_reaction):
+    """Macro steps ``k = 0 .. len(f0s) - 1`` with the point force going linearly from ``f0s[k]`` to
+    ``f1s[k]`` (N) and the base acceleration from ``a0s[k]`` to ``a1s[k]`` (m/s^2) over step k.
+
+    ``eta``, ``etad`` (modal state) and ``sc`` (slots ``T .. W_PB``: time s, base displacement m and
+    velocity m/s, particle force N and its dynamic part N, drive work J, damping J, particles' work
+    on the beam J) are updated in place. ``n_sub`` DEM substeps per macro step on the arrays ``dem``
+    (:meth:`sim.dem.state.DemState.kernel_arrays`); ``bp``, ``bv``, ``force``, ``moment`` (n_sub, 3)
+    are work arrays, ``contacts``, ``led`` the kernel's (empty) records. Outputs per macro step, at its
+    end: primary tip and enclosure displacement relative to the base (m), tip absolute acceleration
+    (m/s^2), force of the structure on the base (N).
+
+    Returns (status, macro steps done): status 0, or the DEM kernel's error code at that step.
+    """
+    n = eta.shape[0]
+    N0 = np.empty(n)
+    N1 = np.empty(n)
+    c2 = 2.0 * zeta * omega
+    w2 = omega**2
+    dt = H / n_sub
+    for k in range(f0s.shape[0]):
+        P_ext0, P_d0 = _drive(k, f0s, f1s, a0s, a1s, etad, phi_tip, gamma, c2, N0, N1)
+        # the enclosure at constant acceleration over the step, from the beam's state at its start
+        Np = sc[NP]
+        z_e = _dot(phi_enc, eta) + sc[GB]
+        v_e = _dot(phi_enc, etad) + sc[GV]
+        s = 0.0
+        for i in range(n):
+            s += phi_enc[i] * (N0[i] + phi_enc[i] * Np - c2[i] * etad[i] - w2[i] * eta[i])
+        a_e = s + a0s[k]
+        for j in range(n_sub):
+            t = j * dt
+            bp[j, 2] = z_e + v_e * t + 0.5 * a_e * t * t
+            bv[j, 2] = v_e + a_e * t
+        st = K.run_steps(bp, bv, *dem, force, moment, contacts, led)
+        if st != 0:
+            return st, k
+        fs = 0.0
+        for j in range(n_sub):
+            fs += force[j, 2]
+        sc[FP] = fs / n_sub
+        sc[NP] = sc[FP] + m_p * grav
+        _beam(k, f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, c2, w2, phi_tip, phi_enc, gamma, H, total_mass,
+              N0, N1, P_ext0, P_d0, out_tip, out_enc, out_acc, out_reaction)
+    return 0, f0s.shape[0]
