@@ -46,7 +46,7 @@ def compare(table, reference: str = "reference"):
             continue
         q = ref.loc[r["point_name"]]
         t, tq = _time(r), _time(q)
-        row = {"setting": r["setting"], "point_name": r["point_name"], "config": r["config"], "level": r["level"],
+        row = {"setting": r["setting"], "order": r.get("settings", len(rows)), "point_name": r["point_name"], "config": r["config"], "level": r["level"],
                "frequency": r["frequency"], "method": r["method"], "time": t, "wall_time": r["wall_time"],
                "speedup": tq / t if t > 0 else math.inf}
         for m in METRICS:
@@ -58,7 +58,7 @@ def compare(table, reference: str = "reference"):
     summary = per.groupby("setting", sort=False).agg(
         time=("time", "sum"), wall_time=("wall_time", "sum"), worst_err=("worst_err", "max"),
         amplitude_err=("amplitude_err", "max"), dissipated_err=("dissipated_err", "max"),
-        work_err=("work_external_err", "max"), points=("point_name", "count")).reset_index()
+        work_err=("work_external_err", "max"), points=("point_name", "count"), order=("order", "min")).reset_index()
     summary["speedup"] = summary.loc[summary.setting == reference, "time"].iloc[0] / summary["time"]
     summary = summary.sort_values("time").reset_index(drop=True)
     best = np.inf
@@ -76,10 +76,22 @@ def _time(row) -> float:
     return float(c) if c == c else float(row["wall_time"])
 
 
-def choose(summary, tolerance: float = 0.01, reference: str = "reference") -> str | None:
-    """The fastest setting (other than the reference) within ``tolerance`` on every metric at every point."""
+#: CPU times within this fraction of each other are a tie (run-to-run timing scatter on this machine)
+TIE = 0.05
+
+
+def choose(summary, tolerance: float = 0.01, reference: str = "reference", tie: float = TIE) -> str | None:
+    """The fastest setting (other than the reference) within ``tolerance`` on every metric at every point.
+
+    Settings whose CPU time is within ``tie`` of the fastest are tied; of those, the one listed first in
+    the campaign (column ``order``: the campaign lists the simpler settings first) is chosen, so that a
+    timing scatter of a few per cent does not pick a setting that changes more knobs for nothing."""
     ok = summary[(summary["worst_err"] <= tolerance) & (summary["setting"] != reference)]
-    return None if ok.empty else str(ok.sort_values("time")["setting"].iloc[0])
+    if ok.empty:
+        return None
+    tied = ok[ok["time"] <= ok["time"].min() * (1.0 + tie)]
+    key = "order" if "order" in tied else "time"
+    return str(tied.sort_values(key)["setting"].iloc[0])
 
 
 def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
