@@ -901,81 +901,90 @@ def closure_page(book, ctx) -> None:
         ax.grid(alpha=0.3)
 
 
-def _bench_table(paths):
+def _bench_summary(paths):
+    """(source file, per-setting summary, per-point table) of the speed-vs-error benchmark: its
+    ``accuracy_summary.csv`` / ``accuracy.csv`` (written by ``tmpd bench accuracy``), or the campaign's
+    stored table analysed here (:func:`analysis.accuracy.compare`)."""
     import pandas as pd
+
+    from analysis.accuracy import compare
 
     files = []
     for p in paths:
-        if p.is_dir():
-            files += sorted(q for q in p.rglob("*") if q.suffix in (".parquet", ".csv", ".json"))
-        else:
-            files.append(p)
+        files += sorted(p.rglob("*")) if p.is_dir() else [p]
+    summ = [f for f in files if f.name == "accuracy_summary.csv"]
+    if summ:
+        per = summ[0].with_name("accuracy.csv")
+        return summ[0], pd.read_csv(summ[0]), (pd.read_csv(per) if per.exists() else None)
     for f in files:
-        try:
-            if f.suffix == ".parquet":
-                return f, pd.read_parquet(f)
-            if f.suffix == ".csv":
-                return f, pd.read_csv(f)
-            if f.suffix == ".json":
-                import json
-
-                doc = json.loads(f.read_text())
-                for key in ("settings", "rows", "table", "results"):
-                    if isinstance(doc, dict) and isinstance(doc.get(key), list):
-                        return f, pd.json_normalize(doc[key])
-                if isinstance(doc, list):
-                    return f, pd.json_normalize(doc)
-        except Exception:  # noqa: BLE001 - an unreadable file is reported on the page
-            continue
-    return (files[0] if files else None), None
+        if f.suffix == ".parquet" and f.name.startswith("bench_accuracy"):
+            try:
+                per, summary = compare(pd.read_parquet(f))
+            except Exception:  # noqa: BLE001 - an unreadable table is reported on the page
+                continue
+            return f, summary, per
+    return (files[0] if files else None), None, None
 
 
 def bench_page(book, ctx) -> None:
+    from analysis.accuracy import choose
+    from sim.coupled import Fidelity
+
     title = "Speed vs error: fidelity settings against the full-fidelity reference"
+    cmd = "tmpd bench accuracy --quick"
     if not ctx.rs.bench:
-        missing_page(book, title, "results/bench_accuracy* (the fidelity benchmark of issue 8)",
-                     ["tmpd bench accuracy --json > results/bench_accuracy.json"],
-                     ["The benchmark compares fidelity settings (time step, stiffness scaling, duration cap, ...) with a "
-                      "full-fidelity reference on typical and hard points; this page plots wall time against the worst "
-                      "error once it is stored. Searched: " + ", ".join(str(d) for d in ctx.rs.dirs)])
+        missing_page(book, title, "results/bench_accuracy/ (the fidelity benchmark of issue 8)", [cmd],
+                     ["The benchmark runs fidelity settings (contact stiffness scaling, DEM step, macro step, skin, "
+                      "modes, the rigid-bed shortcut) against a full-fidelity reference on typical and hard points; "
+                      "this page plots CPU time against the worst error once it is stored. Searched: "
+                      + ", ".join(str(d) for d in ctx.rs.dirs)])
         return
-    f, df = _bench_table(ctx.rs.bench)
-    wall = None if df is None else next((c for c in df.columns if "wall" in c.lower() or "speed" in c.lower()), None)
-    errs = [] if df is None else [c for c in df.columns if "err" in c.lower() and pd_numeric(df[c])]
-    if df is None or wall is None or not errs:
-        missing_page(book, title, f"a readable speed-vs-error table in {f}", ["tmpd bench accuracy"],
-                     ["Found " + ", ".join(str(p) for p in ctx.rs.bench) + (f"; its columns: {', '.join(map(str, df.columns))}"
-                                                                            if df is not None else "; not a table"),
-                      "Expected a wall-time column (name holding 'wall' or 'speed') and error columns (names holding 'err')."])
+    f, summary, per = _bench_summary(ctx.rs.bench)
+    need = {"setting", "time", "worst_err", "amplitude_err", "dissipated_err", "work_err", "speedup"}
+    if summary is None or not need <= set(summary.columns):
+        missing_page(book, title, f"a speed-vs-error summary in {f}", [cmd],
+                     ["Found " + ", ".join(str(p) for p in ctx.rs.bench) + "; expected accuracy_summary.csv "
+                      "(columns " + ", ".join(sorted(need)) + ") or the campaign's bench_accuracy*.parquet."])
         return
-    label = next((c for c in df.columns if not pd_numeric(df[c])), None)
-    worst = df[errs].abs().max(axis=1).to_numpy(float)
-    wt = df[wall].to_numpy(float)
+    chosen = choose(summary)
+    default = Fidelity.load()
+    summary = summary.sort_values("time")
+    t = summary["time"].to_numpy(float)
+    worst = summary["worst_err"].to_numpy(float)
     floor = 1e-3  # %: where an error of zero (the reference itself) is drawn
     y = np.maximum(100 * worst, floor)
-    names = [str(s) for s in df[label]] if label else [str(i) for i in range(len(df))]
-    slowest = float(np.nanmax(wt)) if len(wt) else float("nan")
-    rows = [[n, _fmt(w), _fmt(100 * e) + " %", _fmt(slowest / w) + "x"] for n, w, e in zip(names, wt, worst)]
-    col = [[None, None, GOOD if e <= 0.01 else BAD, None] for e in worst]
-    cap = [f"What to look at: the lower-left edge (fast and accurate); each point is one fidelity setting from {f.name}, "
-           f"its worst error over {', '.join(errs)} (an error of zero, the reference itself, is drawn at {floor:g} %). "
-           "The dotted line is issue 8's 1 % criterion for the default fidelity; speed-up is against the slowest "
-           "setting."]
+    names = [str(x) for x in summary["setting"]]
+    pct = lambda v: f"{100 * v:.2f} %"  # noqa: E731
+    rows = [[n + (" *" if n == chosen else ""), _fmt(r.time), _fmt(r.speedup) + "x", pct(r.amplitude_err),
+             pct(r.dissipated_err), pct(r.work_err), pct(r.worst_err)] for n, r in zip(names, summary.itertuples())]
+    col = [[None] * 6 + [GOOD if e <= 0.01 else BAD] for e in worst]
+    points = sorted(per["point_name"].unique()) if per is not None and "point_name" in per else []
+    cap = [f"What to look at: the lower-left edge (fast and accurate). Each point is one fidelity setting, its "
+           f"worst relative error over tip amplitude, dissipated energy and drive work at every scene point "
+           f"({', '.join(points) or 'see ' + f.name}), against the reference setting run in the same benchmark; CPU "
+           f"time summed over the points (an error of zero, the reference itself, is drawn at {floor:g} %). Dotted: "
+           "issue 8's 1 % criterion. * marks the fastest setting within 1 % everywhere (timing ties within 5 % go to "
+           f"the simpler setting): {chosen or 'none'}; data/fidelity.toml's default now has stiffness_scale = "
+           f"{default.stiffness_scale:g}, dem_dt_fraction = {default.dem_dt_fraction:g}. Errors of the dissipated "
+           "energy near 1 % are at the level of the run-to-run scatter of a granular bed (the paper's stiffness at "
+           f"a coarser step differs from the reference by as much). Source: {f}; produced by {cmd}."]
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
-        ax = fig.add_axes((left + 0.05, bottom + 0.08, 0.5, top - bottom - 0.12))
-        ax.loglog(wt, y, "o")
-        for x, yy, s in zip(wt, y, names):
-            ax.annotate(s, (x, yy), fontsize=7, xytext=(4, 3), textcoords="offset points")
+        ax = fig.add_axes((left + 0.05, bottom + 0.08, 0.36, top - bottom - 0.12))
+        ax.loglog(t, y, "o")
+        for x, yy, n in zip(t, y, names):
+            ax.annotate(n, (x, yy), fontsize=6.5, xytext=(4, 3), textcoords="offset points")
         ax.axhline(1.0, color="grey", ls=":")
         _plain_log(ax, "x")
-        ax.set_xlabel(f"{wall} (wall time)")
-        ax.set_ylabel("worst error over the metrics (%)")
-        ax.set_title("Pareto: wall time vs worst error", fontsize=9)
+        ax.set_xlabel("CPU time over all points (s)")
+        ax.set_ylabel("worst relative error (%)")
+        ax.set_title("Pareto: CPU time vs worst error", fontsize=9)
         ax.grid(alpha=0.3, which="both")
-        draw_table(fig, (left + 0.62, bottom + 0.2, right, top), [label or "setting", wall, "worst error", "speed-up"],
-                   rows, widths=[1.6, 0.8, 0.9, 0.8], fontsize=7.5, colours=col, row_height=0.26,
-                   title="Settings", align=["left", "right", "right", "right"])
+        draw_table(fig, (left + 0.47, bottom + 0.1, right, top),
+                   ["setting", "CPU s", "speed-up", "amplitude", "dissipated", "work", "worst"], rows,
+                   widths=[1.7, 0.6, 0.6, 0.7, 0.7, 0.6, 0.6], fontsize=7, colours=col, row_height=0.24,
+                   title="Settings (errors: worst over the points)",
+                   align=["left", "right", "right", "right", "right", "right", "right"])
 
 
 def pd_numeric(series) -> bool:

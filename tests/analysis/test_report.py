@@ -160,7 +160,7 @@ FIGURES = [
     "(a) Fig. 14, mode 1", "(b) Fig. 14, mode 2", "(c) mode-1 peak frequency vs gamma",
     "(a) Fig. 15, mode 1", "(b) Fig. 15, mode 2",
     "Distribution of the relative closure residual",
-    "Pareto: wall time vs worst error",
+    "Pareto: CPU time vs worst error",
 ]
 
 
@@ -202,9 +202,18 @@ def replicated(tmp_path_factory):
         (files / f"{name}.toml").write_text(text)
     results = root / "results"
     write_sec3(results)  # the Sec. 3 table is stored; its campaign file does not exist
-    pd.DataFrame({"setting": ["reference", "soft", "coarse"], "wall_s": [100.0, 10.0, 3.0],
-                  "error_amplitude": [0.0, 0.004, 0.03], "error_frequency": [0.0, 0.001, 0.002]}
-                 ).to_csv(results / "bench_accuracy.csv", index=False)
+    from analysis.accuracy import compare
+
+    bench = results / "bench_accuracy"
+    bench.mkdir(parents=True)
+    per, summ = compare(pd.DataFrame([
+        {"setting": s, "settings": i, "point_name": p, "config": "tmpd", "level": 0.11, "frequency": 5.7,
+         "method": "coupled_dem", "amplitude": a * (1 + e), "dissipation_structural": a, "dissipation_particles": 0.0,
+         "work_external": a, "cpu_time": t, "wall_time": t}
+        for i, (s, e, t) in enumerate([("reference", 0.0, 100.0), ("soft", 0.004, 10.0), ("coarse", 0.03, 3.0)])
+        for p, a in (("p1", 1.0), ("p2", 2.0))]))
+    per.to_csv(bench / "accuracy.csv", index=False)
+    summ.to_csv(bench / "accuracy_summary.csv", index=False)
     import analysis.check
 
     with pytest.MonkeyPatch.context() as mp:
