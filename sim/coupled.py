@@ -23,6 +23,9 @@ Loop order of one macro step ``t -> t + H`` (``H = T / steps_per_cycle``)::
     cycle      at the end of each drive period: Fourier sums of the response over the period,
                the steady-state test
 
+The macro steps of a period run in one compiled loop (:mod:`sim.coupled_kernel`); only the
+per-cycle work (Fourier sums, ledger, steady-state test) is Python.
+
 ``F_p + m_p g`` is what reaches the beam: the modal coordinates are measured from the static
 equilibrium under the particles' weight, so the static offset appears neither as work nor as
 remaining energy (the particles' gravitational energy is booked relative to the floor).
@@ -100,8 +103,12 @@ class Fidelity:
     skin_fraction: float
     max_macro_step: float
     liftoff_fraction: float
+    steady_measured_damping: int
 
     def __post_init__(self):
+        v = self.steady_measured_damping
+        if isinstance(v, bool) or v not in (0, 1):
+            raise InputError(f"fidelity.steady_measured_damping = {v!r}; valid: 0 (structural damping) or 1 (measured)")
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
             v = getattr(self, f)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -418,6 +425,12 @@ class CoupledStepper:
         out["closure_relative"] = abs(out["closure_residual"]) / abs(self.W_ext) if self.W_ext else 0.0
         return out
 
+    def dissipated(self) -> float:
+        """Energy dissipated since the stepper's start (J): modal damping plus the particles'."""
+        if self.dem is None:
+            return self.E_damp
+        return self.E_damp + self.dem.ledger_since(self.dem_snap).dissipated
+
     def final_state(self) -> tuple:
         return (self.eta.copy(), self.etad.copy()), (self.dem.copy() if self.dem is not None else None)
 
@@ -449,10 +462,31 @@ class _Marcher:
         self.st = CoupledStepper(scene, H, dem_state, beam_state, base_velocity=v0)
         # steady-state window: the last `window` per-cycle amplitudes must agree; it spans at least
         # steady_window_tau decay times of the slowest mode (linear damping: a conservative bound, the
-        # particles only add damping), so a slow beat of the transient cannot pass for steady state
+        # particles only add damping), so a slow beat of the transient cannot pass for steady state.
+        # With steady_measured_damping the decay time is the one of the damping measured over the
+        # window's own cycles instead (never longer than the linear bound): see :meth:`_window`.
         z = scene.modal.zeta
         tau = float(np.max(1.0 / (z * scene.modal.omega))) if np.all(z > 0) else math.inf
         self.window = max(fid.steady_cycles, int(math.ceil(min(fid.steady_window_tau * tau, 1e6) * ex.frequency)))
+        self.zeta_floor = 1.0 / (tau * ex.omega) if math.isfinite(tau) else 0.0
+
+    def _window(self, zetas: list[float]) -> int:
+        """Cycles the steady-state window spans, given the damping ratio measured in every cycle so far.
+
+        A cycle's damping ratio is its dissipated energy D over 4π times the structure's mechanical
+        energy E at its end (ζ = D / (4π E) for a lightly damped mode near resonance), floored at the
+        linear one. The window is the smallest k >= steady_cycles that spans steady_window_tau decay
+        times 1/(ζ ω) of the smallest ζ among its own k cycles; at most the linear window."""
+        fid, f = self.s.fidelity, self.s.excitation.frequency
+        if not fid.steady_measured_damping or not zetas:
+            return self.window
+        c = fid.steady_window_tau * f / self.s.excitation.omega
+        zmin = math.inf
+        for k in range(1, min(len(zetas), self.window) + 1):
+            zmin = min(zmin, zetas[-k])
+            if k >= fid.steady_cycles and k >= c / max(zmin, self.zeta_floor):
+                return k
+        return self.window
 
     def run(self, cap: float, steady_stop: bool, record: bool, progress) -> RunResult:
         s, fid, ex, st = self.s, self.s.fidelity, self.s.excitation, self.st
@@ -465,7 +499,8 @@ class _Marcher:
         sin_t, cos_t = np.sin(w * H * k_idx), np.cos(w * H * k_idx)
         drive = ex.value(H * np.arange(n_per + 1))  # one period of the drive, exact at every step end
         d0, d1, zero = drive[:-1], drive[1:], np.zeros(n_per)
-        amps, hist, per_cycle = [], [], []
+        amps, hist, per_cycle, zetas = [], [], [], []
+        D_prev = st.dissipated() if fid.steady_measured_damping else 0.0
         steady = False
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
@@ -477,7 +512,12 @@ class _Marcher:
                 hist.append(st.ledger())
             if progress is not None:
                 progress(cycle, st.t - st.t0, amps[-1])
-            k = self.window
+            if fid.steady_measured_damping:
+                D = st.dissipated()
+                E = s.modal.energy(st.eta, st.etad)
+                zetas.append((D - D_prev) / (4 * math.pi * E) if E > 0 else 0.0)
+                D_prev = D
+            k = self._window(zetas)
             if steady_stop and cycle >= max(fid.min_cycles, k):
                 last = np.array(amps[-k:])
                 if np.all(np.abs(last - last.mean()) <= fid.steady_rtol * last.mean()):

@@ -71,10 +71,16 @@ def test_time_marching_matches_closed_form(config, kind, level):
     assert abs(marched.ledger["closure_residual"]) < 1e-3 * marched.ledger["work_external"]
 
 
-def test_steady_state_stop_is_not_fooled_by_the_startup_beat():
-    scene = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0), fast())
+@pytest.mark.parametrize("measured", [0, 1])
+def test_steady_state_stop_is_not_fooled_by_the_startup_beat(measured):
+    """Either window rule; on the linear structure the measured damping is the structural one, so the
+    measured-damping window is as long as the linear one (within the energy estimate's few per cent)."""
+    scene = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0), fast(steady_measured_damping=measured))
     r = scene.run()
     assert r.steady and r.amplitude == pytest.approx(scene.steady_state().amplitude, rel=0.01)
+    if measured:
+        lin = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0), fast()).run()
+        assert r.cycles == pytest.approx(lin.cycles, rel=0.1)
 
 
 def test_glued_particles_peak_at_the_fixed_frequency():

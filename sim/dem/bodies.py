@@ -14,7 +14,6 @@ at every step); it does not rotate.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -24,7 +23,7 @@ from sim.errors import InputError
 
 from .contact import ContactLaw, hertz_contact_time
 
-NUMERICS_FILE = Path(__file__).with_name("numerics.toml")
+NUMERICS_NAME = "dem_numerics.toml"  # in the data directory (sim.parameters.data_dir)
 
 
 def _positive(owner: str, name: str, value, unit: str) -> float:
@@ -120,7 +119,7 @@ class ParticleSpec:
 
 @dataclass(frozen=True)
 class Numerics:
-    """Numerical settings (defaults in ``sim/dem/numerics.toml``; see its reasons).
+    """Numerical settings (defaults in ``data/dem_numerics.toml``; see its reasons).
 
     Parameters
     ----------
@@ -173,18 +172,14 @@ class Numerics:
 
     @classmethod
     def from_file(cls, path: str | Path | None = None, **overrides) -> "Numerics":
-        """Load ``numerics.toml`` (entries ``value``/``unit``/``reason``); keyword overrides win.
+        """Load ``data/dem_numerics.toml`` (entries ``value``/``unit``/``reason``); keyword overrides win.
 
         Unknown or missing keys are refused.
         """
-        p = Path(path) if path is not None else NUMERICS_FILE
-        try:
-            with open(p, "rb") as fh:
-                doc = tomllib.load(fh)
-        except FileNotFoundError:
-            raise InputError(f"{p}: numerics file not found") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{p}: malformed TOML: {exc}") from None
+        from sim.parameters import data_dir, read_toml
+
+        p = Path(path) if path is not None else data_dir() / NUMERICS_NAME
+        doc = read_toml(p, "DEM numerics file")
         names = {f.name for f in fields(cls)}
         for key in list(doc) + list(overrides):
             if key not in names:

@@ -281,7 +281,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     amp.add_argument("--accel", type=float, metavar="G", help="acceleration amplitude, in units of the scene's gravity (data/: gravity)")
     amp.add_argument("--disp", type=float, metavar="MM", help="displacement amplitude (mm)")
     parser.add_argument("--duration", type=float, required=True, metavar="S", help="simulated time after settling (s)")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the initial positions (default: numerics.toml)")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the initial positions (default: data/dem_numerics.toml)")
     parser.add_argument("--friction-model", default="coulomb", choices=("coulomb", "mindlin"),
                         help="tangential contact model (default coulomb)")
     parser.add_argument("--transient-cycles", type=int, default=2, metavar="N",
