@@ -951,40 +951,40 @@ def bench_page(book, ctx) -> None:
     summary = summary.sort_values("time")
     t = summary["time"].to_numpy(float)
     worst = summary["worst_err"].to_numpy(float)
-    floor = 1e-3  # %: where an error of zero (the reference itself) is drawn
-    y = np.maximum(100 * worst, floor)
     names = [str(x) for x in summary["setting"]]
     pct = lambda v: f"{100 * v:.2f} %"  # noqa: E731
-    rows = [[n + (" *" if n == chosen else ""), _fmt(r.time), _fmt(r.speedup) + "x", pct(r.amplitude_err),
-             pct(r.dissipated_err), pct(r.work_err), pct(r.worst_err)] for n, r in zip(names, summary.itertuples())]
-    col = [[None] * 6 + [GOOD if e <= 0.01 else BAD] for e in worst]
+    rows = [[str(i + 1), n + (" *" if n == chosen else ""), _fmt(r.time), _fmt(r.speedup) + "x", pct(r.amplitude_err),
+             pct(r.dissipated_err), pct(r.work_err), pct(r.worst_err)]
+            for i, (n, r) in enumerate(zip(names, summary.itertuples()))]
+    col = [[None] * 7 + [GOOD if e <= 0.01 else BAD] for e in worst]
     points = sorted(per["point_name"].unique()) if per is not None and "point_name" in per else []
-    cap = [f"What to look at: the lower-left edge (fast and accurate). Each point is one fidelity setting, its "
-           f"worst relative error over tip amplitude, dissipated energy and drive work at every scene point "
-           f"({', '.join(points) or 'see ' + f.name}), against the reference setting run in the same benchmark; CPU "
-           f"time summed over the points (an error of zero, the reference itself, is drawn at {floor:g} %). Dotted: "
-           "issue 8's 1 % criterion. * marks the fastest setting within 1 % everywhere (timing ties within 5 % go to "
-           f"the simpler setting): {chosen or 'none'}; data/fidelity.toml's default now has stiffness_scale = "
-           f"{default.stiffness_scale:g}, dem_dt_fraction = {default.dem_dt_fraction:g}. Errors of the dissipated "
-           "energy near 1 % are at the level of the run-to-run scatter of a granular bed (the paper's stiffness at "
-           f"a coarser step differs from the reference by as much). Source: {f}; produced by {cmd}."]
+    cap = [f"What to look at: the lower-left edge (fast and accurate). Each numbered point is one fidelity setting of "
+           f"the table, its worst relative error over tip amplitude, dissipated energy and drive work at every scene "
+           f"point ({', '.join(points) or 'see ' + f.name}), against the reference setting run in the same benchmark; "
+           "CPU time summed over the points. Dotted: issue 8's 1 % criterion. * marks the fastest setting within 1 % "
+           f"everywhere (timing ties within 5 % go to the simpler setting): {chosen or 'none'}; data/fidelity.toml's "
+           f"default now has stiffness_scale = {default.stiffness_scale:g}, dem_dt_fraction = "
+           f"{default.dem_dt_fraction:g}. Errors of the dissipated energy near 1 % are at the level of the run-to-run "
+           "scatter of a granular bed (the paper's stiffness at a coarser step differs from the reference by as much). "
+           f"Source: {f}; produced by {cmd}."]
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
         ax = fig.add_axes((left + 0.05, bottom + 0.08, 0.36, top - bottom - 0.12))
-        ax.loglog(t, y, "o")
-        for x, yy, n in zip(t, y, names):
-            ax.annotate(n, (x, yy), fontsize=6.5, xytext=(4, 3), textcoords="offset points")
+        ax.semilogx(t, 100 * worst, "o")
+        for i, (x, yy) in enumerate(zip(t, 100 * worst)):
+            ax.annotate(str(i + 1), (x, yy), fontsize=7, xytext=(3, 3), textcoords="offset points")
         ax.axhline(1.0, color="grey", ls=":")
+        ax.set_ylim(bottom=0, top=max(1.2, 1.15 * 100 * float(np.nanmax(worst))))
         _plain_log(ax, "x")
         ax.set_xlabel("CPU time over all points (s)")
         ax.set_ylabel("worst relative error (%)")
         ax.set_title("Pareto: CPU time vs worst error", fontsize=9)
         ax.grid(alpha=0.3, which="both")
         draw_table(fig, (left + 0.47, bottom + 0.1, right, top),
-                   ["setting", "CPU s", "speed-up", "amplitude", "dissipated", "work", "worst"], rows,
-                   widths=[1.7, 0.6, 0.6, 0.7, 0.7, 0.6, 0.6], fontsize=7, colours=col, row_height=0.24,
+                   ["#", "setting", "CPU s", "speed-up", "amplitude", "dissipated", "work", "worst"], rows,
+                   widths=[0.3, 1.7, 0.6, 0.6, 0.7, 0.7, 0.6, 0.6], fontsize=7, colours=col, row_height=0.24,
                    title="Settings (errors: worst over the points)",
-                   align=["left", "right", "right", "right", "right", "right", "right"])
+                   align=["right", "left", "right", "right", "right", "right", "right", "right"])
 
 
 def pd_numeric(series) -> bool:
