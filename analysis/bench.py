@@ -11,6 +11,14 @@ times the next cycle (or ``--steps`` steps), best of ``--repeat``, as CPU time
 of this process (``us_per_step_wall`` is the wall-clock figure); also the
 particle-particle and wall contacts per step and the neighbour-list size.
 
+``tmpd bench dem --lammps``: also runs the same scene in LAMMPS (its GRANULAR package, ``lmp`` on the
+PATH or ``--lmp PATH``), the established C++ code nearest to this engine's contact model: the same
+settled bed, Hertz springs with the same coefficients (``pair granular hertz``: ``F = k sqrt(R_eff)
+delta^1.5``), Tsuji damping from the same restitution, Coulomb friction on the tangential velocity
+(``linear_nohistory``), the same step, skin and drive (floor and ceiling wiggling at the drive; the
+side walls stay still, the one difference), one MPI task and one thread. Its loop time of the timed
+cycle (wall clock) is set beside this engine's wall figure from the same command.
+
 ``tmpd bench accuracy [--quick] [--json] [--workers N] [--out DIR] [--tolerance T]
 [--analyse-only]``: speed against error of the fidelity settings (:mod:`analysis.accuracy`).
 """
@@ -18,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 BENCHES = ("dem", "accuracy")
 
@@ -34,6 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--freq", type=float, default=10.0, help="drive frequency (Hz, default 10)")
     parser.add_argument("--levels", type=float, nargs="+", default=[0.5, 3.0], metavar="G",
                         help="acceleration amplitudes in g (default 0.5 3)")
+    parser.add_argument("--lammps", action="store_true",
+                        help="bench dem: also run the same scene in LAMMPS and print its time per step beside ours")
+    parser.add_argument("--lmp", default="lmp", metavar="PATH", help="the LAMMPS executable (default lmp)")
     group = parser.add_argument_group("bench accuracy")
     accuracy.add_arguments(group)
 
@@ -72,6 +84,7 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
         v_imp = cfg.numerics.impact_speed_margin * (2 * drive.velocity + math.sqrt(2 * g * cfg.enclosure.height))
         dt = cfg.time_step(v_imp)
         state = DemState.create(cfg, bed.positions, dt=dt, impact_speed=v_imp)
+        out.setdefault("_beds", []).append((level, bed.positions.copy(), dt, drive))
         warm = int(round(1.0 / freq / dt))
         bp, bv, _ = drive.path(np.arange(warm) * dt)
         advance(state, bp, bv)
@@ -105,13 +118,103 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
     return out
 
 
+_LAMMPS_IN = """# tmpd bench dem --lammps: the paper's bed shaken at {freq:g} Hz, {level:g} g (written by analysis.bench)
+units si
+atom_style sphere
+dimension 3
+boundary f f f
+atom_modify map array
+read_data bed.data
+pair_style granular
+pair_coeff * * hertz {kpp:.6g} {e:g} damping tsuji tangential linear_nohistory 1.0 {mu:g}
+comm_modify vel yes
+neighbor {skin:.6g} bin
+neigh_modify delay 0 every 1 check yes
+fix grav all gravity {g:.6g} vector 0 0 -1
+fix integ all nve/sphere
+fix wz all wall/gran granular hertz {kpw:.6g} {e:g} damping tsuji tangential linear_nohistory 1.0 {mu:g} zplane 0.0 {h:.6g} wiggle z {amp:.6g} {period:.6g}
+fix wx all wall/gran granular hertz {kpw:.6g} {e:g} damping tsuji tangential linear_nohistory 1.0 {mu:g} xplane {xl:.6g} {xh:.6g}
+fix wy all wall/gran granular hertz {kpw:.6g} {e:g} damping tsuji tangential linear_nohistory 1.0 {mu:g} yplane {yl:.6g} {yh:.6g}
+timestep {dt:.10g}
+thermo {warm}
+run {warm}
+run {steps}
+"""
+
+
+def lammps_executable(lmp: str) -> str:
+    """The LAMMPS binary ``lmp`` resolved on the PATH, or an InputError naming it."""
+    import shutil
+
+    from sim.errors import InputError
+
+    exe = shutil.which(lmp)
+    if exe is None:
+        raise InputError(f"--lmp {lmp!r}: no such executable; valid: a LAMMPS binary with the GRANULAR package "
+                         "(Debian: apt install lammps, which provides lmp)")
+    return exe
+
+
+def bench_lammps(res: dict, lmp: str, steps: int | None) -> list[dict]:
+    """Run the scene of each level of ``res`` (from :func:`bench_dem`) in LAMMPS; figures per level."""
+    import os
+    import re
+    import subprocess
+    import tempfile
+
+    from sim.dem import DemConfig
+    from sim.parameters import load_inputs
+
+    exe = lammps_executable(lmp)
+    cfg = DemConfig.from_inputs(load_inputs())
+    law, enc, par = cfg.contact, cfg.enclosure, cfg.particles
+    out = []
+    for level, pos, dt, drive in res["_beds"]:
+        warm = int(round(1.0 / drive.frequency / dt))
+        n = warm if steps is None else int(steps)
+        L, W, H = enc.length, enc.width, enc.height
+        amp = drive.displacement
+        with tempfile.TemporaryDirectory(prefix="tmpd-lammps-") as d:
+            lines = ["tmpd bed for LAMMPS", "", f"{len(pos)} atoms", "1 atom types",
+                     f"{-L:.6g} {L:.6g} xlo xhi", f"{-W:.6g} {W:.6g} ylo yhi", f"{-2 * amp - H:.6g} {2 * H + 2 * amp:.6g} zlo zhi",
+                     "", "Atoms # sphere", ""]
+            lines += [f"{i + 1} 1 {par.diameter:.10g} {par.density:.10g} {x:.12g} {y:.12g} {z:.12g}"
+                      for i, (x, y, z) in enumerate(pos)]
+            with open(os.path.join(d, "bed.data"), "w") as fh:
+                fh.write("\n".join(lines) + "\n")
+            with open(os.path.join(d, "in.bed"), "w") as fh:
+                fh.write(_LAMMPS_IN.format(freq=drive.frequency, level=level, kpp=law.kn_pp_coeff, kpw=law.kn_pw_coeff,
+                                           e=law.restitution, mu=law.friction, skin=cfg.numerics.skin_fraction * par.diameter,
+                                           g=math.hypot(*cfg.gravity), h=H, amp=amp, period=1.0 / drive.frequency,
+                                           xl=-L / 2, xh=L / 2, yl=-W / 2, yh=W / 2, dt=dt, warm=warm, steps=n))
+            p = subprocess.run([exe, "-in", "in.bed", "-log", "log.lammps", "-screen", "none"], cwd=d,
+                               capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+            log = open(os.path.join(d, "log.lammps")).read() if os.path.exists(os.path.join(d, "log.lammps")) else ""
+        if p.returncode != 0:
+            tail = (log or p.stderr or p.stdout).strip().splitlines()[-3:]
+            raise RuntimeError(f"LAMMPS ({exe}) failed with exit code {p.returncode}: {' | '.join(tail)}")
+        loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
+        if len(loops) < 2:
+            raise RuntimeError(f"LAMMPS ({exe}): no loop times in its log; the last lines: {log.strip().splitlines()[-3:]}")
+        t, _, nst, atoms = loops[-1]
+        version = re.search(r"LAMMPS \((.*?)\)", log)
+        out.append({"accel_g": level, "steps": int(nst), "atoms_at_end": int(atoms),
+                    "us_per_step_wall": 1e6 * float(t) / int(nst), "version": version.group(1) if version else None})
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     if args.which == "accuracy":
         from analysis import accuracy
 
         return accuracy.run(args)
     if args.which == "dem":
+        if args.lammps:
+            lammps_executable(args.lmp)  # before the long part
         res = bench_dem(args.steps, args.repeat, args.freq, tuple(args.levels))
+        if args.lammps:
+            res["lammps"] = bench_lammps(res, args.lmp, args.steps)
+        res.pop("_beds", None)
         if args.json:
             print(json.dumps(res, indent=2))
             return 0
@@ -130,5 +233,10 @@ def run(args: argparse.Namespace) -> int:
         for lv in res["levels"]:
             print(f"  {lv['accel_g']:5.2g}g: {lv['pp_contacts_per_step']:.1f} particle-particle + "
                   f"{lv['wall_contacts_per_step']:.1f} wall contacts per step, {lv['listed_pairs_at_end']} listed pairs")
+        for lm in res.get("lammps", []):
+            ours = next(lv for lv in res["levels"] if lv["accel_g"] == lm["accel_g"])
+            print(f"  LAMMPS ({lm['version']}) {lm['accel_g']:g}g: {lm['us_per_step_wall']:.2f} us/step (wall, "
+                  f"{lm['steps']} steps, {lm['atoms_at_end']} atoms at the end) vs {ours['us_per_step_wall']:.2f} here: "
+                  f"{lm['us_per_step_wall'] / ours['us_per_step_wall']:.1f}x")
         return 0
     return 2  # pragma: no cover - argparse restricts the choice
