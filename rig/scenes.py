@@ -20,9 +20,12 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``gamma``       optional enclosure aspect ratio height/length at the paper's volume and width (Fig. 14):
                 ``L = sqrt(L0 H0 / γ)``, ``H = sqrt(γ L0 H0)``
 ``fill_ratio``  optional v_g / v_gmax through the enclosure height alone (Fig. 15). v_g is the particles'
-                volume over the enclosure's inner volume; v_gmax is its value when the settled bed
-                (packing fraction φ, ``particles.packing_fraction``) just reaches the ceiling, so
-                v_gmax = φ and ``H = N V_p / (fill_ratio φ L W)``
+                volume over the enclosure's inner volume; v_gmax is its value when the ceiling just
+                touches the top of the settled bed: the DEM bed of the paper's enclosure settled from
+                the default seed (``sim.coupled.settled_bed_height``, H_bed = 8.39 mm), so
+                ``H = H_bed / fill_ratio``. (The packing fraction of data/assumed.toml, 0.60, would
+                put the bed's top at 7.16 mm; the small box's walls loosen the real bed, so fill
+                ratios near 1 by that measure would not hold the particles.)
 ``inputs``      optional table of input overrides (dotted keys, SI)
 ``fidelity``    table of fidelity overrides (``data/fidelity.toml`` keys), the campaign's ``[fidelity]``
 ``fidelity_overrides``  table merged over ``fidelity`` (a sweep bundle can set it: the speed-vs-error
@@ -62,9 +65,9 @@ def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
     if fill_ratio is not None:
         if not (isinstance(fill_ratio, (int, float)) and 0 < fill_ratio <= 1):
             raise InputError(f"fill_ratio = {fill_ratio!r}; valid: v_g / v_gmax in (0, 1]")
-        d = inputs["particles.diameter"]
-        vol = inputs["particles.count"] * _m.pi * d**3 / 6
-        return {"enclosure.inner_height": vol / (fill_ratio * inputs["particles.packing_fraction"] * L0 * W)}
+        from sim.coupled import settled_bed_height
+
+        return {"enclosure.inner_height": settled_bed_height(inputs) / fill_ratio}
     return {}
 
 

@@ -591,6 +591,17 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "tmpd"
 
 
+def settled_bed_height(inputs: Inputs) -> float:
+    """Top of the settled bed (m above the floor): the highest particle's top in the inputs' enclosure,
+    settled from the default seed (cached like every bed). The ceiling height at which the bed just
+    reaches the ceiling, the v_gmax of Fig. 15's filling ratio."""
+    from sim.dem import DemConfig
+
+    cfg = DemConfig.from_inputs(inputs)
+    x = settled_positions(cfg, None)
+    return float(np.max(x[:, 2]) + cfg.particles.diameter / 2.0)
+
+
 def settled_positions(cfg, seed: int | None) -> np.ndarray:
     """The settled bed of ``cfg`` from ``seed`` (:func:`sim.dem.initial.settle`), cached on disk.
 

@@ -7,7 +7,9 @@ seed) and each particle is displaced by a uniform jitter in a cube of half
 width ``(s - d) / (2 sqrt 3)``, so no two spheres and no sphere and wall
 overlap.  The sites are drawn among the lowest ``1.5 n`` (all of them
 when fewer), so the bed falls a short way and settles quickly.  More particles than sites is an :class:`~sim.errors.InputError`
-that says how many fit.
+that says how many fit; :func:`settle` then settles the bed in an enclosure raised until they fit
+(a dense fill, e.g. Fig. 15's v_g / v_gmax = 0.9) and accepts it if the settled bed is under the real
+ceiling, else an InputError with the bed's height.
 
 Settling.  The enclosure is held still and the particles fall under gravity
 with the full contact law, until no particle is faster than
@@ -103,6 +105,9 @@ def settle(config: DemConfig, seed: int | None = None, check_every: float = 2e-3
 
     num = config.numerics
     seed = num.seed if seed is None else int(seed)
+    target = config
+    if max_particles(config) < config.particles.count:
+        config = _taller(config)
     x0 = random_positions(config, seed)
     g = math.hypot(*config.gravity)
     v_imp = num.impact_speed_margin * max(math.sqrt(2.0 * g * config.enclosure.height), 1e-3)
@@ -127,5 +132,27 @@ def settle(config: DemConfig, seed: int | None = None, check_every: float = 2e-3
             raise InputError(f"settle: the bed is not at rest after {state.time:.3g} s (fastest particle "
                              f"{vmax:.3g} m/s); valid: numerics.settle_max_time > {state.time:.3g} s or a larger "
                              f"settle_speed")
-    return SettledBed(positions=state.x.copy(), seed=seed, settle_time=state.time, max_speed=vmax,
-                      steps=state.steps)
+    x = state.x.copy()
+    if config is not target:
+        top = float(np.max(x[:, 2] + config.particles.diameter / 2.0))
+        if top > target.enclosure.height:
+            raise InputError(f"particles.count = {config.particles.count}: the bed settled in a taller enclosure is "
+                             f"{top:.6g} m tall, above the enclosure height {target.enclosure.height:.6g} m; valid: "
+                             f"an enclosure at least {top:.6g} m tall (a smaller filling ratio) or fewer particles")
+    return SettledBed(positions=x, seed=seed, settle_time=state.time, max_speed=vmax, steps=state.steps)
+
+
+def _taller(config: DemConfig) -> DemConfig:
+    """``config`` with the enclosure raised (by steps of 20 %) until the random placement fits the particles:
+    a dense fill is settled with its ceiling out of the way and then checked against the real one."""
+    from dataclasses import replace
+
+    enc = config.enclosure
+    h = enc.height
+    for _ in range(60):
+        h *= 1.2
+        tall = replace(config, enclosure=replace(enc, height=h))
+        if max_particles(tall) >= config.particles.count:
+            return tall
+    raise InputError(f"particles.count = {config.particles.count} does not fit in an enclosure of "
+                     f"{enc.length:g} x {enc.width:g} m floor at any height")

@@ -75,6 +75,24 @@ def test_particles_that_do_not_fit_are_an_input_error():
     assert d.min() > 3.2e-3
 
 
+def test_a_dense_fill_is_settled_in_a_taller_box_then_checked_against_the_ceiling():
+    """A dense fill (210 spheres under a ceiling 8.7 mm high: more than the random placement's lattice
+    holds) settles with the ceiling out of the way and fits under it; a box too low is an InputError
+    naming the settled bed's height."""
+    from sim.dem.initial import settle
+
+    box = (PAPER_BOX[0], PAPER_BOX[1], 8.7e-3)
+    cfg = make_config(210, box)
+    assert max_particles(cfg) < 210
+    bed = settle(cfg, seed=1)
+    r = 1.6e-3
+    assert bed.positions[:, 2].max() + r <= box[2] and bed.positions[:, 2].min() - r > -0.02 * r
+    d = np.linalg.norm(bed.positions[:, None] - bed.positions[None], axis=-1) + np.eye(210)
+    assert d.min() > 2 * r * (1 - 0.01)  # resting contacts overlap by far less than 1 % of a diameter
+    with pytest.raises(InputError, match=r"the bed settled in a taller enclosure is .* m tall, above the enclosure height"):
+        settle(make_config(210, (PAPER_BOX[0], PAPER_BOX[1], 5.0e-3)), seed=1)
+
+
 @pytest.mark.parametrize("bad, match", [
     (lambda: Enclosure(-0.01, 0.02, 0.02), r"Enclosure.length = -0.01; valid: a finite number > 0 m"),
     (lambda: ParticleSpec(0, 3.2e-3, 1190.0), r"ParticleSpec.count = 0; valid: an integer >= 1"),
