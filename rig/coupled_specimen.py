@@ -198,20 +198,8 @@ class CoupledSpecimen:
         self._st = st
 
     def _restore_into(self, st, s: CoupledState, dem_copied: bool = False) -> None:
-        st.eta[:] = s.eta
-        st.etad[:] = s.etad
-        st.gb, st.gv = float(s.base_displacement), float(s.base_velocity)
-        st.Fp = float(s.particle_force)
-        st.Np = st.Fp + st.m_p * st.grav
-        st.t = float(s.time)
-        if st.dem is not None and not dem_copied:
-            st.dem = s.dem.copy()
-        # the ledger restarts here
-        st.W_ext = st.E_damp = st.W_pb = 0.0
-        st.E0_beam = st.s.modal.energy(st.eta, st.etad)
-        st.dem_snap = st.dem.snapshot() if st.dem is not None else None
-        st.z_e0 = st.enclosure_z()
-        st.t0 = st.t
+        st.set_motion(s.eta, s.etad, s.base_displacement, s.base_velocity, s.particle_force, s.time,
+                      None if dem_copied else s.dem)
 
     def step(self, a_base: float | np.ndarray, dt: float) -> SpecimenStep:
         """Advance ``dt`` (s) under the held base acceleration(s) ``a_base`` (m/s^2).

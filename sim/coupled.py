@@ -337,12 +337,35 @@ class CoupledStepper:
         self.gb, self.gv = 0.0, float(base_velocity)  # base displacement (m) and velocity (m/s)
         self.Fp = -self.m_p * self.grav  # particles' force on the enclosure (N, vertical); at rest: their weight
         self.Np = 0.0  # its dynamic part F_p + m_p g, held over the last step
-        # Ledger accumulators (J): drive work, damping, particles' work on the beam
+        self.restart_ledger()
+
+    def restart_ledger(self) -> None:
+        """Start the energy ledger (and the run time ``t - t0``) from the present state."""
+        # accumulators (J): drive work, damping, particles' work on the beam
         self.W_ext = self.E_damp = self.W_pb = 0.0
-        self.E0_beam = m.energy(self.eta, self.etad)
+        self.E0_beam = self.s.modal.energy(self.eta, self.etad)
         self.dem_snap = self.dem.snapshot() if self.dem is not None else None
         self.z_e0 = self.enclosure_z()
         self.t0 = self.t
+
+    def set_motion(self, eta, etad, base_displacement: float, base_velocity: float, particle_force: float,
+                   time: float, dem=None) -> None:
+        """Put the stepper in a given state (an external controller's saved state); the ledger restarts.
+
+        eta, etad : modal coordinates (kg^0.5 m) and rates; base displacement (m) and velocity (m/s);
+        particle_force : the particles' force on the enclosure over the last macro step (N, weight
+        included); time (s); dem : a DEM state to continue from (copied), or None to keep this one's.
+        """
+        self.eta[:] = eta
+        self.etad[:] = etad
+        self.gb, self.gv = float(base_displacement), float(base_velocity)
+        self.Fp = float(particle_force)
+        self.Np = self.Fp + self.m_p * self.grav
+        self.t = float(time)
+        if dem is not None and self.dem is not None:
+            self.dem = dem.copy()
+            self._work = None
+        self.restart_ledger()
 
     def enclosure_z(self) -> float:
         """Absolute vertical displacement of the enclosure node (m)."""
