@@ -24,7 +24,7 @@ LEFT, RIGHT = 0.055, 0.965
 CONTENT_TOP = 0.885
 #: caption font size (pt) and the characters per caption line at that size
 CAPTION_PT = 8.5
-CAPTION_CHARS = 175
+CAPTION_CHARS = 168  # a line of wide characters (m, w, capitals) at 175 ran past the right margin
 #: colours of pass / fail / neutral / note cells
 GOOD, BAD, WARN, HEAD = "#d9f2d9", "#f7d4d4", "#fff2cc", "#e6e6e6"
 
