@@ -19,9 +19,17 @@ N = 16
 SLEEP = 0.5  # s per point: 2 workers -> about 4 s of work in all
 
 
+def _default_sigint() -> None:
+    # the runner as a user starts it from a terminal: SIGINT at its default. A test process started in
+    # the background of a non-interactive shell has SIGINT ignored, and an ignored signal is inherited
+    # across exec, so the runner would never see the Ctrl-C (seen on a CI run started with `&`)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(f: Path, out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen([PYTHON, "-m", "rig.campaign", str(f), "--workers", "2", "--out", str(out), *extra],
-                            env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
 
 
 def wait_for_points(out: Path, n: int, proc: subprocess.Popen, timeout: float = 60.0) -> list:
@@ -77,17 +85,8 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_points(tmp_path):
     out = tmp_path / "out"
     proc = start(f, out)
     workers = wait_for_points(out, 2, proc)
-    # Ctrl-C, pressed again if the first one is lost (seen once on CI: the runner went on to finish with
-    # exit code 0; the cause, perhaps a library's own SIGINT handler during a write, is not pinned down)
-    for _ in range(20):
-        proc.send_signal(signal.SIGINT)
-        try:
-            _, err = proc.communicate(timeout=2.0)
-            break
-        except subprocess.TimeoutExpired:
-            continue
-    else:
-        _, err = proc.communicate(timeout=30)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130
     assert err.strip().splitlines()[-1] == "tmpd campaign: interrupted"
     assert "Traceback" not in err
