@@ -22,7 +22,7 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``fill_ratio``  optional v_g / v_gmax through the enclosure height alone (Fig. 15). v_g is the particles'
                 volume over the enclosure's inner volume; v_gmax is its value when the ceiling just
                 touches the top of the settled bed: the DEM bed of the paper's enclosure settled from
-                the default seed (``sim.coupled.settled_bed_height``, H_bed = 8.39 mm), so
+                the default seed (``sim.coupled.settled_bed_height``, H_bed = 10.82 mm), so
                 ``H = H_bed / fill_ratio``. (The packing fraction of data/assumed.toml, 0.60, would
                 put the bed's top at 7.16 mm; the small box's walls loosen the real bed, so fill
                 ratios near 1 by that measure would not hold the particles.)

@@ -363,17 +363,12 @@ class CoupledStepper:
         self.Np = self.Fp + self.m_p * self.grav
         self.t = float(time)
         if dem is not None and self.dem is not None:
-            self.dem = dem.copy()
-            self._work = None
+            self.dem = dem.copy()  # same step, same n_sub: the work arrays still fit
         self.restart_ledger()
 
     def enclosure_z(self) -> float:
         """Absolute vertical displacement of the enclosure node (m)."""
         return float(self.s.modal.phi_enc @ self.eta) + self.gb
-
-    def modal_drive(self, force: float, a_base: float) -> np.ndarray:
-        m = self.s.modal
-        return m.phi_tip * force - m.gamma * a_base
 
     def step(self, force0: float = 0.0, force1: float = 0.0, a0: float = 0.0, a1: float = 0.0) -> "StepOutput":
         """One macro step with the point force at x = L1 going linearly from ``force0`` to ``force1`` (N)

@@ -116,7 +116,3 @@ class ModalSystem:
     def energy(self, eta: np.ndarray, etad: np.ndarray) -> float:
         """Mechanical energy in the modal coordinates ½ Σ (η̇² + ω² η²) (J), relative to the clamp."""
         return 0.5 * float(np.sum(etad**2 + (self.omega * eta) ** 2))
-
-    def damping_power(self, etad: np.ndarray) -> float:
-        """Power dissipated by modal damping Σ 2ζω η̇² (W)."""
-        return float(np.sum(2 * self.zeta * self.omega * etad**2))

@@ -4,7 +4,7 @@
 
     state = DemState.create(config, positions, dt=dt, impact_speed=v_max, box_pos=B0, box_vel=V0)
     res = advance(state, box_pos, box_vel)                 # (s, 3) arrays: enclosure at each substep
-    res = advance_constant_acceleration(state, s, B0, V0, A0)   # the coupled simulator's chunk
+    res = advance_constant_acceleration(state, s, B0, V0, A0)   # enclosure at constant acceleration
     res.force_mean, res.moment_mean                        # particles on enclosure, averaged (N, N m)
     res.force, res.moment                                  # per substep, if asked for (record=...)
     res.ledger_increment                                   # ledger array increment over the chunk (J)
@@ -347,7 +347,8 @@ def advance_constant_acceleration(state: DemState, n_steps: int, box_pos, box_ve
     """Advance by ``n_steps`` substeps with the enclosure at constant acceleration over the chunk.
 
     ``box_pos``, ``box_vel``, ``box_acc`` (m, m/s, m/s^2) are the enclosure's state at
-    ``state.time``; this is the coupled beam simulator's entry point.
+    ``state.time``. (The coupled beam simulator builds the same path inside its compiled loop,
+    ``sim.coupled_kernel.march``, and calls the kernel directly.)
     """
     bp, bv = constant_acceleration_path(int(n_steps), state.dt, box_pos, box_vel, box_acc)
     return advance(state, bp, bv, record)
