@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from sim.dem import kernel as K
+from sim.modal import foh_step
 
 # slots of the scalar state ``sc``
 T, GB, GV, FP, NP, W_EXT, E_DAMP, W_PB = range(8)
@@ -49,19 +50,17 @@ def _drive(k, f0s, f1s, a0s, a1s, etad, phi_tip, gamma, c2, N0, N1):
 @njit(cache=True)
 def _beam(k, f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, c2, w2, phi_tip, phi_enc, gamma, H, total_mass,
           N0, N1, P_ext0, P_d0, out_tip, out_enc, out_acc, out_reaction):
-    """Step k of the beam with the particles' dynamic force ``sc[NP]`` held; ledger sums and outputs."""
+    """Step k of the beam with the particles' dynamic force ``sc[NP]`` held (:func:`sim.modal.foh_step`);
+    ledger sums and outputs. Adds the held force into ``N0``, ``N1``."""
     n = eta.shape[0]
     f1, a0, a1 = f1s[k], a0s[k], a1s[k]
     Np = sc[NP]
     w_e0 = _dot(phi_enc, eta)
-    for i in range(n):
+    for i in range(n):  # the held particle force joins the drive (N0, N1 are rebuilt every step)
         nh = phi_enc[i] * Np
-        n0 = N0[i] + nh
-        n1 = N1[i] + nh
-        e = Phi[i, 0, 0] * eta[i] + Phi[i, 0, 1] * etad[i] + G0[i, 0] * n0 + G1[i, 0] * (n1 - n0)
-        d = Phi[i, 1, 0] * eta[i] + Phi[i, 1, 1] * etad[i] + G0[i, 1] * n0 + G1[i, 1] * (n1 - n0)
-        eta[i] = e
-        etad[i] = d
+        N0[i] += nh
+        N1[i] += nh
+    foh_step(Phi, G0, G1, eta, etad, N0, N1)
     sc[W_PB] += Np * (_dot(phi_enc, eta) - w_e0)
     P_ext1 = f1 * _dot(phi_tip, etad) - a1 * _dot(gamma, etad)
     sc[W_EXT] += 0.5 * H * (P_ext0 + P_ext1)
@@ -75,7 +74,7 @@ def _beam(k, f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, c2, w2, phi_tip, ph
     tip_rel = 0.0
     g_dd = 0.0
     for i in range(n):
-        dd = N1[i] + phi_enc[i] * Np - c2[i] * etad[i] - w2[i] * eta[i]
+        dd = N1[i] - c2[i] * etad[i] - w2[i] * eta[i]
         tip_rel += phi_tip[i] * dd
         g_dd += gamma[i] * dd
     out_tip[k] = _dot(phi_tip, eta)

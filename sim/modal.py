@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.linalg import expm
 
 from sim.errors import InputError
@@ -107,12 +108,23 @@ class ModalSystem:
 
     @staticmethod
     def step(disc: Discretisation, eta: np.ndarray, etad: np.ndarray, N0: np.ndarray, N1: np.ndarray):
-        """Advance (η, η̇) in place over ``disc.h`` with the modal force going linearly from N0 to N1."""
-        e = disc.Phi[:, 0, 0] * eta + disc.Phi[:, 0, 1] * etad + disc.G0[:, 0] * N0 + disc.G1[:, 0] * (N1 - N0)
-        d = disc.Phi[:, 1, 0] * eta + disc.Phi[:, 1, 1] * etad + disc.G0[:, 1] * N0 + disc.G1[:, 1] * (N1 - N0)
-        eta[:] = e
-        etad[:] = d
+        """Advance (η, η̇) in place over ``disc.h`` with the modal force going linearly from N0 to N1
+        (:func:`foh_step`, the coupled simulator's compiled loop calls the same function)."""
+        N0, N1 = (np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), eta.shape)) for x in (N0, N1))
+        foh_step(disc.Phi, disc.G0, disc.G1, eta, etad, N0, N1)
 
     def energy(self, eta: np.ndarray, etad: np.ndarray) -> float:
         """Mechanical energy in the modal coordinates ½ Σ (η̇² + ω² η²) (J), relative to the clamp."""
         return 0.5 * float(np.sum(etad**2 + (self.omega * eta) ** 2))
+
+
+@njit(cache=True)
+def foh_step(Phi, G0, G1, eta, etad, N0, N1):
+    """The exact first-order-hold step of every mode, in place: (η, η̇) ← Φ (η, η̇) + G0 N0 + G1 (N1 − N0),
+    with the transition matrices of :meth:`ModalSystem.discretise` and the modal force going linearly
+    from ``N0`` to ``N1`` over the step."""
+    for i in range(eta.shape[0]):
+        e = Phi[i, 0, 0] * eta[i] + Phi[i, 0, 1] * etad[i] + G0[i, 0] * N0[i] + G1[i, 0] * (N1[i] - N0[i])
+        d = Phi[i, 1, 0] * eta[i] + Phi[i, 1, 1] * etad[i] + G0[i, 1] * N0[i] + G1[i, 1] * (N1[i] - N0[i])
+        eta[i] = e
+        etad[i] = d
