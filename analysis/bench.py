@@ -50,9 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     accuracy.add_arguments(group)
 
 
-def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0)) -> dict:
-    """Time the DEM kernel on the paper's bed; returns the figures (see the module docstring)."""
-    import math
+def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0),
+              lammps: str | None = None) -> dict:
+    """Time the DEM kernel on the paper's bed; returns the figures (see the module docstring). With
+    ``lammps`` (a LAMMPS binary, :func:`lammps_executable`) each level also runs there (key ``lammps``)."""
     import time
 
     import numpy as np
@@ -84,7 +85,6 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
         v_imp = cfg.numerics.impact_speed_margin * (2 * drive.velocity + math.sqrt(2 * g * cfg.enclosure.height))
         dt = cfg.time_step(v_imp)
         state = DemState.create(cfg, bed.positions, dt=dt, impact_speed=v_imp)
-        out.setdefault("_beds", []).append((level, bed.positions.copy(), dt, drive))
         warm = int(round(1.0 / freq / dt))
         bp, bv, _ = drive.path(np.arange(warm) * dt)
         advance(state, bp, bv)
@@ -115,6 +115,8 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
             "rebuilds_per_1000_steps": rebuilds,
             "simulated_s_per_wall_s": n_t * dt / best,
         })
+        if lammps is not None:
+            out.setdefault("lammps", []).append(lammps_level(lammps, cfg, bed.positions, dt, drive, level, warm, n_t))
     return out
 
 
@@ -155,52 +157,43 @@ def lammps_executable(lmp: str) -> str:
     return exe
 
 
-def bench_lammps(res: dict, lmp: str, steps: int | None) -> list[dict]:
-    """Run the scene of each level of ``res`` (from :func:`bench_dem`) in LAMMPS; figures per level."""
+def lammps_level(exe: str, cfg, positions, dt: float, drive, level: float, warm: int, steps: int) -> dict:
+    """The scene of one level in LAMMPS (``exe``): the bed ``positions`` (m), step ``dt`` (s), the
+    ``drive``; ``warm`` untimed then ``steps`` timed steps. Its figures (see the module docstring)."""
     import os
     import re
     import subprocess
     import tempfile
 
-    from sim.dem import DemConfig
-    from sim.parameters import load_inputs
-
-    exe = lammps_executable(lmp)
-    cfg = DemConfig.from_inputs(load_inputs())
     law, enc, par = cfg.contact, cfg.enclosure, cfg.particles
-    out = []
-    for level, pos, dt, drive in res["_beds"]:
-        warm = int(round(1.0 / drive.frequency / dt))
-        n = warm if steps is None else int(steps)
-        L, W, H = enc.length, enc.width, enc.height
-        amp = drive.displacement
-        with tempfile.TemporaryDirectory(prefix="tmpd-lammps-") as d:
-            lines = ["tmpd bed for LAMMPS", "", f"{len(pos)} atoms", "1 atom types",
-                     f"{-L:.6g} {L:.6g} xlo xhi", f"{-W:.6g} {W:.6g} ylo yhi", f"{-2 * amp - H:.6g} {2 * H + 2 * amp:.6g} zlo zhi",
-                     "", "Atoms # sphere", ""]
-            lines += [f"{i + 1} 1 {par.diameter:.10g} {par.density:.10g} {x:.12g} {y:.12g} {z:.12g}"
-                      for i, (x, y, z) in enumerate(pos)]
-            with open(os.path.join(d, "bed.data"), "w") as fh:
-                fh.write("\n".join(lines) + "\n")
-            with open(os.path.join(d, "in.bed"), "w") as fh:
-                fh.write(_LAMMPS_IN.format(freq=drive.frequency, level=level, kpp=law.kn_pp_coeff, kpw=law.kn_pw_coeff,
-                                           e=law.restitution, mu=law.friction, skin=cfg.numerics.skin_fraction * par.diameter,
-                                           g=math.hypot(*cfg.gravity), h=H, amp=amp, period=1.0 / drive.frequency,
-                                           xl=-L / 2, xh=L / 2, yl=-W / 2, yh=W / 2, dt=dt, warm=warm, steps=n))
-            p = subprocess.run([exe, "-in", "in.bed", "-log", "log.lammps", "-screen", "none"], cwd=d,
-                               capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
-            log = open(os.path.join(d, "log.lammps")).read() if os.path.exists(os.path.join(d, "log.lammps")) else ""
-        if p.returncode != 0:
-            tail = (log or p.stderr or p.stdout).strip().splitlines()[-3:]
-            raise RuntimeError(f"LAMMPS ({exe}) failed with exit code {p.returncode}: {' | '.join(tail)}")
-        loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
-        if len(loops) < 2:
-            raise RuntimeError(f"LAMMPS ({exe}): no loop times in its log; the last lines: {log.strip().splitlines()[-3:]}")
-        t, _, nst, atoms = loops[-1]
-        version = re.search(r"LAMMPS \((.*?)\)", log)
-        out.append({"accel_g": level, "steps": int(nst), "atoms_at_end": int(atoms),
-                    "us_per_step_wall": 1e6 * float(t) / int(nst), "version": version.group(1) if version else None})
-    return out
+    L, W, H = enc.length, enc.width, enc.height
+    amp = drive.displacement
+    with tempfile.TemporaryDirectory(prefix="tmpd-lammps-") as d:
+        lines = ["tmpd bed for LAMMPS", "", f"{len(positions)} atoms", "1 atom types",
+                 f"{-L:.6g} {L:.6g} xlo xhi", f"{-W:.6g} {W:.6g} ylo yhi", f"{-2 * amp - H:.6g} {2 * H + 2 * amp:.6g} zlo zhi",
+                 "", "Atoms # sphere", ""]
+        lines += [f"{i + 1} 1 {par.diameter:.10g} {par.density:.10g} {x:.12g} {y:.12g} {z:.12g}"
+                  for i, (x, y, z) in enumerate(positions)]
+        with open(os.path.join(d, "bed.data"), "w") as fh:
+            fh.write("\n".join(lines) + "\n")
+        with open(os.path.join(d, "in.bed"), "w") as fh:
+            fh.write(_LAMMPS_IN.format(freq=drive.frequency, level=level, kpp=law.kn_pp_coeff, kpw=law.kn_pw_coeff,
+                                       e=law.restitution, mu=law.friction, skin=cfg.numerics.skin_fraction * par.diameter,
+                                       g=math.hypot(*cfg.gravity), h=H, amp=amp, period=1.0 / drive.frequency,
+                                       xl=-L / 2, xh=L / 2, yl=-W / 2, yh=W / 2, dt=dt, warm=warm, steps=steps))
+        p = subprocess.run([exe, "-in", "in.bed", "-log", "log.lammps", "-screen", "none"], cwd=d,
+                           capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+        log = open(os.path.join(d, "log.lammps")).read() if os.path.exists(os.path.join(d, "log.lammps")) else ""
+    if p.returncode != 0:
+        tail = (log or p.stderr or p.stdout).strip().splitlines()[-3:]
+        raise RuntimeError(f"LAMMPS ({exe}) failed with exit code {p.returncode}: {' | '.join(tail)}")
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
+    if len(loops) < 2:
+        raise RuntimeError(f"LAMMPS ({exe}): no loop times in its log; the last lines: {log.strip().splitlines()[-3:]}")
+    t, _, nst, atoms = loops[-1]
+    version = re.search(r"LAMMPS \((.*?)\)", log)
+    return {"accel_g": level, "steps": int(nst), "atoms_at_end": int(atoms),
+            "us_per_step_wall": 1e6 * float(t) / int(nst), "version": version.group(1) if version else None}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -209,12 +202,8 @@ def run(args: argparse.Namespace) -> int:
 
         return accuracy.run(args)
     if args.which == "dem":
-        if args.lammps:
-            lammps_executable(args.lmp)  # before the long part
-        res = bench_dem(args.steps, args.repeat, args.freq, tuple(args.levels))
-        if args.lammps:
-            res["lammps"] = bench_lammps(res, args.lmp, args.steps)
-        res.pop("_beds", None)
+        exe = lammps_executable(args.lmp) if args.lammps else None  # before the long part
+        res = bench_dem(args.steps, args.repeat, args.freq, tuple(args.levels), exe)
         if args.json:
             print(json.dumps(res, indent=2))
             return 0
