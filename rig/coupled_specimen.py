@@ -193,7 +193,8 @@ class CoupledSpecimen:
 
     def _rebuild(self, s: CoupledState, H: float) -> None:
         """A new stepper of macro step ``H`` holding state ``s``."""
-        st = self.scene.stepper(H, dem_state=s.dem, beam_state=(s.eta, s.etad), base_velocity=s.base_velocity)
+        st = self.scene.stepper(H, dem_state=s.dem, beam_state=(s.eta, s.etad, s.base_displacement, s.base_velocity),
+                                base_velocity=s.base_velocity)
         self._restore_into(st, s, dem_copied=True)
         self._st = st
 
@@ -257,7 +258,8 @@ class CoupledSpecimen:
             self._restore_into(self._st, state)
         else:
             st = self.scene.stepper(state.macro_step, dem_state=state.dem,
-                                    beam_state=(state.eta, state.etad), base_velocity=state.base_velocity)
+                                    beam_state=(state.eta, state.etad, state.base_displacement, state.base_velocity),
+                                    base_velocity=state.base_velocity)
             if st.dem is not None:
                 st.dem = state.dem.copy()  # bit-identical continuation (not a re-created state)
             self._restore_into(st, state, dem_copied=True)

@@ -286,7 +286,7 @@ class Scene:
         duration : float, optional  Simulated time cap (s); default the fidelity's ``duration_cap``.
         steady_stop : bool  Stop at steady state (False: run the whole ``duration``, e.g. Table 3's 10 s).
         record_history : bool  Keep the per-cycle cumulative ledger (Figs. 12–13).
-        dem_state, beam_state : optional  Warm start: a :class:`sim.dem.DemState` and ``(eta, etad)``.
+        dem_state, beam_state : optional  Warm start: another run's ``final_state`` (see :class:`CoupledStepper`).
         """
         fid = self.fidelity
         cap = fid.duration_cap if duration is None else float(duration)
@@ -315,7 +315,10 @@ class CoupledStepper:
     ----------
     scene : Scene
     H : float  Macro step (s); the DEM takes ``n_sub`` substeps of ``H / n_sub`` inside it.
-    dem_state, beam_state : optional  Warm start.
+    dem_state : DemState, optional  Warm start: the particles (lab frame, the frame of ``beam_state``'s
+        base displacement), re-created at this stepper's DEM step with the enclosure where it is.
+    beam_state : optional  Warm start: ``(eta, etad)`` (kg^0.5 m, kg^0.5 m/s), the base at rest at zero,
+        or ``(eta, etad, base displacement (m), base velocity (m/s))`` as :meth:`final_state` gives.
     base_velocity : float  Initial base velocity (m/s) (a zero-mean harmonic base motion starts
         with ``-G/ω``).
     """
@@ -327,14 +330,20 @@ class CoupledStepper:
         self.disc = m.discretise(H)
         self.eta = np.zeros(m.n) if beam_state is None else np.array(beam_state[0], float)
         self.etad = np.zeros(m.n) if beam_state is None else np.array(beam_state[1], float)
+        self.gb, self.gv = 0.0, float(base_velocity)  # base displacement (m) and velocity (m/s)
+        gv_was = self.gv
+        if beam_state is not None and len(beam_state) == 4:  # the base's motion carries over too
+            self.gb, gv_was = float(beam_state[2]), float(beam_state[3])
         self.m_p = particle_mass(scene.inputs) if scene.uses_dem else 0.0
         self.grav = scene.inputs["gravity"]
         self.dem, self.n_sub = (None, 0)
         self._work = None  # the compiled loop's DEM work arrays, made at the first step
         if scene.uses_dem:
-            self.dem, self.n_sub = _make_dem(scene, H, dem_state)
+            # a warm-start bed keeps its place in the enclosure; a jump of the base's velocity (a new
+            # drive starts with its own) carries the particles with the structure
+            box = (self.enclosure_z(), self.enclosure_v())
+            self.dem, self.n_sub = _make_dem(scene, H, dem_state, box, self.gv - gv_was)
         self.t = 0.0
-        self.gb, self.gv = 0.0, float(base_velocity)  # base displacement (m) and velocity (m/s)
         self.Fp = -self.m_p * self.grav  # particles' force on the enclosure (N, vertical); at rest: their weight
         self.Np = 0.0  # its dynamic part F_p + m_p g, held over the last step
         self.restart_ledger()
@@ -369,6 +378,10 @@ class CoupledStepper:
     def enclosure_z(self) -> float:
         """Absolute vertical displacement of the enclosure node (m)."""
         return float(self.s.modal.phi_enc @ self.eta) + self.gb
+
+    def enclosure_v(self) -> float:
+        """Absolute vertical velocity of the enclosure node (m/s)."""
+        return float(self.s.modal.phi_enc @ self.etad) + self.gv
 
     def step(self, force0: float = 0.0, force1: float = 0.0, a0: float = 0.0, a1: float = 0.0) -> "StepOutput":
         """One macro step with the point force at x = L1 going linearly from ``force0`` to ``force1`` (N)
@@ -450,7 +463,9 @@ class CoupledStepper:
         return self.E_damp + self.dem.ledger_since(self.dem_snap).dissipated
 
     def final_state(self) -> tuple:
-        return (self.eta.copy(), self.etad.copy()), (self.dem.copy() if self.dem is not None else None)
+        """``((eta, etad, base displacement, base velocity), DemState or None)``: a warm start's inputs."""
+        return ((self.eta.copy(), self.etad.copy(), float(self.gb), float(self.gv)),
+                self.dem.copy() if self.dem is not None else None)
 
 
 class StepOutput(NamedTuple):
@@ -582,20 +597,24 @@ def _dem_config(scene: "Scene"):
     return cfg, v_imp, cfg.time_step(v_imp)
 
 
-def _make_dem(scene: "Scene", H: float, dem_state):
-    """A settled bed (or the warm-start state) with a DEM step that divides the macro step H."""
+def _make_dem(scene: "Scene", H: float, dem_state, box: tuple[float, float], dv: float = 0.0):
+    """A settled bed (or the warm-start state, its vertical velocities shifted by ``dv`` m/s) with a DEM
+    step that divides the macro step H; the enclosure at height and speed ``box`` (m, m/s)."""
     from sim.dem import DemConfig, DemState
 
     cfg, v_imp, dt_max = _dem_config(scene)
     n_sub = max(1, int(math.ceil(H / dt_max * (1 - 1e-12))))
     dt = H / n_sub
+    where = {"box_pos": (0.0, 0.0, box[0]), "box_vel": (0.0, 0.0, box[1])}
     if dem_state is not None:
-        st = DemState.create(cfg, dem_state.x, dt=dt, impact_speed=v_imp, velocities=dem_state.v,
-                             angular_velocities=dem_state.w)
+        v = dem_state.v.copy()
+        v[:, 2] += dv
+        st = DemState.create(cfg, dem_state.x, dt=dt, impact_speed=v_imp, velocities=v,
+                             angular_velocities=dem_state.w, **where)
     else:
         # every fidelity starts from the same bed: settled at the paper's stiffness and default numerics
         bed = settled_positions(DemConfig.from_inputs(scene.inputs), scene.seed)
-        st = DemState.create(cfg, bed, dt=dt, impact_speed=v_imp)
+        st = DemState.create(cfg, bed, dt=dt, impact_speed=v_imp, **where)
     return st, n_sub
 
 

@@ -68,7 +68,11 @@ def _beam(k, f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, c2, w2, phi_tip, ph
     for i in range(n):
         P_d1 += c2[i] * etad[i] ** 2
     sc[E_DAMP] += 0.5 * H * (P_d0 + P_d1)
-    sc[GB] += sc[GV] * H + (2 * a0 + a1) * H * H / 6.0
+    dgb = sc[GV] * H + (2 * a0 + a1) * H * H / 6.0
+    sc[GB] += dgb
+    # the base also works on the particles through the structure (their inertia is not in the modal
+    # drive): the dynamic force the enclosure puts on them, -Np, times the base's displacement
+    sc[W_EXT] -= Np * dgb
     sc[GV] += 0.5 * (a0 + a1) * H
     sc[T] += H
     tip_rel = 0.0

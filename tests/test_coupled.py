@@ -141,3 +141,25 @@ def test_compiled_march_equals_single_steps(tmp_path, monkeypatch):
     assert np.array_equal(a.dem.x, b.dem.x) and np.array_equal(a.eta, b.eta)
     with pytest.raises(InputError, match="force0, force1, a0, a1 shapes"):
         a.march(f[:3], f[:2], np.zeros(3), np.zeros(3))
+
+
+@pytest.mark.parametrize("kind,level", [("force", 0.11), ("base", 2.0)])
+def test_warm_start_closes_its_ledger_and_keeps_the_bed_in_the_enclosure(kind, level, tmp_path, monkeypatch):
+    """A run started from another frequency's final state (a peak search's warm start): the bed keeps its
+    place relative to the enclosure (the base's displacement carries over), and the new run's ledger
+    closes like a cold run's (its stored-energy snapshot sees the enclosure where it is)."""
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+    fid = fast(stiffness_scale=1e-2, steps_per_cycle=200)
+    a = Scene(INPUTS, "tmpd", Excitation(kind, level, 5.7), fid, seed=3).run(duration=0.5, steady_stop=False)
+    (eta, etad, gb, gv), dem = a.final_state
+    scene = Scene(INPUTS, "tmpd", Excitation(kind, level, 6.0), fid, seed=3)
+    z_end, v_end = float(scene.modal.phi_enc @ eta) + gb, float(scene.modal.phi_enc @ etad) + gv
+    v0 = float(scene.excitation.base_motion(0.0)[1]) if kind == "base" else 0.0
+    st = scene.stepper(1.0 / 6.0 / 200, dem_state=dem, beam_state=a.final_state[0], base_velocity=v0)
+    assert np.max(np.abs((st.dem.x[:, 2] - st.enclosure_z()) - (dem.x[:, 2] - z_end))) < 1e-12
+    assert np.max(np.abs((st.dem.v[:, 2] - st.enclosure_v()) - (dem.v[:, 2] - v_end))) < 1e-12
+    if kind == "base":  # the new drive starts with its own base velocity: the particles move with it
+        assert abs(v0 - gv) > 1e-3
+    b = scene.run(duration=0.5, steady_stop=False, dem_state=dem, beam_state=a.final_state[0])
+    assert a.ledger["closure_relative"] < 5e-3
+    assert b.ledger["closure_relative"] < 5e-3
