@@ -192,7 +192,7 @@ def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
 def scene_peak(point: dict, seed: int):
     """Peak search inside a band (see the module docstring): the run at the peak, plus the search."""
     from sim.coupled import Excitation, Scene
-    from sim.peaks import golden_peak
+    from sim.peaks import peak_search
 
     inputs, fid, ex = _common(point, True)
     lo, hi = band_of(inputs, point["config"], point["band"])
@@ -206,7 +206,7 @@ def scene_peak(point: dict, seed: int):
         state["s"] = r.final_state
         return r.amplitude, r
 
-    pk = golden_peak(evaluate, lo, hi, float(point.get("xtol", 0.005)), int(point.get("n_coarse", 5)))
+    pk = peak_search(evaluate, lo, hi, float(point.get("xtol", 0.005)), int(point.get("n_coarse", 5)))
     best = pk.results[[f for f, _ in pk.evaluations].index(pk.frequency)]
     return _rows(best, {"peak_frequency": pk.frequency, "peak_amplitude": pk.amplitude,
                         "peak_resolution": pk.resolution, "peak_at_edge": pk.at_edge, "peak_runs": pk.n_runs,
@@ -245,7 +245,7 @@ def _parse_fidelity(items: list[str]) -> dict:
         try:
             out[k] = int(v) if v.strip().lstrip("-").isdigit() else float(v)
         except ValueError:
-            raise InputError(f"--fidelity {k} = {v!r}; valid: a number") from None
+            out[k] = v.strip()  # a word (steady_rule); Fidelity checks every value
     return out
 
 

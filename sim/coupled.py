@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.errors import InputError
+from sim.steady import block_cycles, flat_steady, phasor_steady
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
 from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
@@ -103,12 +104,14 @@ class Fidelity:
     skin_fraction: float
     max_macro_step: float
     liftoff_fraction: float
-    steady_measured_damping: int
+    steady_rule: str
+    steady_block_tau: float
 
     def __post_init__(self):
-        v = self.steady_measured_damping
-        if isinstance(v, bool) or v not in (0, 1):
-            raise InputError(f"fidelity.steady_measured_damping = {v!r}; valid: 0 (structural damping) or 1 (measured)")
+        from sim.steady import RULES
+
+        if self.steady_rule not in RULES:
+            raise InputError(f"fidelity.steady_rule = {self.steady_rule!r}; valid: {' or '.join(map(repr, RULES))}")
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
             v = getattr(self, f)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -116,7 +119,7 @@ class Fidelity:
         if self.steps_per_cycle < 16:
             raise InputError(f"fidelity.steps_per_cycle = {self.steps_per_cycle}; valid: an integer >= 16")
         for f, hi in (("dem_dt_fraction", 0.1), ("steady_rtol", 1.0), ("duration_cap", 1e5),
-                      ("steady_window_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0),
+                      ("steady_window_tau", 100.0), ("steady_block_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0),
                       ("liftoff_fraction", 1.0), ("max_macro_step", 1.0)):
             v = getattr(self, f)
             if not (isinstance(v, (int, float)) and 0 < v <= hi):
@@ -493,33 +496,14 @@ class _Marcher:
         H = self.T / n_per
         v0 = float(ex.base_motion(0.0)[1]) if ex.kind == "base" else 0.0
         self.st = CoupledStepper(scene, H, dem_state, beam_state, base_velocity=v0)
-        # steady-state window: the last `window` per-cycle amplitudes must agree; it spans at least
-        # steady_window_tau decay times of the slowest mode (linear damping: a conservative bound, the
-        # particles only add damping), so a slow beat of the transient cannot pass for steady state.
-        # With steady_measured_damping the decay time is the one of the damping measured over the
-        # window's own cycles instead (never longer than the linear bound): see :meth:`_window`.
+        # steady state (sim/steady.py): the slowest linear decay time, in cycles (the particles only
+        # add damping, so it bounds the coupled transient's), sizes the flat rule's window and the
+        # phasor rule's blocks
         z = scene.modal.zeta
         tau = float(np.max(1.0 / (z * scene.modal.omega))) if np.all(z > 0) else math.inf
-        self.window = max(fid.steady_cycles, int(math.ceil(min(fid.steady_window_tau * tau, 1e6) * ex.frequency)))
-        self.zeta_floor = 1.0 / (tau * ex.omega) if math.isfinite(tau) else 0.0
-
-    def _window(self, zetas: list[float]) -> int:
-        """Cycles the steady-state window spans, given the damping ratio measured in every cycle so far.
-
-        A cycle's damping ratio is its dissipated energy D over 4π times the structure's mechanical
-        energy E at its end (ζ = D / (4π E) for a lightly damped mode near resonance), floored at the
-        linear one. The window is the smallest k >= steady_cycles that spans steady_window_tau decay
-        times 1/(ζ ω) of the smallest ζ among its own k cycles; at most the linear window."""
-        fid, f = self.s.fidelity, self.s.excitation.frequency
-        if not fid.steady_measured_damping or not zetas:
-            return self.window
-        c = fid.steady_window_tau * f / self.s.excitation.omega
-        zmin = math.inf
-        for k in range(1, min(len(zetas), self.window) + 1):
-            zmin = min(zmin, zetas[-k])
-            if k >= fid.steady_cycles and k >= c / max(zmin, self.zeta_floor):
-                return k
-        return self.window
+        self.tau_cycles = tau * ex.frequency
+        self.window = max(fid.steady_cycles, int(math.ceil(min(fid.steady_window_tau * self.tau_cycles, 1e6))))
+        self.block = block_cycles(min(self.tau_cycles, 1e6), fid.steady_block_tau, fid.steady_cycles)
 
     def run(self, cap: float, steady_stop: bool, record: bool, progress) -> RunResult:
         s, fid, ex, st = self.s, self.s.fidelity, self.s.excitation, self.st
@@ -532,31 +516,28 @@ class _Marcher:
         sin_t, cos_t = np.sin(w * H * k_idx), np.cos(w * H * k_idx)
         drive = ex.value(H * np.arange(n_per + 1))  # one period of the drive, exact at every step end
         d0, d1, zero = drive[:-1], drive[1:], np.zeros(n_per)
-        amps, hist, per_cycle, zetas = [], [], [], []
-        D_prev = st.dissipated() if fid.steady_measured_damping else 0.0
+        amps, hist, per_cycle, zs = [], [], [], []
+        phasor = fid.steady_rule == "phasor"
         steady = False
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
             out = st.march(d0, d1, zero, zero) if ex.kind == "force" else st.march(zero, zero, d0, d1)
             xs, xe, aa = out.tip, out.enclosure, out.tip_accel_abs
             per_cycle.append((xs @ sin_t, xs @ cos_t, xe @ sin_t, xe @ cos_t, xs @ xs, aa @ aa))
-            amps.append(2.0 / n_per * math.hypot(per_cycle[-1][0], per_cycle[-1][1]))
+            zs.append(2.0 / n_per * complex(per_cycle[-1][0], per_cycle[-1][1]))
+            amps.append(abs(zs[-1]))
             if record:
                 hist.append(st.ledger())
             if progress is not None:
                 progress(cycle, st.t - st.t0, amps[-1])
-            if fid.steady_measured_damping:
-                D = st.dissipated()
-                E = s.modal.energy(st.eta, st.etad)
-                zetas.append((D - D_prev) / (4 * math.pi * E) if E > 0 else 0.0)
-                D_prev = D
-            k = self._window(zetas)
-            if steady_stop and cycle >= max(fid.min_cycles, k):
-                last = np.array(amps[-k:])
-                if np.all(np.abs(last - last.mean()) <= fid.steady_rtol * last.mean()):
-                    steady = True
+            if steady_stop and cycle >= fid.min_cycles:
+                steady = (phasor_steady(np.array(zs), self.block, self.tau_cycles, fid.steady_rtol) if phasor
+                          else flat_steady(np.array(amps), self.window, fid.steady_rtol))
+                if steady:
                     break
-        k = min(fid.steady_cycles, len(per_cycle))
+        # amplitude and RMS over the last whole cycles: the phasor rule's block, the flat rule's
+        # steady_cycles
+        k = min(self.block if phasor else fid.steady_cycles, len(per_cycle))
         tot = np.sum(np.array(per_cycle[-k:]), axis=0)
         n = k * n_per
         amp = 2.0 / n * math.hypot(tot[0], tot[1])

@@ -1,9 +1,13 @@
 """Peak search: the frequency of largest response inside a band, in far fewer runs than a grid.
 
-Golden-section search on the response amplitude (it needs only that the response is unimodal
-inside the band, not smooth, so it tolerates the small run-to-run scatter of a DEM response),
-after a coarse bracketing pass that guards against a band holding the peak at its edge. The
-frequency resolution is stated: the final bracket's half width.
+A coarse pass of ``n_coarse`` evenly spaced points picks the bracket around the largest of them
+(and flags a band whose largest response sits at an edge). Inside the bracket, parabolic steps on
+``1 / A^2``, which near a resonance is close to a parabola in frequency (exactly so in ω² for one
+linear mode), with a golden-section step whenever the parabola's vertex is unusable or the bracket
+did not halve in two steps (Brent's safeguard), so the search needs only that the response is
+unimodal inside the bracket and tolerates the small run-to-run scatter of a DEM response. Every new
+point lies at least ``xtol / 2`` from the points it sits between, so the bracket shrinks by that
+much per run at worst. The frequency resolution is stated: the final bracket's half width (<= xtol).
 """
 from __future__ import annotations
 
@@ -32,13 +36,22 @@ class PeakResult:
         return len(self.evaluations)
 
 
-def golden_peak(evaluate: Callable[[float], tuple[float, object]], lo: float, hi: float, xtol: float,
+def _vertex(a, fa, x, fx, b, fb) -> float:
+    """Vertex of the parabola through (a, 1/fa²), (x, 1/fx²), (b, 1/fb²); nan if there is none."""
+    ga, gx, gb = (1.0 / v**2 if v > 0 else math.inf for v in (fa, fx, fb))
+    p = (x - a) ** 2 * (gx - gb) - (x - b) ** 2 * (gx - ga)
+    q = (x - a) * (gx - gb) - (x - b) * (gx - ga)
+    if not (math.isfinite(p) and math.isfinite(q)) or q == 0.0:
+        return math.nan
+    return x - 0.5 * p / q
+
+
+def peak_search(evaluate: Callable[[float], tuple[float, object]], lo: float, hi: float, xtol: float,
                 n_coarse: int = 5) -> PeakResult:
     """Maximise ``evaluate(f)[0]`` over ``[lo, hi]`` (Hz) to a bracket of half width <= ``xtol`` (Hz).
 
-    ``evaluate`` returns (amplitude, anything); it is called in increasing-then-bracketing order so a
-    caller can warm-start each run from the previous one. ``n_coarse`` evenly spaced points first pick
-    the bracket around the largest of them.
+    ``evaluate`` returns (amplitude, anything); the coarse pass runs in increasing frequency so a
+    caller can warm-start each run from the previous one.
     """
     if not (0 < lo < hi and math.isfinite(hi)):
         raise InputError(f"band = [{lo!r}, {hi!r}] Hz; valid: 0 < low < high")
@@ -61,14 +74,29 @@ def golden_peak(evaluate: Callable[[float], tuple[float, object]], lo: float, hi
     vals = [f(x) for x in grid]
     i = max(range(n_coarse), key=lambda k: vals[k])
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, n_coarse - 1)]
-    c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
-    while (b - a) / 2 > xtol:
-        if f(c) >= f(d):
-            b, d = d, c
-            c = b - GOLDEN * (b - a)
+    x = grid[i]
+    widths = [b - a]
+    while (b - a) / 2 > xtol and len(memo) < n_coarse + 100:
+        gap = 0.5 * xtol
+        near = 0.999 * gap  # a point exactly gap away is not "near" in floating point
+        if x - a < near or b - x < near:  # the best point sits at the band's edge
+            v = x + gap if x - a < near else x - gap
         else:
-            a, c = c, d
-            d = a + GOLDEN * (b - a)
+            v = _vertex(a, memo[a], x, memo[x], b, memo[b]) if a != x != b else math.nan
+            halved = len(widths) < 3 or (b - a) <= 0.5 * widths[-3]
+            if not (a + gap <= v <= b - gap) or not halved:
+                # golden step into the larger side
+                v = x + (1 - GOLDEN) * (b - x) if b - x >= x - a else x - (1 - GOLDEN) * (x - a)
+            if abs(v - x) < near:  # too close to tell apart from the best: step off it, towards the vertex
+                v = x + gap if (v >= x and b - x >= 2 * gap) or x - a < 2 * gap else x - gap
+            v = min(max(v, a + gap), b - gap)
+        fv = f(v)
+        if fv > memo[x]:
+            a, b = (a, x) if v < x else (x, b)
+            x = v
+        else:
+            a, b = (v, b) if v < x else (a, v)
+        widths.append(b - a)
     best = max(memo, key=memo.get)
     out.frequency, out.amplitude, out.resolution = best, memo[best], (b - a) / 2
     out.at_edge = best in (lo, hi)

@@ -42,8 +42,10 @@ def test_closed_form_point_has_no_cycles():
 @pytest.mark.parametrize("args,message", [
     (["--config", "tmpd", "--force", "0.11", "--freq", "5.7", "--fidelity", "stiffness_scale=2"],
      "fidelity.stiffness_scale = 2"),
-    (["--config", "tmpd", "--force", "0.11", "--freq", "5.7", "--fidelity", "steady_measured_damping=3"],
-     "fidelity.steady_measured_damping = 3"),
+    (["--config", "tmpd", "--force", "0.11", "--freq", "5.7", "--fidelity", "steady_rule=3"],
+     "fidelity.steady_rule = 3"),
+    (["--config", "tmpd", "--force", "0.11", "--freq", "5.7", "--fidelity", "stiffness_scale=soft"],
+     "fidelity.stiffness_scale = 'soft'"),
 ])
 def test_bad_fidelity_is_one_line(args, message):
     p = tmpd("run", *args)

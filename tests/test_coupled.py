@@ -71,16 +71,13 @@ def test_time_marching_matches_closed_form(config, kind, level):
     assert abs(marched.ledger["closure_residual"]) < 1e-3 * marched.ledger["work_external"]
 
 
-@pytest.mark.parametrize("measured", [0, 1])
-def test_steady_state_stop_is_not_fooled_by_the_startup_beat(measured):
-    """Either window rule; on the linear structure the measured damping is the structural one, so the
-    measured-damping window is as long as the linear one (within the energy estimate's few per cent)."""
-    scene = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0), fast(steady_measured_damping=measured))
+@pytest.mark.parametrize("rule", ["flat", "phasor"])
+def test_steady_state_stop_is_not_fooled_by_the_startup_beat(rule):
+    """Either rule stops a run from rest on the linear structure (a slow start-up beat at 7.0 Hz, near
+    the 7.10 Hz mode) within 1 % of the closed-form steady state, before the cap."""
+    scene = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0), fast(steady_rule=rule))
     r = scene.run()
     assert r.steady and r.amplitude == pytest.approx(scene.steady_state().amplitude, rel=0.01)
-    if measured:
-        lin = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0), fast()).run()
-        assert r.cycles == pytest.approx(lin.cycles, rel=0.1)
 
 
 def test_glued_particles_peak_at_the_fixed_frequency():

@@ -1,0 +1,62 @@
+"""The peak search (sim/peaks.py) on resonance curves of known peak."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sim.errors import InputError
+from sim.peaks import peak_search
+
+
+def sdof(fn, zeta):
+    """|H| of one mode (m/N scale is irrelevant): peak at fn sqrt(1 - 2 zeta^2)."""
+    return lambda f: (1.0 / math.hypot(1 - (f / fn) ** 2, 2 * zeta * f / fn), None)
+
+
+@settings(max_examples=150, deadline=None)
+@given(fn=st.floats(4.0, 12.0), zeta=st.floats(0.003, 0.1), lo_off=st.floats(0.005, 0.05),
+       hi_off=st.floats(0.005, 0.05), xtol=st.sampled_from([0.002, 0.005, 0.01]))
+def test_peak_of_one_mode_within_the_stated_resolution(fn, zeta, lo_off, hi_off, xtol):
+    fpk = fn * math.sqrt(1 - 2 * zeta**2)
+    lo, hi = fpk * (1 - lo_off), fpk * (1 + hi_off)
+    r = peak_search(sdof(fn, zeta), lo, hi, xtol)
+    assert r.resolution <= xtol and not r.at_edge
+    assert abs(r.frequency - fpk) <= 2 * r.resolution
+    assert r.amplitude <= sdof(fn, zeta)(fpk)[0] * (1 + 1e-12)
+    assert r.n_runs <= 5 + 12
+
+
+def test_fewer_runs_than_golden_section_on_the_study_bands():
+    """On a lightly damped peak (the PD at low levels, zeta = 0.63 %) and a flat one (the TMPD, 4 %)
+    in bands like the study's, the parabolic steps need at most 6 runs after the coarse pass, where
+    golden section alone needs 7-8 for the same 0.005 Hz."""
+    for fn, zeta, lo, hi in ((7.10, 0.0063, 6.95, 7.28), (5.70, 0.04, 5.56, 6.04)):
+        r = peak_search(sdof(fn, zeta), lo, hi, 0.005)
+        assert r.n_runs - 5 <= 6, r.evaluations
+        assert abs(r.frequency - fn * math.sqrt(1 - 2 * zeta**2)) <= 0.01
+
+
+def test_noisy_flat_peak_is_found_within_its_noise():
+    """A DEM-like scatter of 0.2 % on a flat peak: the search still ends, within its resolution of
+    a point whose true response is within the scatter of the true peak."""
+    rng = np.random.default_rng(4)
+    fn, zeta = 5.7, 0.04
+    true = sdof(fn, zeta)
+    noisy = lambda f: (true(f)[0] * (1 + 0.002 * rng.standard_normal()), None)  # noqa: E731
+    r = peak_search(noisy, 5.56, 6.04, 0.005)
+    assert r.resolution <= 0.005 and r.n_runs <= 20
+    assert true(r.frequency)[0] >= true(fn * math.sqrt(1 - 2 * zeta**2))[0] * (1 - 0.01)
+
+
+def test_peak_beyond_the_band_is_flagged_at_its_edge():
+    r = peak_search(sdof(7.5, 0.01), 6.9, 7.2, 0.005)
+    assert r.at_edge and r.frequency == 7.2 and r.resolution <= 0.005
+
+
+@pytest.mark.parametrize("args,words", [((6.0, 5.0, 0.01), "band"), ((5.0, 6.0, 0.0), "xtol"),
+                                        ((5.0, 6.0, 0.01, 2), "n_coarse")])
+def test_bad_search_input(args, words):
+    with pytest.raises(InputError, match=words):
+        peak_search(sdof(5.5, 0.01), *args)
