@@ -16,7 +16,7 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 particles-free k-th natural frequencies of the configuration, widened by the
                 fraction m) or ``{low = f1, high = f2}`` in Hz
 ``xtol``        scene_peak: frequency resolution (Hz); default 0.005
-``warm_start``  scene_peak: start each run of the search from the previous run's state (default true)
+``warm_start``  scene_peak: start each run of the search from the state of the run nearest in frequency (default true)
 ``gamma``       optional enclosure aspect ratio height/length at the paper's volume and width (Fig. 14):
                 ``L = sqrt(L0 H0 / γ)``, ``H = sqrt(γ L0 H0)``
 ``fill_ratio``  optional v_g / v_gmax through the enclosure height alone (Fig. 15). v_g is the particles'
@@ -197,13 +197,15 @@ def scene_peak(point: dict, seed: int):
     inputs, fid, ex = _common(point, True)
     lo, hi = band_of(inputs, point["config"], point["band"])
     warm = point.get("warm_start", True)
-    state = {"s": None}
+    states: dict[float, tuple] = {}  # final state of every run, by frequency
 
     def evaluate(f):
         scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
                       point.get("particles", "free"), seed=int(point.get("bed_seed", seed)))
-        r = _run(scene, point, state["s"] if warm else None)
-        state["s"] = r.final_state
+        # warm start from the run nearest in frequency: the smallest change of steady state
+        near = min(states, key=lambda g: abs(g - f)) if (warm and states) else None
+        r = _run(scene, point, states[near] if near is not None else None)
+        states[f] = r.final_state
         return r.amplitude, r
 
     pk = peak_search(evaluate, lo, hi, float(point.get("xtol", 0.005)), int(point.get("n_coarse", 5)))
@@ -211,8 +213,10 @@ def scene_peak(point: dict, seed: int):
     return _rows(best, {"peak_frequency": pk.frequency, "peak_amplitude": pk.amplitude,
                         "peak_resolution": pk.resolution, "peak_at_edge": pk.at_edge, "peak_runs": pk.n_runs,
                         "band_low": lo, "band_high": hi,
-                        "peak_evaluations": json.dumps([[f, a] for f, a in pk.evaluations]),
-                        "wall_time_search": sum(r.wall_time for r in pk.results)})
+                        "peak_evaluations": json.dumps([[f, a, r.sim_time, r.cpu_time, bool(r.steady)]
+                                                        for (f, a), r in zip(pk.evaluations, pk.results)]),
+                        "wall_time_search": sum(r.wall_time for r in pk.results),
+                        "cpu_time_search": sum(r.cpu_time for r in pk.results)})
 
 
 # -- tmpd run ----------------------------------------------------------------------------------------
