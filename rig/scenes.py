@@ -17,6 +17,9 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 fraction m) or ``{low = f1, high = f2}`` in Hz
 ``xtol``        scene_peak: frequency resolution (Hz); default 0.005
 ``warm_start``  scene_peak: start each run of the search from the state of the run nearest in frequency (default true)
+``prune``       scene_peak: stop a run once its amplitude plus the remaining transient's estimate is
+                below the best run so far (less the steady-state tolerance): it cannot be the peak
+                (default true; phasor steady-state rule only)
 ``gamma``       optional enclosure aspect ratio height/length at the paper's volume and width (Fig. 14):
                 ``L = sqrt(L0 H0 / γ)``, ``H = sqrt(γ L0 H0)``
 ``fill_ratio``  optional v_g / v_gmax through the enclosure height alone (Fig. 15). v_g is the particles'
@@ -47,7 +50,7 @@ from rig.campaign.tasks import register_task
 from sim.errors import InputError
 
 _KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
-         "band", "xtol", "warm_start", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
+         "band", "xtol", "warm_start", "prune", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
          "fidelity_overrides", "setting", "point_name", "bed_seed"}
 
 
@@ -137,12 +140,13 @@ def _warmup() -> None:
     import sim.dem  # noqa: F401
 
 
-def _run(scene, point: dict, state=None):
+def _run(scene, point: dict, state=None, stop_below=None):
     if not scene.uses_dem and point.get("duration") is None and not point.get("history", False):
         return scene.steady_state()
     return scene.run(duration=point.get("duration"), steady_stop=point.get("steady_stop", True),
                      record_history=point.get("history", False),
-                     beam_state=state[0] if state else None, dem_state=state[1] if state else None)
+                     beam_state=state[0] if state else None, dem_state=state[1] if state else None,
+                     stop_below=stop_below)
 
 
 def _rows(result, extra: dict | None = None):
@@ -199,12 +203,14 @@ def scene_peak(point: dict, seed: int):
     warm = point.get("warm_start", True)
     states: dict[float, tuple] = {}  # final state of every run, by frequency
 
-    def evaluate(f):
+    def evaluate(f, best):
         scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
                       point.get("particles", "free"), seed=int(point.get("bed_seed", seed)))
         # warm start from the run nearest in frequency: the smallest change of steady state
         near = min(states, key=lambda g: abs(g - f)) if (warm and states) else None
-        r = _run(scene, point, states[near] if near is not None else None)
+        # pruning: a run stops once it surely stays below the best run so far (within its tolerance)
+        below = best * (1 - fid.steady_rtol) if (best is not None and point.get("prune", True)) else None
+        r = _run(scene, point, states[near] if near is not None else None, below)
         states[f] = r.final_state
         return r.amplitude, r
 
@@ -213,7 +219,7 @@ def scene_peak(point: dict, seed: int):
     return _rows(best, {"peak_frequency": pk.frequency, "peak_amplitude": pk.amplitude,
                         "peak_resolution": pk.resolution, "peak_at_edge": pk.at_edge, "peak_runs": pk.n_runs,
                         "band_low": lo, "band_high": hi,
-                        "peak_evaluations": json.dumps([[f, a, r.sim_time, r.cpu_time, bool(r.steady)]
+                        "peak_evaluations": json.dumps([[f, a, r.sim_time, r.cpu_time, bool(r.steady), bool(r.below)]
                                                         for (f, a), r in zip(pk.evaluations, pk.results)]),
                         "wall_time_search": sum(r.wall_time for r in pk.results),
                         "cpu_time_search": sum(r.cpu_time for r in pk.results)})

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.errors import InputError
-from sim.steady import block_cycles, flat_steady, phasor_steady
+from sim.steady import block_cycles, flat_steady, phasor_bound
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
 from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
@@ -171,8 +171,9 @@ class RunResult:
     wall_time: float  # s
     ledger: dict = field(default_factory=dict)
     history: dict | None = None  # per-cycle cumulative ledger and amplitudes, when recorded
-    final_state: tuple | None = field(default=None, repr=False)  # ((eta, etad), DemState or None): warm start
+    final_state: tuple | None = field(default=None, repr=False)  # ((eta, etad, gb, gv), DemState or None): warm start
     cpu_time: float = math.nan  # process CPU time of the run (s): the speed measure on a shared machine
+    below: bool = False  # stopped early: its steady amplitude is surely below ``stop_below`` (not steady)
 
     def to_row(self) -> dict:
         """A flat dict for a pandas row (SI units in the column names' documentation)."""
@@ -181,7 +182,8 @@ class RunResult:
                "method": self.method, "amplitude": self.amplitude, "phase": self.phase,
                "rms_displacement": self.rms_displacement, "rms_accel_abs": self.rms_accel_abs,
                "enclosure_amplitude": self.enclosure_amplitude, "steady": self.steady, "cycles": self.cycles,
-               "sim_time": self.sim_time, "wall_time": self.wall_time, "cpu_time": self.cpu_time}
+               "sim_time": self.sim_time, "wall_time": self.wall_time, "cpu_time": self.cpu_time,
+               "stopped_below": self.below}
         row.update({f"fidelity_{k}": v for k, v in self.fidelity.as_dict().items()})
         row.update({k: v for k, v in self.ledger.items() if isinstance(v, (int, float))})
         return row
@@ -281,7 +283,7 @@ class Scene:
 
     # -- time marching ----------------------------------------------------------------------------------
     def run(self, duration: float | None = None, steady_stop: bool = True, record_history: bool = False,
-            dem_state=None, beam_state=None, progress=None) -> RunResult:
+            dem_state=None, beam_state=None, progress=None, stop_below: float | None = None) -> RunResult:
         """March in time from rest (or from ``beam_state``/``dem_state``), to steady state or ``duration``.
 
         Parameters
@@ -290,13 +292,18 @@ class Scene:
         steady_stop : bool  Stop at steady state (False: run the whole ``duration``, e.g. Table 3's 10 s).
         record_history : bool  Keep the per-cycle cumulative ledger (Figs. 12–13).
         dem_state, beam_state : optional  Warm start: another run's ``final_state`` (see :class:`CoupledStepper`).
+        stop_below : float, optional  Amplitude (m): with the phasor rule, stop as soon as the last block's
+            amplitude plus the remaining transient's estimate is below it (the run cannot reach it; a
+            peak search's pruning), flagged ``below`` and not steady.
         """
         fid = self.fidelity
         cap = fid.duration_cap if duration is None else float(duration)
         if not (cap > 0 and math.isfinite(cap)):
             raise InputError(f"duration = {duration!r} s; valid: a finite number > 0 s")
+        if stop_below is not None and not (stop_below >= 0 and math.isfinite(stop_below)):
+            raise InputError(f"stop_below = {stop_below!r} m; valid: a finite amplitude >= 0 m")
         marcher = _Marcher(self, dem_state, beam_state)
-        return marcher.run(cap, steady_stop, record_history, progress)
+        return marcher.run(cap, steady_stop, record_history, progress, stop_below)
 
     def stepper(self, H: float, dem_state=None, beam_state=None, base_velocity: float = 0.0) -> "CoupledStepper":
         """A :class:`CoupledStepper` with macro step ``H`` (s), for an external controller."""
@@ -505,7 +512,7 @@ class _Marcher:
         self.window = max(fid.steady_cycles, int(math.ceil(min(fid.steady_window_tau * self.tau_cycles, 1e6))))
         self.block = block_cycles(min(self.tau_cycles, 1e6), fid.steady_block_tau, fid.steady_cycles)
 
-    def run(self, cap: float, steady_stop: bool, record: bool, progress) -> RunResult:
+    def run(self, cap: float, steady_stop: bool, record: bool, progress, stop_below=None) -> RunResult:
         s, fid, ex, st = self.s, self.s.fidelity, self.s.excitation, self.st
         t_wall, t_cpu = time.perf_counter(), time.process_time()
         n_per = self.n_per
@@ -518,7 +525,7 @@ class _Marcher:
         d0, d1, zero = drive[:-1], drive[1:], np.zeros(n_per)
         amps, hist, per_cycle, zs = [], [], [], []
         phasor = fid.steady_rule == "phasor"
-        steady = False
+        steady = below = False
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
             out = st.march(d0, d1, zero, zero) if ex.kind == "force" else st.march(zero, zero, d0, d1)
@@ -531,9 +538,15 @@ class _Marcher:
             if progress is not None:
                 progress(cycle, st.t - st.t0, amps[-1])
             if steady_stop and cycle >= fid.min_cycles:
-                steady = (phasor_steady(np.array(zs), self.block, self.tau_cycles, fid.steady_rtol) if phasor
-                          else flat_steady(np.array(amps), self.window, fid.steady_rtol))
-                if steady:
+                if phasor:
+                    z = np.array(zs)
+                    bound = phasor_bound(z, self.block, self.tau_cycles)
+                    a_block = abs(np.mean(z[-self.block:]))
+                    steady = bound <= fid.steady_rtol * a_block
+                    below = not steady and stop_below is not None and a_block + bound < stop_below
+                else:
+                    steady = flat_steady(np.array(amps), self.window, fid.steady_rtol)
+                if steady or below:
                     break
         # amplitude and RMS over the last whole cycles: the phasor rule's block, the flat rule's
         # steady_cycles
@@ -550,7 +563,7 @@ class _Marcher:
         return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if st.dem is not None else "modal_march",
                          amp, phase, math.sqrt(tot[4] / n), math.sqrt(tot[5] / n), amp_e, steady, cycle,
                          st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state(),
-                         time.process_time() - t_cpu)
+                         time.process_time() - t_cpu, below)
 
 
 def _dem_config(scene: "Scene"):

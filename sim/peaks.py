@@ -1,7 +1,8 @@
 """Peak search: the frequency of largest response inside a band, in far fewer runs than a grid.
 
-A coarse pass of ``n_coarse`` evenly spaced points picks the bracket around the largest of them
-(and flags a band whose largest response sits at an edge). Inside the bracket, parabolic steps on
+A coarse pass of ``n_coarse`` evenly spaced points, run from the middle outwards, picks the bracket
+around the largest of them (and flags a band whose largest response sits at an edge); the caller
+learns the best amplitude so far at every run, so it may cut short a run that cannot beat it. Inside the bracket, parabolic steps on
 ``1 / A^2``, which near a resonance is close to a parabola in frequency (exactly so in ω² for one
 linear mode), with a golden-section step whenever the parabola's vertex is unusable or the bracket
 did not halve in two steps (Brent's safeguard), so the search needs only that the response is
@@ -46,12 +47,14 @@ def _vertex(a, fa, x, fx, b, fb) -> float:
     return x - 0.5 * p / q
 
 
-def peak_search(evaluate: Callable[[float], tuple[float, object]], lo: float, hi: float, xtol: float,
-                n_coarse: int = 5) -> PeakResult:
-    """Maximise ``evaluate(f)[0]`` over ``[lo, hi]`` (Hz) to a bracket of half width <= ``xtol`` (Hz).
+def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]], lo: float, hi: float,
+                xtol: float, n_coarse: int = 5) -> PeakResult:
+    """Maximise ``evaluate(f, best)[0]`` over ``[lo, hi]`` (Hz) to a bracket of half width <= ``xtol`` (Hz).
 
-    ``evaluate`` returns (amplitude, anything); the coarse pass runs in increasing frequency so a
-    caller can warm-start each run from the previous one.
+    ``evaluate(f, best)`` returns (amplitude, anything); ``best`` is the largest amplitude found so far
+    (None at the first run), so a run that can be shown to stay below it may stop early and return
+    an estimate (a pruned run is never taken for the peak, only used to place the next steps). The
+    coarse pass runs from the band's middle outwards, so the runs far from the peak come last.
     """
     if not (0 < lo < hi and math.isfinite(hi)):
         raise InputError(f"band = [{lo!r}, {hi!r}] Hz; valid: 0 < low < high")
@@ -64,14 +67,16 @@ def peak_search(evaluate: Callable[[float], tuple[float, object]], lo: float, hi
 
     def f(x):
         if x not in memo:
-            a, extra = evaluate(x)
+            a, extra = evaluate(x, max(memo.values()) if memo else None)
             memo[x] = a
             out.evaluations.append((x, a))
             out.results.append(extra)
         return memo[x]
 
     grid = [lo + (hi - lo) * i / (n_coarse - 1) for i in range(n_coarse)]
-    vals = [f(x) for x in grid]
+    for k in sorted(range(n_coarse), key=lambda k: (abs(k - (n_coarse - 1) / 2), k)):
+        f(grid[k])
+    vals = [memo[x] for x in grid]
     i = max(range(n_coarse), key=lambda k: vals[k])
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, n_coarse - 1)]
     x = grid[i]

@@ -160,3 +160,18 @@ def test_warm_start_closes_its_ledger_and_keeps_the_bed_in_the_enclosure(kind, l
     b = scene.run(duration=0.5, steady_stop=False, dem_state=dem, beam_state=a.final_state[0])
     assert a.ledger["closure_relative"] < 5e-3
     assert b.ledger["closure_relative"] < 5e-3
+
+
+def test_stop_below_cuts_short_only_a_run_that_cannot_reach_it():
+    """A run told to stop below an amplitude it cannot reach (twice its steady state) stops early,
+    flagged and not steady; told a level it does reach, it runs to steady state as usual."""
+    scene = Scene(INPUTS, "baseline", Excitation("force", 0.11, 6.8), fast())
+    a_ss = scene.steady_state().amplitude
+    full = scene.run()
+    cut = scene.run(stop_below=2 * a_ss)
+    assert full.steady and not full.below
+    assert cut.below and not cut.steady and cut.cycles < full.cycles / 2
+    reach = scene.run(stop_below=0.9 * a_ss)
+    assert reach.steady and reach.cycles == full.cycles and reach.amplitude == full.amplitude
+    with pytest.raises(InputError, match="stop_below"):
+        scene.run(stop_below=-1.0)

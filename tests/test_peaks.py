@@ -12,7 +12,7 @@ from sim.peaks import peak_search
 
 def sdof(fn, zeta):
     """|H| of one mode (m/N scale is irrelevant): peak at fn sqrt(1 - 2 zeta^2)."""
-    return lambda f: (1.0 / math.hypot(1 - (f / fn) ** 2, 2 * zeta * f / fn), None)
+    return lambda f, best=None: (1.0 / math.hypot(1 - (f / fn) ** 2, 2 * zeta * f / fn), None)
 
 
 @settings(max_examples=150, deadline=None)
@@ -44,7 +44,7 @@ def test_noisy_flat_peak_is_found_within_its_noise():
     rng = np.random.default_rng(4)
     fn, zeta = 5.7, 0.04
     true = sdof(fn, zeta)
-    noisy = lambda f: (true(f)[0] * (1 + 0.002 * rng.standard_normal()), None)  # noqa: E731
+    noisy = lambda f, best=None: (true(f)[0] * (1 + 0.002 * rng.standard_normal()), None)  # noqa: E731
     r = peak_search(noisy, 5.56, 6.04, 0.005)
     assert r.resolution <= 0.005 and r.n_runs <= 20
     assert true(r.frequency)[0] >= true(fn * math.sqrt(1 - 2 * zeta**2))[0] * (1 - 0.01)
@@ -60,3 +60,26 @@ def test_peak_beyond_the_band_is_flagged_at_its_edge():
 def test_bad_search_input(args, words):
     with pytest.raises(InputError, match=words):
         peak_search(sdof(5.5, 0.01), *args)
+
+
+def test_pruned_runs_guide_but_are_never_the_peak():
+    """The search tells each run the best amplitude so far (None first), runs the coarse pass from the
+    middle out, and a run that returns a mere estimate because it cannot beat the best (here: 10 %
+    low) still leads to the true peak, never reported as it."""
+    true = sdof(7.10, 0.0063)
+    seen, pruned = [], set()
+
+    def pruning(f, best):
+        seen.append((f, best))
+        a = true(f)[0]
+        if best is not None and a < 0.98 * best:
+            pruned.add(f)
+            return 0.9 * a, None
+        return a, None
+
+    r = peak_search(pruning, 6.95, 7.28, 0.005)
+    grid = [6.95 + (7.28 - 6.95) * i / 4 for i in range(5)]
+    assert [f for f, _ in seen[:5]] == [grid[2], grid[1], grid[3], grid[0], grid[4]]
+    assert seen[0][1] is None and all(b == max(a for g, a in r.evaluations[:i]) for i, (_, b) in enumerate(seen) if i)
+    assert pruned and r.frequency not in pruned
+    assert abs(r.frequency - 7.10 * math.sqrt(1 - 2 * 0.0063**2)) <= 2 * r.resolution
