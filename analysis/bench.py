@@ -21,6 +21,9 @@ cycle (wall clock) is set beside this engine's wall figure from the same command
 
 ``tmpd bench accuracy [--quick] [--json] [--workers N] [--out DIR] [--tolerance T]
 [--analyse-only]``: speed against error of the fidelity settings (:mod:`analysis.accuracy`).
+
+``tmpd bench steady [--duration S] [--tail S] [--seed N] [--workers N] [--json]``: the steady-state
+rules against long records (:mod:`analysis.steady_bench`).
 """
 from __future__ import annotations
 
@@ -28,14 +31,15 @@ import argparse
 import json
 import math
 
-BENCHES = ("dem", "accuracy")
+BENCHES = ("dem", "accuracy", "steady")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from analysis import accuracy
+    from analysis import accuracy, steady_bench
 
     parser.add_argument("which", choices=BENCHES,
-                        help="what to benchmark: dem (the DEM engine), accuracy (fidelity settings: speed against error)")
+                        help="what to benchmark: dem (the DEM engine), accuracy (fidelity settings: speed against error), "
+                             "steady (the steady-state rules against long records)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     parser.add_argument("--steps", type=int, default=None,
                         help="timed steps per level (default: one whole drive cycle)")
@@ -48,6 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lmp", default="lmp", metavar="PATH", help="the LAMMPS executable (default lmp)")
     group = parser.add_argument_group("bench accuracy")
     accuracy.add_arguments(group)
+    steady_bench.add_arguments(parser.add_argument_group("bench steady"))
 
 
 def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0),
@@ -197,6 +202,10 @@ def lammps_level(exe: str, cfg, positions, dt: float, drive, level: float, warm:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.which == "steady":
+        from analysis import steady_bench
+
+        return steady_bench.run(args)
     if args.which == "accuracy":
         from analysis import accuracy
 

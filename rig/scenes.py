@@ -270,17 +270,18 @@ def run(args) -> int:
     if args.seed is not None and args.seed < 0:
         raise InputError(f"--seed = {args.seed}; valid: an integer >= 0")
     scene = Scene(load_inputs(), args.config, ex, fid, args.particles, seed=args.seed)
-    cycle_amps: list[float] = []
+    cycle_z: list[complex] = []
     if not scene.uses_dem and not args.march and args.duration is None and not args.full_duration:
         r = scene.steady_state()
     else:
         r = scene.run(duration=args.duration, steady_stop=not args.full_duration,
-                      progress=lambda cycle, t, amp: cycle_amps.append(amp))
+                      progress=lambda cycle, t, z: cycle_z.append(z))
     out = {"config": r.config, "particles": r.particles, "excitation": kind, "level": level,
            "frequency": args.freq, "seed": r.seed, "method": r.method, "amplitude_m": r.amplitude,
            "phase_rad": r.phase, "rms_displacement_m": r.rms_displacement, "rms_accel_abs_m_s2": r.rms_accel_abs,
            "enclosure_amplitude_m": r.enclosure_amplitude, "steady": r.steady, "cycles": r.cycles,
-           "sim_time_s": r.sim_time, "wall_time_s": r.wall_time, "cycle_amplitudes_m": cycle_amps,
+           "sim_time_s": r.sim_time, "wall_time_s": r.wall_time, "cycle_amplitudes_m": [abs(z) for z in cycle_z],
+           "cycle_phases_rad": [math.atan2(z.imag, z.real) for z in cycle_z],
            "ledger_j": r.ledger,
            "fidelity": fid.as_dict()}
     if args.json:

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.errors import InputError
-from sim.steady import block_cycles, flat_steady, phasor_bound
+from sim.steady import PhasorRule, block_cycles, flat_steady
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
 from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
@@ -292,6 +292,8 @@ class Scene:
         steady_stop : bool  Stop at steady state (False: run the whole ``duration``, e.g. Table 3's 10 s).
         record_history : bool  Keep the per-cycle cumulative ledger (Figs. 12–13).
         dem_state, beam_state : optional  Warm start: another run's ``final_state`` (see :class:`CoupledStepper`).
+        progress : callable, optional  ``progress(cycle, time s, z)`` after every whole cycle, ``z`` the
+            cycle's complex drive-frequency phasor of the tip (m; amplitude ``abs(z)``).
         stop_below : float, optional  Amplitude (m): with the phasor rule, stop as soon as the last block's
             amplitude plus the remaining transient's estimate is below it (the run cannot reach it; a
             peak search's pruning), flagged ``below`` and not steady.
@@ -304,6 +306,11 @@ class Scene:
             raise InputError(f"stop_below = {stop_below!r} m; valid: a finite amplitude >= 0 m")
         marcher = _Marcher(self, dem_state, beam_state)
         return marcher.run(cap, steady_stop, record_history, progress, stop_below)
+
+    def slowest_decay_time(self) -> float:
+        """Decay time 1/(ζ ω) of the least damped mode of the structure (s; inf if one is undamped)."""
+        z = self.modal.zeta
+        return float(np.max(1.0 / (z * self.modal.omega))) if np.all(z > 0) else math.inf
 
     def stepper(self, H: float, dem_state=None, beam_state=None, base_velocity: float = 0.0) -> "CoupledStepper":
         """A :class:`CoupledStepper` with macro step ``H`` (s), for an external controller."""
@@ -506,9 +513,7 @@ class _Marcher:
         # steady state (sim/steady.py): the slowest linear decay time, in cycles (the particles only
         # add damping, so it bounds the coupled transient's), sizes the flat rule's window and the
         # phasor rule's blocks
-        z = scene.modal.zeta
-        tau = float(np.max(1.0 / (z * scene.modal.omega))) if np.all(z > 0) else math.inf
-        self.tau_cycles = tau * ex.frequency
+        self.tau_cycles = scene.slowest_decay_time() * ex.frequency
         self.window = max(fid.steady_cycles, int(math.ceil(min(fid.steady_window_tau * self.tau_cycles, 1e6))))
         self.block = block_cycles(min(self.tau_cycles, 1e6), fid.steady_block_tau, fid.steady_cycles)
 
@@ -526,6 +531,7 @@ class _Marcher:
         amps, hist, per_cycle, zs = [], [], [], []
         phasor = fid.steady_rule == "phasor"
         steady = below = False
+        rule = PhasorRule(self.block, self.tau_cycles, fid.steady_rtol, fid.min_cycles) if phasor else None
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
             out = st.march(d0, d1, zero, zero) if ex.kind == "force" else st.march(zero, zero, d0, d1)
@@ -536,15 +542,12 @@ class _Marcher:
             if record:
                 hist.append(st.ledger())
             if progress is not None:
-                progress(cycle, st.t - st.t0, amps[-1])
-            if steady_stop and cycle >= fid.min_cycles:
+                progress(cycle, st.t - st.t0, zs[-1])
+            if steady_stop:
                 if phasor:
-                    z = np.array(zs)
-                    bound = phasor_bound(z, self.block, self.tau_cycles)
-                    a_block = abs(np.mean(z[-self.block:]))
-                    steady = bound <= fid.steady_rtol * a_block
-                    below = not steady and stop_below is not None and a_block + bound < stop_below
-                else:
+                    verdict = rule.add(zs[-1], stop_below)
+                    steady, below = verdict == "steady", verdict == "below"
+                elif cycle >= fid.min_cycles:
                     steady = flat_steady(np.array(amps), self.window, fid.steady_rtol)
                 if steady or below:
                     break

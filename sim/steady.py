@@ -19,7 +19,8 @@ Each cycle k gives the complex drive-frequency component of the response over th
   ``|z̄_1 - z̄_0| |r| / |1 - r|`` for one mode; the smaller of the two factors is used (the measured
   one is also what lets a beating transient, for which the worst case is pessimistic, pass).
   Exact for one decaying mode at any beat frequency; an estimate, not a bound, for several modes or
-  where the run-to-run scatter of the DEM dominates the differences.
+  where the run-to-run scatter of the DEM dominates the differences, hence the persistence
+  :class:`PhasorRule` asks for.
 """
 from __future__ import annotations
 
@@ -52,10 +53,53 @@ def phasor_bound(z: np.ndarray, B: int, tau_cycles: float) -> float:
     return abs(z1 - z0) * factor
 
 
-def phasor_steady(z: np.ndarray, B: int, tau_cycles: float, rtol: float) -> bool:
-    """The ``phasor`` rule: the remaining transient's bound is within ``rtol`` of the last block's amplitude."""
-    bound = phasor_bound(z, B, tau_cycles)
-    return math.isfinite(bound) and bound <= rtol * abs(np.mean(z[-B:]))
+class PhasorRule:
+    """The ``phasor`` rule, fed one cycle's phasor at a time (:meth:`add`).
+
+    A verdict needs the test to hold at ``persist`` consecutive cycles (half a block): a modulation
+    of the steady response can make two block means agree by chance for a cycle or two, not for half
+    a block (on a record settling with a 24-cycle decay time into a ±1.5 % modulation of period 6.5
+    cycles, a single passing check stopped 2.5 % early; half a block of them, within 0.1 %). The same
+    persistence guards ``stop_below``, the peak search's pruning.
+    """
+
+    def __init__(self, block: int, tau_cycles: float, rtol: float, min_cycles: int = 1):
+        self.block, self.tau_cycles, self.rtol, self.min_cycles = int(block), float(tau_cycles), float(rtol), int(min_cycles)
+        self.persist = max(1, int(math.ceil(self.block / 2)))
+        self.z: list[complex] = []
+        self._ok = self._below = 0
+
+    @property
+    def amplitude(self) -> float:
+        """The last block's mean amplitude (m)."""
+        return abs(np.mean(self.z[-self.block:])) if self.z else math.nan
+
+    def add(self, z: complex, stop_below: float | None = None) -> str | None:
+        """Add one cycle's phasor; ``"steady"``, ``"below"`` (surely stays below ``stop_below``) or None."""
+        self.z.append(complex(z))
+        if len(self.z) < self.min_cycles:
+            return None
+        bound = phasor_bound(np.asarray(self.z), self.block, self.tau_cycles)
+        a = self.amplitude
+        ok = bound <= self.rtol * a
+        below = not ok and stop_below is not None and a + bound < stop_below
+        self._ok = self._ok + 1 if ok else 0
+        self._below = self._below + 1 if below else 0
+        if self._ok >= self.persist:
+            return "steady"
+        if self._below >= self.persist:
+            return "below"
+        return None
+
+
+def replay(z, block: int, tau_cycles: float, rtol: float, min_cycles: int = 1) -> tuple[int, bool, float]:
+    """The phasor rule over a whole record: (cycles to the verdict or the record's length, steady,
+    amplitude it reports)."""
+    rule = PhasorRule(block, tau_cycles, rtol, min_cycles)
+    for n, zk in enumerate(z, 1):
+        if rule.add(zk) == "steady":
+            return n, True, rule.amplitude
+    return len(z), False, rule.amplitude
 
 
 def flat_steady(amps: np.ndarray, window: int, rtol: float) -> bool:

@@ -2,10 +2,11 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.steady import block_cycles, flat_steady, phasor_bound, phasor_steady
+from sim.steady import block_cycles, flat_steady, phasor_bound, replay
 
 
 def transient(n, z_ss, c, tau, beat):
@@ -38,18 +39,20 @@ def test_phasor_rule_stops_once_the_transient_is_within_tolerance():
     tau, rtol = 25.0, 0.01
     z = transient(2000, 2.0, -2.0, tau, 0.05)
     B = block_cycles(tau, 0.4, 5)
-    k_stop = next(k for k in range(1, len(z) + 1) if phasor_steady(z[:k], B, tau, rtol))
+    k_stop, ok, amp = replay(z, B, tau, rtol)
+    assert ok and amp == abs(np.mean(z[k_stop - B:k_stop]))
     err = abs(np.mean(z[k_stop - B:k_stop]) - 2.0) / 2.0
     assert err <= rtol / (1 - rtol)
     # the true error of the block mean falls below rtol at ~ tau ln(1/rtol) cycles; the bound's
     # stop may be later by the blocks it needs, never earlier than the error allows
     k_true = next(k for k in range(B, len(z)) if abs(np.mean(z[k - B:k]) - 2.0) / 2.0 <= rtol)
-    assert k_true <= k_stop <= k_true + 3 * B
+    assert k_true <= k_stop <= k_true + 4 * B
 
 
 def test_persistent_modulation_passes_the_phasor_rule_not_the_flat_one():
     """A steady response with a ±1.5 % modulation of period 6.5 cycles (the TMPD's first peak):
-    the flat rule never passes at rtol = 1 %, the phasor rule passes within three blocks and its
+    the flat rule never passes at rtol = 1 %, the phasor rule passes within five blocks (two to
+    compare, then half a block of passing checks, with room for chance disagreements) and its
     amplitude is the mean within 0.3 %."""
     k = np.arange(200)
     amp = 2.5e-3 * (1 + 0.015 * np.sin(2 * np.pi * k / 6.5))
@@ -57,12 +60,23 @@ def test_persistent_modulation_passes_the_phasor_rule_not_the_flat_one():
     tau = 24.0
     B = block_cycles(tau, 0.4, 5)
     assert not any(flat_steady(np.abs(z[:n]), 24, 0.01) for n in range(24, 201))
-    n_stop = next(n for n in range(1, 201) if phasor_steady(z[:n], B, tau, 0.01))
-    assert n_stop <= 3 * B
+    n_stop, ok, _ = replay(z, B, tau, 0.01)
+    assert ok and n_stop <= 5 * B
     assert abs(abs(np.mean(z[n_stop - B:n_stop])) / 2.5e-3 - 1) < 3e-3
 
 
 def test_undamped_structure_is_never_steady_by_the_phasor_rule():
     z = np.ones(100, complex)
-    assert phasor_bound(z, 10, math.inf) == math.inf and not phasor_steady(z, 10, math.inf, 0.01)
+    assert phasor_bound(z, 10, math.inf) == math.inf and not replay(z, 10, math.inf, 0.01)[1]
     assert block_cycles(math.inf, 0.4, 5) == 5
+
+
+@pytest.mark.parametrize("beat", [0.0, 0.05, 0.09])
+def test_modulation_over_a_slow_transient_does_not_stop_it_early(beat):
+    """A transient of 24 cycles' decay time, beating or not, under a ±1.5 % modulation of period
+    6.5 cycles: two block means can agree by chance for a cycle, so the verdict asks for half a
+    block of passing checks; the amplitude it reports is then within 1 % of the steady one."""
+    k = np.arange(260)
+    z = 2.5e-3 * (1 + 0.015 * np.sin(2 * np.pi * k / 6.5)) * (1 - np.exp((-1 / 24.0 + 1j * beat) * k)) * np.exp(0.3j)
+    n, ok, amp = replay(z, block_cycles(24.0, 0.4, 5), 24.0, 0.01, 10)
+    assert ok and abs(amp / 2.5e-3 - 1) < 0.01

@@ -1,0 +1,134 @@
+"""``tmpd bench steady``: the steady-state rules against long records (issue 8's steady-state knobs).
+
+A rule only decides when a run stops: the trajectory up to that cycle is the same whatever the
+rule. So each point runs once for the whole record (``--duration``, default the 20 s cap) with the
+per-cycle drive-frequency phasors recorded, and every rule is applied to that one record: the cycle
+at which it would stop, and the amplitude it would report, against the reference amplitude, the
+mean phasor's amplitude over the record's last ``--tail`` seconds (default 5 s, about 30 cycles at
+5.7 Hz: many periods of the TMPD's modulation). Rules: ``flat`` (window ``steady_window_tau`` decay
+times) and ``phasor`` with a few ``steady_block_tau`` values, each at ``steady_rtol`` 1 % and 0.5 %.
+Points: the speed-vs-error benchmark's five, at the default fidelity, every run from rest and the
+same settled bed. Runs go to ``--workers`` processes (each point is independent).
+
+Figures per (rule, point): ``stop_s`` (simulated time to the verdict, s; the record's length when
+the rule never passes), ``steady`` (whether it passed), ``amplitude_err`` (relative).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+
+POINTS = (("tmpd_peak1", "tmpd", 0.11, 5.62), ("tmpd_peak2", "tmpd", 0.11, 9.95), ("pd_optimum", "pd", 0.11, 7.10),
+          ("tmpd_ceiling", "tmpd", 0.30, 5.70), ("pd_low", "pd", 0.03, 7.05))
+RULES = (("flat", {}), ("phasor", {"steady_block_tau": 0.3}), ("phasor", {"steady_block_tau": 0.4}),
+         ("phasor", {"steady_block_tau": 0.6}))
+RTOLS = (0.01, 0.005)
+
+
+def record(point: tuple, duration: float, seed: int) -> dict:
+    """One point's whole record: per-cycle phasors (m), the slowest decay time in cycles, CPU time."""
+    from sim.coupled import Excitation, Fidelity, Scene
+    from sim.parameters import load_inputs
+
+    name, config, level, f = point
+    scene = Scene(load_inputs(), config, Excitation("force", level, f), Fidelity.load(), seed=seed)
+    zs: list[complex] = []
+    r = scene.run(duration=duration, steady_stop=False, progress=lambda c, t, z: zs.append(z))
+    return {"point": name, "config": config, "level": level, "frequency": f, "z": [[z.real, z.imag] for z in zs],
+            "tau_cycles": scene.slowest_decay_time() * f, "cpu_s": r.cpu_time, "sim_s": r.sim_time}
+
+
+def verdict(z: np.ndarray, f: float, tau_cycles: float, rule: str, rtol: float, block_tau: float | None,
+            window_tau: float, steady_cycles: int, min_cycles: int) -> tuple[int, bool, float]:
+    """(cycles to the verdict, passed, amplitude reported) of one rule on the record ``z``, exactly as
+    a run under that rule would stop (:class:`sim.steady.PhasorRule`, :func:`sim.steady.flat_steady`)."""
+    from sim.steady import block_cycles, flat_steady, replay
+
+    if rule == "phasor":
+        return replay(z, block_cycles(min(tau_cycles, 1e6), block_tau, steady_cycles), tau_cycles, rtol, min_cycles)
+    W = max(steady_cycles, int(math.ceil(min(window_tau * tau_cycles, 1e6))))
+    for n in range(min_cycles, len(z) + 1):
+        if flat_steady(np.abs(z[:n]), W, rtol):
+            return n, True, abs(np.mean(z[n - steady_cycles:n]))
+    return len(z), False, abs(np.mean(z[-steady_cycles:]))
+
+
+def bench_steady(duration: float = 20.0, tail: float = 5.0, seed: int = 1, workers: int = 1,
+                 points=POINTS) -> dict:
+    from concurrent.futures import ProcessPoolExecutor
+
+    from sim.coupled import Fidelity
+
+    fid = Fidelity.load()
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as ex:
+            recs = list(ex.map(record, points, [duration] * len(points), [seed] * len(points)))
+    else:
+        recs = [record(p, duration, seed) for p in points]
+    rows = []
+    for rec in recs:
+        z = np.array([complex(a, b) for a, b in rec["z"]])
+        f = rec["frequency"]
+        n_tail = max(1, int(round(tail * f)))
+        ref = abs(np.mean(z[-n_tail:]))
+        for rule, over in RULES:
+            for rtol in RTOLS:
+                bt = over.get("steady_block_tau", fid.steady_block_tau)
+                n, ok, amp = verdict(z, f, rec["tau_cycles"], rule, rtol, bt, fid.steady_window_tau,
+                                     fid.steady_cycles, fid.min_cycles)
+                label = rule if rule == "flat" else f"phasor block {bt:g} tau"
+                rows.append({"rule": label, "rtol": rtol, "point": rec["point"], "stop_s": n / f, "steady": ok,
+                             "amplitude": amp, "amplitude_ref": ref, "amplitude_err": abs(amp / ref - 1.0)})
+    summary = {}
+    for r in rows:
+        k = (r["rule"], r["rtol"])
+        s = summary.setdefault(k, {"rule": r["rule"], "rtol": r["rtol"], "total_stop_s": 0.0, "worst_err": 0.0,
+                                   "never_steady": 0})
+        s["total_stop_s"] += r["stop_s"]
+        s["worst_err"] = max(s["worst_err"], r["amplitude_err"])
+        s["never_steady"] += not r["steady"]
+    return {"duration_s": duration, "tail_s": tail, "seed": seed,
+            "records": [{k: v for k, v in rec.items() if k != "z"} for rec in recs],
+            "rows": rows, "summary": list(summary.values())}
+
+
+def add_arguments(group) -> None:
+    group.add_argument("--duration", type=float, default=20.0, help="bench steady: record length (s, default 20)")
+    group.add_argument("--tail", type=float, default=5.0,
+                       help="bench steady: the reference is the mean phasor over the record's last TAIL s (default 5)")
+    group.add_argument("--seed", type=int, default=1, help="bench steady: the settled bed's seed (default 1)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from sim.errors import InputError
+
+    if not (args.duration > 0 and math.isfinite(args.duration)):
+        raise InputError(f"--duration = {args.duration!r} s; valid: a finite number > 0")
+    if not (0 < args.tail < args.duration):
+        raise InputError(f"--tail = {args.tail!r} s; valid: 0 < tail < duration ({args.duration:g} s)")
+    import os
+
+    workers = getattr(args, "workers", None) or os.cpu_count() or 1
+    res = bench_steady(args.duration, args.tail, args.seed, int(workers))
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    print(f"Steady-state rules on {args.duration:g} s records (default fidelity, seed {args.seed}, from rest); "
+          f"reference: the mean phasor over the last {args.tail:g} s")
+    for rec in res["records"]:
+        print(f"  {rec['point']:13s} {rec['config']:4s} {rec['level']:.2f} N {rec['frequency']:.2f} Hz: "
+              f"decay time {rec['tau_cycles']:.1f} cycles, record {rec['cpu_s']:.0f} s CPU")
+    pts = [r["point"] for r in res["records"]]
+    print(f"  {'rule':22s} {'rtol':>5s} " + " ".join(f"{p:>20s}" for p in pts) + f" {'total s':>8s} {'worst':>7s}")
+    for s in res["summary"]:
+        cells = []
+        for p in pts:
+            r = next(r for r in res["rows"] if r["rule"] == s["rule"] and r["rtol"] == s["rtol"] and r["point"] == p)
+            cells.append(f"{r['stop_s']:5.1f} s{'' if r['steady'] else '*'} {100 * r['amplitude_err']:6.2f} %")
+        print(f"  {s['rule']:22s} {s['rtol']:5.3f} " + " ".join(f"{c:>20s}" for c in cells)
+              + f" {s['total_stop_s']:8.1f} {100 * s['worst_err']:6.2f} %")
+    print("  (* never steady within the record: the stop is the record's end)")
+    return 0
