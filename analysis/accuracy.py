@@ -127,6 +127,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"), help="results folder (default results/)")
     parser.add_argument("--tolerance", type=float, default=0.01, help="error bound for the default (default 0.01)")
     parser.add_argument("--analyse-only", action="store_true", help="do not run; analyse the stored table")
+    parser.add_argument("--campaign", type=Path, default=None, metavar="FILE",
+                        help="another campaign of the same form (settings incl. 'reference' x points; default "
+                             "data/campaigns/bench_accuracy.toml; bench_lowlevel.toml: the low levels)")
 
 
 def run(args) -> int:
@@ -140,13 +143,19 @@ def run(args) -> int:
     if not 0 < args.tolerance < 1:
         raise InputError(f"--tolerance = {args.tolerance!r}; valid: a relative error in (0, 1)")
     out = Path(args.out)
-    name = CAMPAIGN + ("-quick" if args.quick else "")
-    table_path = out / CAMPAIGN / f"{name}.parquet"
+    path = Path(args.campaign) if getattr(args, "campaign", None) else data_dir() / "campaigns" / f"{CAMPAIGN}.toml"
+    if not path.is_file():
+        raise InputError(f"--campaign = {str(path)!r}: no such file; valid: a campaign file like "
+                         f"data/campaigns/{CAMPAIGN}.toml")
+    from rig.campaign.spec import load_campaign
+
+    spec = load_campaign(path, quick=args.quick)  # validated before any run
+    campaign = spec.name
+    table_path = out / campaign / f"{spec.table_name}.parquet"
     if not args.analyse_only:
         import sys
 
-        summary = run_campaign(data_dir() / "campaigns" / f"{CAMPAIGN}.toml", quick=args.quick,
-                               workers=args.workers, out=out / CAMPAIGN, stream=sys.stderr)
+        summary = run_campaign(path, quick=args.quick, workers=args.workers, out=out / campaign, stream=sys.stderr)
         if getattr(summary, "failed", 0):
             print(f"tmpd bench accuracy: {summary.failed} points failed; analysing the others", file=sys.stderr)
     points = sorted((table_path.parent / "points").glob("*.parquet"))
@@ -157,7 +166,8 @@ def run(args) -> int:
         table = table[table["fidelity_duration_cap"].notna()] if "fidelity_duration_cap" in table else table
         partial = len(table)
     else:
-        raise InputError(f"{table_path}: no stored table; run `tmpd bench accuracy{' --quick' if args.quick else ''}` first")
+        raise InputError(f"{table_path}: no stored table; run `tmpd bench accuracy{' --quick' if args.quick else ''}"
+                         f"{'' if path.stem == CAMPAIGN else ' --campaign ' + str(path)}` first")
     per, summary = compare(table)
     chosen = choose(summary, args.tolerance)
     folder = table_path.parent

@@ -40,3 +40,24 @@ def test_a_timing_tie_goes_to_the_setting_listed_first():
     _, summary = compare(t)
     assert choose(summary, 0.01) == "simple"
     assert choose(summary, 0.01, tie=0.0) == "more_knobs"
+
+
+def test_bad_campaign_file_is_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "analysis.cli", "bench", "accuracy", "--campaign",
+                        str(tmp_path / "nosuch.toml"), "--analyse-only"], capture_output=True, text=True)
+    assert p.returncode == 2 and "--campaign" in p.stderr and "no such file" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+
+
+def test_low_level_campaign_is_a_valid_benchmark():
+    """The low-level benchmark has the reference setting and every setting at every point."""
+    from rig.campaign.spec import load_campaign
+    from sim.parameters import data_dir
+
+    c = load_campaign(data_dir() / "campaigns" / "bench_lowlevel.toml")
+    settings = [s["setting"] for s in c.sweep["settings"]]
+    assert "reference" in settings and "soft_0.01_auto" in settings
+    assert c.n_points() == len(settings) * len(c.sweep["case"])
