@@ -17,6 +17,10 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 fraction m) or ``{low = f1, high = f2}`` in Hz
 ``xtol``        scene_peak: frequency resolution (Hz); default 0.005
 ``warm_start``  scene_peak: start each run of the search from the state of the run nearest in frequency (default true)
+``linear_start`` scene_peak, steady-state runs only: near-linear starts (default true): the first run from the rigid-bed
+                model's steady state where that model's enclosure stays below the lift-off
+                fraction of g, and a warm start moved by that model's change of steady state
+                when it predicted the near run within 10 % (``LINEAR_MATCH``)
 ``prune``       scene_peak: stop a run once its amplitude plus the remaining transient's estimate is
                 below the best run so far (less the steady-state tolerance): it cannot be the peak
                 (default true; phasor steady-state rule only)
@@ -45,12 +49,13 @@ from __future__ import annotations
 
 import json
 import math
+import numpy as np
 
 from rig.campaign.tasks import register_task
 from sim.errors import InputError
 
 _KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
-         "band", "xtol", "warm_start", "prune", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
+         "band", "xtol", "warm_start", "linear_start", "prune", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
          "fidelity_overrides", "setting", "point_name", "bed_seed"}
 
 
@@ -140,13 +145,48 @@ def _warmup() -> None:
     import sim.dem  # noqa: F401
 
 
-def _run(scene, point: dict, state=None, stop_below=None):
+def _run(scene, point: dict, start: dict | None = None, stop_below=None):
     if not scene.uses_dem and point.get("duration") is None and not point.get("history", False):
         return scene.steady_state()
     return scene.run(duration=point.get("duration"), steady_stop=point.get("steady_stop", True),
-                     record_history=point.get("history", False),
-                     beam_state=state[0] if state else None, dem_state=state[1] if state else None,
-                     stop_below=stop_below)
+                     record_history=point.get("history", False), stop_below=stop_below, **(start or {}))
+
+
+#: the rigid-bed linear model predicts a near run's response within this fraction: the bed acts as a
+#: rigid mass, and the model's change of steady state between frequencies is worth applying
+LINEAR_MATCH = 0.1
+
+
+def _rigid_bed_start(scene) -> dict:
+    """From rest, or, where the rigid-bed model's enclosure stays below the lift-off fraction of g
+    (the bed cannot leave the floor), from that model's steady state with the bed moving with the
+    enclosure."""
+    q = scene.rigid_bed_phasor()
+    w = scene.excitation.omega
+    if w**2 * abs(scene.modal.phi_enc @ q) >= scene.fidelity.liftoff_fraction * scene.inputs["gravity"]:
+        return {}
+    return {"beam_state": (q.imag.copy(), w * q.real.copy()), "dem_frame": (0.0, 0.0)}
+
+
+def _linear_shift(scene, f_old: float, beam: tuple, r_old) -> dict | None:
+    """The warm start moved by the rigid-bed model's change of steady state from ``f_old`` to the
+    scene's frequency, scaled by the ratio c of the measured to the modelled tip phasor at ``f_old``,
+    when |c - 1| <= LINEAR_MATCH (a near-linear bed at a low level); None otherwise."""
+    m = scene.modal
+    q_old, q_new = scene.rigid_bed_phasor(f_old), scene.rigid_bed_phasor()
+    z_lin = complex(m.phi_tip @ q_old)
+    if not (r_old.steady and z_lin != 0):
+        return None
+    c = r_old.amplitude * complex(math.cos(r_old.phase), math.sin(r_old.phase)) / z_lin
+    if abs(c - 1) > LINEAR_MATCH:
+        return None
+    w_old, w_new = 2 * math.pi * f_old, scene.excitation.omega
+    eta, etad = np.asarray(beam[0], float), np.asarray(beam[1], float)
+    d_eta = (c * (q_new - q_old)).imag
+    d_etad = w_new * (c * q_new).real - w_old * (c * q_old).real
+    gb, gv = (beam[2], beam[3]) if len(beam) == 4 else (0.0, 0.0)
+    frame = (float(m.phi_enc @ eta) + gb, float(m.phi_enc @ etad) + gv)
+    return {"beam_state": (eta + d_eta, etad + d_etad, gb, gv), "dem_frame": frame}
 
 
 def _rows(result, extra: dict | None = None):
@@ -201,17 +241,27 @@ def scene_peak(point: dict, seed: int):
     inputs, fid, ex = _common(point, True)
     lo, hi = band_of(inputs, point["config"], point["band"])
     warm = point.get("warm_start", True)
-    states: dict[float, tuple] = {}  # final state of every run, by frequency
+    # near-linear starts only where the run seeks the steady state (Table 3's runs start from rest)
+    linear = point.get("linear_start", True) and point.get("steady_stop", True) and not point.get("history", False)
+    states: dict[float, tuple] = {}  # final state and result of every run, by frequency
 
     def evaluate(f, best):
         scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
                       point.get("particles", "free"), seed=int(point.get("bed_seed", seed)))
         # warm start from the run nearest in frequency: the smallest change of steady state
-        near = min(states, key=lambda g: abs(g - f)) if (warm and states) else None
+        near = min(states, key=lambda g: abs(g - f)) if (warm and states and scene.uses_dem) else None
+        start = {}
+        if near is not None:
+            (beam, dem), r_near = states[near]
+            start = {"beam_state": beam, "dem_state": dem}
+            if linear and scene.uses_dem:
+                start.update(_linear_shift(scene, near, beam, r_near) or {})
+        elif linear and scene.uses_dem:
+            start = _rigid_bed_start(scene)
         # pruning: a run stops once it surely stays below the best run so far (within its tolerance)
         below = best * (1 - fid.steady_rtol) if (best is not None and point.get("prune", True)) else None
-        r = _run(scene, point, states[near] if near is not None else None, below)
-        states[f] = r.final_state
+        r = _run(scene, point, start, below)
+        states[f] = (r.final_state, r)
         return r.amplitude, r
 
     pk = peak_search(evaluate, lo, hi, float(point.get("xtol", 0.005)), int(point.get("n_coarse", 5)))

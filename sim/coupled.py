@@ -273,6 +273,20 @@ class Scene:
             return float(abs(Xe) * ex.omega**2)
         return float(abs(self.modal.transmissibility([ex.frequency], x_out=self.structure.enclosure_x)[0]) * ex.amplitude)
 
+    def rigid_bed_phasor(self, frequency: float | None = None) -> np.ndarray:
+        """Steady-state modal phasor ``Q`` (kg^0.5 m; ``eta(t) = Im(Q e^{iωt})`` for a drive
+        ``A sin ωt``) in this scene's modal coordinates with the particles, if any, as a rigid mass on
+        the enclosure: ``(Λ - ω² (I + m_p φ_e φ_eᵀ) + iω C) Q = φ_tip A`` (force) or
+        ``-(Γ + m_p φ_e) G`` (base). At ``frequency`` (Hz), default the excitation's."""
+        ex = self.excitation
+        w = 2 * math.pi * (ex.frequency if frequency is None else float(frequency))
+        m = self.modal
+        m_p = particle_mass(self.inputs) if self.uses_dem else 0.0
+        pe = m.phi_enc
+        A = np.diag(m.omega**2 + 2j * m.zeta * m.omega * w) - w**2 * (np.eye(m.n) + m_p * np.outer(pe, pe))
+        rhs = m.phi_tip * ex.amplitude if ex.kind == "force" else -(m.gamma + m_p * pe) * ex.amplitude
+        return np.linalg.solve(A, rhs.astype(complex))
+
     def _modal_phasor(self) -> np.ndarray:
         ex = self.excitation
         w = ex.omega
@@ -283,7 +297,8 @@ class Scene:
 
     # -- time marching ----------------------------------------------------------------------------------
     def run(self, duration: float | None = None, steady_stop: bool = True, record_history: bool = False,
-            dem_state=None, beam_state=None, progress=None, stop_below: float | None = None) -> RunResult:
+            dem_state=None, beam_state=None, progress=None, stop_below: float | None = None,
+            dem_frame: tuple[float, float] | None = None) -> RunResult:
         """March in time from rest (or from ``beam_state``/``dem_state``), to steady state or ``duration``.
 
         Parameters
@@ -292,6 +307,7 @@ class Scene:
         steady_stop : bool  Stop at steady state (False: run the whole ``duration``, e.g. Table 3's 10 s).
         record_history : bool  Keep the per-cycle cumulative ledger (Figs. 12–13).
         dem_state, beam_state : optional  Warm start: another run's ``final_state`` (see :class:`CoupledStepper`).
+        dem_frame : optional  See :class:`CoupledStepper`.
         progress : callable, optional  ``progress(cycle, time s, z)`` after every whole cycle, ``z`` the
             cycle's complex drive-frequency phasor of the tip (m; amplitude ``abs(z)``).
         stop_below : float, optional  Amplitude (m): with the phasor rule, stop as soon as the last block's
@@ -304,7 +320,7 @@ class Scene:
             raise InputError(f"duration = {duration!r} s; valid: a finite number > 0 s")
         if stop_below is not None and not (stop_below >= 0 and math.isfinite(stop_below)):
             raise InputError(f"stop_below = {stop_below!r} m; valid: a finite amplitude >= 0 m")
-        marcher = _Marcher(self, dem_state, beam_state)
+        marcher = _Marcher(self, dem_state, beam_state, dem_frame)
         return marcher.run(cap, steady_stop, record_history, progress, stop_below)
 
     def slowest_decay_time(self) -> float:
@@ -338,9 +354,15 @@ class CoupledStepper:
         or ``(eta, etad, base displacement (m), base velocity (m/s))`` as :meth:`final_state` gives.
     base_velocity : float  Initial base velocity (m/s) (a zero-mean harmonic base motion starts
         with ``-G/ω``).
+    dem_frame : (float, float), optional  The enclosure's height (m) and vertical velocity (m/s) the
+        particles of ``dem_state`` (or of the settled bed, at rest at zero, when there is none) were
+        placed in: they are moved with the enclosure to where it starts now, so the bed keeps its
+        place and speed relative to it. Default: a warm start's frame is ``beam_state``'s own
+        enclosure (only a jump of the base velocity moves the particles); a settled bed is not moved.
     """
 
-    def __init__(self, scene: "Scene", H: float, dem_state=None, beam_state=None, base_velocity: float = 0.0):
+    def __init__(self, scene: "Scene", H: float, dem_state=None, beam_state=None, base_velocity: float = 0.0,
+                 dem_frame: tuple[float, float] | None = None):
         self.s = scene
         self.H = H
         m = scene.modal
@@ -359,7 +381,11 @@ class CoupledStepper:
             # a warm-start bed keeps its place in the enclosure; a jump of the base's velocity (a new
             # drive starts with its own) carries the particles with the structure
             box = (self.enclosure_z(), self.enclosure_v())
-            self.dem, self.n_sub = _make_dem(scene, H, dem_state, box, self.gv - gv_was)
+            if dem_frame is None:
+                shift = (0.0, self.gv - gv_was) if dem_state is not None else (0.0, 0.0)
+            else:
+                shift = (box[0] - float(dem_frame[0]), box[1] - float(dem_frame[1]))
+            self.dem, self.n_sub = _make_dem(scene, H, dem_state, box, shift)
         self.t = 0.0
         self.Fp = -self.m_p * self.grav  # particles' force on the enclosure (N, vertical); at rest: their weight
         self.Np = 0.0  # its dynamic part F_p + m_p g, held over the last step
@@ -499,7 +525,7 @@ class _Marcher:
     """The prescribed-excitation time loop of :meth:`Scene.run`: a :class:`CoupledStepper` driven by a
     harmonic force or base acceleration, with per-cycle Fourier sums and the steady-state test."""
 
-    def __init__(self, scene: "Scene", dem_state, beam_state):
+    def __init__(self, scene: "Scene", dem_state, beam_state, dem_frame=None):
         self.s = scene
         fid, ex = scene.fidelity, scene.excitation
         self.T = 1.0 / ex.frequency
@@ -509,7 +535,7 @@ class _Marcher:
         self.n_per = n_per
         H = self.T / n_per
         v0 = float(ex.base_motion(0.0)[1]) if ex.kind == "base" else 0.0
-        self.st = CoupledStepper(scene, H, dem_state, beam_state, base_velocity=v0)
+        self.st = CoupledStepper(scene, H, dem_state, beam_state, base_velocity=v0, dem_frame=dem_frame)
         # steady state (sim/steady.py): the slowest linear decay time, in cycles (the particles only
         # add damping, so it bounds the coupled transient's), sizes the flat rule's window and the
         # phasor rule's blocks
@@ -594,24 +620,25 @@ def _dem_config(scene: "Scene"):
     return cfg, v_imp, cfg.time_step(v_imp)
 
 
-def _make_dem(scene: "Scene", H: float, dem_state, box: tuple[float, float], dv: float = 0.0):
-    """A settled bed (or the warm-start state, its vertical velocities shifted by ``dv`` m/s) with a DEM
-    step that divides the macro step H; the enclosure at height and speed ``box`` (m, m/s)."""
+def _make_dem(scene: "Scene", H: float, dem_state, box: tuple[float, float], shift=(0.0, 0.0)):
+    """A settled bed (or the warm-start state), moved up by ``shift[0]`` m and sped up by ``shift[1]``
+    m/s, with a DEM step that divides the macro step H; the enclosure at height and speed ``box``."""
     from sim.dem import DemConfig, DemState
 
     cfg, v_imp, dt_max = _dem_config(scene)
     n_sub = max(1, int(math.ceil(H / dt_max * (1 - 1e-12))))
     dt = H / n_sub
     where = {"box_pos": (0.0, 0.0, box[0]), "box_vel": (0.0, 0.0, box[1])}
+    dz, dv = shift
     if dem_state is not None:
-        v = dem_state.v.copy()
-        v[:, 2] += dv
-        st = DemState.create(cfg, dem_state.x, dt=dt, impact_speed=v_imp, velocities=v,
-                             angular_velocities=dem_state.w, **where)
+        x, v, w = dem_state.x.copy(), dem_state.v.copy(), dem_state.w
     else:
         # every fidelity starts from the same bed: settled at the paper's stiffness and default numerics
-        bed = settled_positions(DemConfig.from_inputs(scene.inputs), scene.seed)
-        st = DemState.create(cfg, bed, dt=dt, impact_speed=v_imp, **where)
+        x = settled_positions(DemConfig.from_inputs(scene.inputs), scene.seed).copy()
+        v, w = np.zeros_like(x), None
+    x[:, 2] += dz
+    v[:, 2] += dv
+    st = DemState.create(cfg, x, dt=dt, impact_speed=v_imp, velocities=v, angular_velocities=w, **where)
     return st, n_sub
 
 

@@ -14,7 +14,7 @@ def tmpd(*args, env=None):
 
 KEYS = {"config", "particles", "excitation", "level", "frequency", "seed", "method", "amplitude_m", "phase_rad",
         "rms_displacement_m", "rms_accel_abs_m_s2", "enclosure_amplitude_m", "steady", "cycles", "sim_time_s",
-        "wall_time_s", "cycle_amplitudes_m", "ledger_j", "fidelity"}
+        "wall_time_s", "cycle_amplitudes_m", "cycle_phases_rad", "ledger_j", "fidelity"}
 
 
 def test_run_json_keys_and_cycle_amplitudes(tmp_path):

@@ -175,3 +175,23 @@ def test_stop_below_cuts_short_only_a_run_that_cannot_reach_it():
     assert reach.steady and reach.cycles == full.cycles and reach.amplitude == full.amplitude
     with pytest.raises(InputError, match="stop_below"):
         scene.run(stop_below=-1.0)
+
+
+def test_rigid_bed_phasor_is_the_dem_low_level_limit(tmp_path, monkeypatch):
+    """Without particles the rigid-bed phasor is the modal closed form; with a bed that cannot lift off
+    (PD, 0.01 N) the coupled DEM run started from it stays there: steady within a few blocks, its
+    amplitude within 1 % of the model's (the DEM couples the bed vertically at the enclosure node, as
+    this model does; the glued structure also carries the bed's rotary inertia and differs by ~3 %)."""
+    from rig.scenes import _rigid_bed_start
+
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+    base = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0))
+    np.testing.assert_allclose(base.rigid_bed_phasor(), base._modal_phasor(), rtol=1e-12)
+    scene = Scene(INPUTS, "pd", Excitation("force", 0.01, 7.1), seed=1)
+    z = complex(scene.modal.phi_tip @ scene.rigid_bed_phasor())
+    start = _rigid_bed_start(scene)
+    assert start["dem_frame"] == (0.0, 0.0)
+    r = scene.run(duration=6.0, **start)
+    assert r.steady and r.sim_time < 5.0
+    assert r.amplitude == pytest.approx(abs(z), rel=0.01)
+    assert r.ledger["closure_relative"] < 5e-3
