@@ -120,8 +120,9 @@ def _validate_peak(point: dict) -> None:
 def _context() -> dict:
     """What every scene result depends on besides its point: the data files and the simulator's code.
 
-    Hashes of ``data/*.toml`` (inputs, assumptions, calibration, fidelity defaults) and of the
-    sources under ``sim/``; a change to either reruns the stored points (from the same seeds).
+    Hashes of ``data/*.toml`` (inputs, assumptions, calibration, fidelity defaults), of the
+    sources under ``sim/`` and of this module (the search, its starts and pruning); a change to any
+    reruns the stored points (from the same seeds).
     """
     import hashlib
     from pathlib import Path
@@ -137,7 +138,7 @@ def _context() -> dict:
 
     sim_dir = Path(__file__).resolve().parent.parent / "sim"
     return {"data": digest(data_dir().glob("*.toml")), "sim": digest(sim_dir.rglob("*.py")),
-            "dem_numerics": digest(sim_dir.glob("dem/*.toml"))}
+            "dem_numerics": digest(sim_dir.glob("dem/*.toml")), "task": digest([Path(__file__).resolve()])}
 
 
 def _warmup() -> None:
