@@ -57,10 +57,13 @@ class PhasorRule:
     """The ``phasor`` rule, fed one cycle's phasor at a time (:meth:`add`).
 
     A verdict needs the test to hold at ``persist`` consecutive cycles (half a block): a modulation
-    of the steady response can make two block means agree by chance for a cycle or two, not for half
-    a block (on a record settling with a 24-cycle decay time into a ±1.5 % modulation of period 6.5
-    cycles, a single passing check stopped 2.5 % early; half a block of them, within 0.1 %). The same
-    persistence guards ``stop_below``, the peak search's pruning.
+    of the steady response can make two block means agree by chance for a cycle or two. On the worst
+    record tried (from rest, a 24-cycle decay time, a ±1.5 % modulation of period 6.5 cycles that
+    never decays; blocks of 0.3 decay times, 8 cycles) a single passing check stops 3.0 % low, half a
+    block of them 1.2 % low, a whole block 0.1 %; with a beat of 0.05-0.09 rad per cycle, within
+    0.8 % for half a block (``tests/test_steady.py``). On the benchmark's real records, where the
+    modulation decays, half a block keeps every amplitude within 0.22 % (README, ``tmpd bench
+    steady``). The same persistence guards ``stop_below``, the peak search's pruning.
     """
 
     def __init__(self, block: int, tau_cycles: float, rtol: float, min_cycles: int = 1):

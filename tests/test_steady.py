@@ -71,12 +71,15 @@ def test_undamped_structure_is_never_steady_by_the_phasor_rule():
     assert block_cycles(math.inf, 0.4, 5) == 5
 
 
+@pytest.mark.parametrize("block_tau", [0.3, 0.4])
 @pytest.mark.parametrize("beat", [0.0, 0.05, 0.09])
-def test_modulation_over_a_slow_transient_does_not_stop_it_early(beat):
-    """A transient of 24 cycles' decay time, beating or not, under a ±1.5 % modulation of period
-    6.5 cycles: two block means can agree by chance for a cycle, so the verdict asks for half a
-    block of passing checks; the amplitude it reports is then within 1 % of the steady one."""
-    k = np.arange(260)
+def test_modulation_over_a_slow_transient_does_not_stop_it_early(beat, block_tau):
+    """The worst record tried: from rest, 24 cycles' decay time, beating or not, under a ±1.5 %
+    modulation of period 6.5 cycles that never decays. Two block means can agree by chance for a
+    cycle (a single passing check stops up to 4 % low), so the verdict asks for half a block of
+    passing checks; the amplitude it reports is then within 1.5 % of the steady one (1.2 % at worst,
+    blocks of 0.3 decay times without a beat: the limit of the rule under a persistent modulation)."""
+    k = np.arange(300)
     z = 2.5e-3 * (1 + 0.015 * np.sin(2 * np.pi * k / 6.5)) * (1 - np.exp((-1 / 24.0 + 1j * beat) * k)) * np.exp(0.3j)
-    n, ok, amp = replay(z, block_cycles(24.0, 0.4, 5), 24.0, 0.01, 10)
-    assert ok and abs(amp / 2.5e-3 - 1) < 0.01
+    n, ok, amp = replay(z, block_cycles(24.0, block_tau, 5), 24.0, 0.01, 10)
+    assert ok and abs(amp / 2.5e-3 - 1) < 0.015
