@@ -44,6 +44,12 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 
 Configurations without DEM (1, 3, and glued particles) take the closed-form steady state unless
 ``duration`` or ``history`` asks for a time history.
+
+Rows: the run's :meth:`sim.coupled.RunResult.to_row` (SI; ``stopped_below`` marks a pruned run);
+scene_peak adds ``peak_frequency`` (Hz), ``peak_amplitude`` (m), ``peak_resolution`` (Hz, the final
+bracket's half width), ``peak_at_edge``, ``peak_runs``, ``band_low``/``band_high`` (Hz),
+``peak_evaluations`` (JSON: one ``[Hz, amplitude m, simulated s, CPU s, steady, stopped_below]`` per
+run, in run order), ``wall_time_search`` and ``cpu_time_search`` (s, summed over the runs).
 """
 from __future__ import annotations
 
