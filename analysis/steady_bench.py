@@ -45,11 +45,11 @@ def verdict(z: np.ndarray, f: float, tau_cycles: float, rule: str, rtol: float, 
             window_tau: float, steady_cycles: int, min_cycles: int) -> tuple[int, bool, float]:
     """(cycles to the verdict, passed, amplitude reported) of one rule on the record ``z``, exactly as
     a run under that rule would stop (:class:`sim.steady.PhasorRule`, :func:`sim.steady.flat_steady`)."""
-    from sim.steady import block_cycles, flat_steady, replay
+    from sim.steady import block_cycles, flat_steady, flat_window, replay
 
     if rule == "phasor":
         return replay(z, block_cycles(min(tau_cycles, 1e6), block_tau, steady_cycles), tau_cycles, rtol, min_cycles)
-    W = max(steady_cycles, int(math.ceil(min(window_tau * tau_cycles, 1e6))))
+    W = flat_window(tau_cycles, window_tau, steady_cycles)
     for n in range(min_cycles, len(z) + 1):
         if flat_steady(np.abs(z[:n]), W, rtol):
             return n, True, abs(np.mean(z[n - steady_cycles:n]))

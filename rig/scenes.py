@@ -261,7 +261,7 @@ def scene_peak(point: dict, seed: int):
         if near is not None:
             (beam, dem), r_near = states[near]
             start = {"beam_state": beam, "dem_state": dem}
-            if linear and scene.uses_dem:
+            if linear:
                 start.update(_linear_shift(scene, near, beam, r_near) or {})
         elif linear and scene.uses_dem:
             start = _rigid_bed_start(scene)

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.errors import InputError
-from sim.steady import PhasorRule, block_cycles, flat_steady
+from sim.steady import PhasorRule, block_cycles, flat_steady, flat_window
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
 from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
@@ -540,7 +540,7 @@ class _Marcher:
         # add damping, so it bounds the coupled transient's), sizes the flat rule's window and the
         # phasor rule's blocks
         self.tau_cycles = scene.slowest_decay_time() * ex.frequency
-        self.window = max(fid.steady_cycles, int(math.ceil(min(fid.steady_window_tau * self.tau_cycles, 1e6))))
+        self.window = flat_window(self.tau_cycles, fid.steady_window_tau, fid.steady_cycles)
         self.block = block_cycles(min(self.tau_cycles, 1e6), fid.steady_block_tau, fid.steady_cycles)
 
     def run(self, cap: float, steady_stop: bool, record: bool, progress, stop_below=None) -> RunResult:

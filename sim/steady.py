@@ -38,6 +38,12 @@ def block_cycles(tau_cycles: float, block_tau: float, min_cycles: int) -> int:
     return max(int(min_cycles), int(math.ceil(block_tau * tau_cycles - 1e-9)))
 
 
+def flat_window(tau_cycles: float, window_tau: float, min_cycles: int) -> int:
+    """The flat rule's window: ``window_tau`` decay times (``tau_cycles`` cycles each, capped at 1e6
+    cycles for an undamped mode), at least ``min_cycles``."""
+    return max(int(min_cycles), int(math.ceil(min(window_tau * tau_cycles, 1e6))))
+
+
 def phasor_bound(z: np.ndarray, B: int, tau_cycles: float) -> float:
     """Estimate of ``|z̄_1 - z_ss|`` from the last blocks of ``B`` cycles of ``z`` (module docstring);
     ``inf`` with fewer than ``2 B`` cycles or an undamped structure."""
