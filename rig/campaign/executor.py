@@ -44,12 +44,75 @@ from .tasks import TaskRef, evaluate, import_modules
 
 @dataclass(frozen=True)
 class Job:
-    """One point to evaluate: its key, the task input dict, its seed and a label."""
+    """One point to evaluate: its key, the task input dict, its seed, a label, and the key of the job
+    whose result it waits for (a chained campaign's predecessor; None: ready at once)."""
 
     key: str
     point: dict
     seed: int
     label: str
+    after: str | None = None
+
+
+class JobQueue:
+    """The jobs still to submit, in order; a job waiting for another's result joins the ready ones
+    when :meth:`release` hands it that result (as its input ``previous``).
+
+    Executors take jobs with :meth:`popleft` (put one back with :meth:`appendleft`) while the queue
+    is true (a job is ready); the runner calls :meth:`release` or :meth:`fail` for each outcome
+    before the executor goes on, so a waiting job's predecessor is always queued, in flight or
+    released, and an executor with nothing ready and nothing in flight is done.
+    """
+
+    def __init__(self, jobs: Sequence[Job] = (), results: dict | None = None):
+        self._ready: deque = deque()
+        self._waiting: dict[str, list[Job]] = {}
+        results = results or {}
+        for job in jobs:
+            if job.after is None:
+                self._ready.append(job)
+            elif job.after in results:
+                self._ready.append(self._with(job, results[job.after]))
+            else:
+                self._waiting.setdefault(job.after, []).append(job)
+
+    @staticmethod
+    def _with(job: Job, previous) -> Job:
+        return Job(job.key, {**job.point, "previous": previous}, job.seed, job.label, job.after)
+
+    def __bool__(self) -> bool:
+        return bool(self._ready)
+
+    def __len__(self) -> int:
+        return len(self._ready)
+
+    @property
+    def waiting(self) -> int:
+        """Jobs waiting for a result."""
+        return sum(len(v) for v in self._waiting.values())
+
+    def popleft(self) -> Job:
+        return self._ready.popleft()
+
+    def appendleft(self, job: Job) -> None:
+        self._ready.appendleft(job)
+
+    def release(self, key: str, previous) -> None:
+        """Job ``key`` succeeded with result rows ``previous``: the jobs waiting for it become ready."""
+        self._ready.extend(self._with(j, previous) for j in self._waiting.pop(key, []))
+
+    def fail(self, key: str) -> list[Job]:
+        """Job ``key`` failed: remove and return every job that waits for it, directly or not."""
+        out, todo = [], [key]
+        while todo:
+            for j in self._waiting.pop(todo.pop(), []):
+                out.append(j)
+                todo.append(j.key)
+        return out
+
+
+def _queue(jobs) -> JobQueue:
+    return jobs if isinstance(jobs, JobQueue) else JobQueue(jobs)
 
 
 def failure(exc: BaseException, what: str = "") -> dict:
@@ -97,8 +160,10 @@ class SerialExecutor(Executor):
 
     name = "serial"
 
-    def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
-        for job in jobs:
+    def run(self, ref: TaskRef, jobs: Sequence[Job] | JobQueue) -> Iterator[tuple[Job, dict]]:
+        queue = _queue(jobs)
+        while queue:
+            job = queue.popleft()
             self.in_flight = {}
             self._started(job)
             outcome = evaluate(ref, job.point, job.seed)
@@ -167,7 +232,7 @@ class ProcessExecutor(Executor):
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
                                    initializer=_init_worker, initargs=(modules, self._lifeline_r))
 
-    def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
+    def run(self, ref: TaskRef, jobs: Sequence[Job] | JobQueue) -> Iterator[tuple[Job, dict]]:
         """Yield ``(job, outcome)`` as points finish.
 
         When a worker dies, every point then in flight becomes a *suspect*.
@@ -175,7 +240,7 @@ class ProcessExecutor(Executor):
         fault of the one point running; that point is tried ``retries`` more
         times alone, then recorded as failed.  The other points are unaffected.
         """
-        queue = deque(jobs)
+        queue = _queue(jobs)
         suspects: deque = deque()
         deaths: dict[str, int] = {}
         pending: dict = {}
@@ -324,10 +389,10 @@ class DaskExecutor(Executor):
         where = "LocalCluster" if self.cluster is not None else self.scheduler_address
         return f"dask {where} ({self.workers} thread{'s' if self.workers != 1 else ''})"
 
-    def run(self, ref: TaskRef, jobs: Sequence[Job]) -> Iterator[tuple[Job, dict]]:
+    def run(self, ref: TaskRef, jobs: Sequence[Job] | JobQueue) -> Iterator[tuple[Job, dict]]:
         from distributed import as_completed
 
-        queue = deque(jobs)
+        queue = _queue(jobs)
         window = max(32, 4 * self.workers)  # queued, not running: a kill loses no work on them
         pending: dict = {}
         ac = as_completed()
@@ -353,6 +418,8 @@ class DaskExecutor(Executor):
             while queue and len(pending) < window:
                 submit(queue.popleft())
             yield job, outcome
+            while queue and len(pending) < window:  # the jobs its result released
+                submit(queue.popleft())
 
     def close(self) -> None:
         client = getattr(self, "client", None)

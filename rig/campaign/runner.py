@@ -6,7 +6,8 @@ Order of one run (:func:`run_campaign`)::
     expand + validate every point   (spec.plan: the task's validate hook)
     lock OUT, remove stale temp files
     check every stored point        (store.check: manifest, identity, checksum, Parquet)
-    evaluate the others             (executor; the parent stores each result as it arrives)
+    evaluate the others             (executor; the parent stores each result as it arrives and
+                                     hands it to the points of its chain waiting for it)
     assemble OUT/<table>.parquet + .csv from the stored results, in point order
     summary                         (run, skipped, failed, wall time)
 
@@ -24,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from .executor import Job, make_executor
+from .executor import Job, JobQueue, make_executor
 from .progress import Progress
 from .spec import Campaign, Point, load_campaign, plan
 from .store import Store, code_version
@@ -111,6 +112,21 @@ def assemble(points: list[Point], tables: dict[str, Any]):
     return pd.concat([front, body], axis=1)
 
 
+def _records(frame) -> list[dict]:
+    """A stored result (pyarrow Table or DataFrame) as a list of row dicts of plain Python values."""
+    if hasattr(frame, "to_pylist"):
+        return frame.to_pylist()
+    import pyarrow as pa
+
+    return pa.Table.from_pandas(frame, preserve_index=False).to_pylist()
+
+
+def _not_run(reason: str) -> dict:
+    """The outcome of a point that was not run (see :func:`rig.campaign.tasks.evaluate`)."""
+    return {"status": "failed", "parquet": None, "rows": 0, "error": f"not run: {reason}",
+            "traceback": None, "wall_s": 0.0, "host": None, "pid": None}
+
+
 def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None = None,
                  scheduler: str | None = None, out: str | Path | None = None,
                  stream: IO[str] | None = None, tty: bool | None = None,
@@ -187,24 +203,34 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
             executor = make_executor(n_workers, scheduler)
             summary.executor = executor.name
             summary.workers = executor.workers
-            jobs = [Job(p.key, p.task_input(), p.seed, p.label()) for p in todo]
+            queue = JobQueue([Job(p.key, p.task_input(), p.seed, p.label(), p.after) for p in todo],
+                             {k: _records(f) for k, f in frames.items()} if campaign.chain else None)
             executor.on_start = lambda job: progress.set_current(job.label)
             progress.start(len(todo), executor.describe())
+
+            def record(point: Point, outcome: dict) -> None:
+                frame = store.save(campaign.name, campaign.kind.name, point, outcome)
+                summary.run += 1
+                if frame is not None:
+                    frames[point.key] = frame
+                    queue.release(point.key, _records(frame))
+                else:
+                    summary.failed += 1
+                    summary.failures.append({"index": point.index, "key": point.key,
+                                             "label": point.label(), "error": outcome.get("error")})
+                progress.point_done(point.key, point.label(), "ok" if frame is not None else "failed",
+                                    float(outcome.get("wall_s") or 0.0), None if frame is not None
+                                    else outcome.get("error"))
+                if frame is None:  # the points of its chain after it cannot run
+                    for job in queue.fail(point.key):
+                        record(by_key[job.key], _not_run(f"the point before it in its chain "
+                                                         f"({point.label()}) failed"))
+
             try:
                 with executor:
-                    for job, outcome in executor.run(campaign.task, jobs):
+                    for job, outcome in executor.run(campaign.task, queue):
                         point = by_key[job.key]
-                        frame = store.save(campaign.name, campaign.kind.name, point, outcome)
-                        summary.run += 1
-                        if frame is not None:
-                            frames[point.key] = frame
-                        else:
-                            summary.failed += 1
-                            summary.failures.append({"index": point.index, "key": point.key,
-                                                     "label": point.label(), "error": outcome.get("error")})
-                        progress.point_done(point.key, point.label(), "ok" if frame is not None else "failed",
-                                            float(outcome.get("wall_s") or 0.0), None if frame is not None
-                                            else outcome.get("error"))
+                        record(point, outcome)
                         if executor.in_flight:
                             progress.set_current(next(iter(executor.in_flight.values())).label)
                         else:

@@ -9,6 +9,7 @@ A campaign file::
     modules = []                            # extra modules to import (they register kinds)
     seed = 2024                             # campaign seed, 0 <= seed < 2**63 (default 0)
     replicates = 1                          # repeated points, each with its own seed
+    chain = "force_n"                       # optional: continuation along a swept key (below)
 
     [scene]                                 # base inputs, passed to every point
     mass_kg = 1.0
@@ -36,13 +37,25 @@ A bundle (a table in a sweep list that is not a range) sets several inputs
 together; the table gets a column named for the sweep key with the bundle's
 0-based position.
 
+Chains (continuation)
+---------------------
+With ``chain = "KEY"`` (a swept key of scalars, a task kind registered with ``chains=True``), the
+points that differ only in KEY form a chain, in KEY's sweep order (one chain per replicate). A
+point runs after the one before it in its chain and is handed that point's result rows as the
+reserved input ``previous`` (None for a chain's first point): a study along a level can start each
+point from the last one's answer. A point whose predecessor failed fails without running; the
+others run as they become ready, so every worker stays busy while there are more chains than
+workers.
+
 Point identity
 --------------
 Each point's *identity* is the canonical form of (task kind, inputs,
 fidelity, replicate); numbers are canonical (``1.0`` and ``1`` are the same
 input) and a referenced file enters by its SHA-256, not its path.  The point's
 seed is derived from the campaign seed and the identity (:func:`derive_seed`),
-and its key is a hash of identity and seed (:func:`point_key`).  Worker count,
+and its key is a hash of identity and seed (:func:`point_key`); a chained point's identity also
+holds the chain's key name and its predecessor's key, so a change upstream reruns the chain from
+there on.  Worker count,
 executor and output directory never enter, so changing one input
 invalidates only the points whose inputs changed.
 """
@@ -64,12 +77,12 @@ from sim.errors import InputError
 from .tasks import TaskKind, TaskRef, check_keys, import_modules, parse_task_ref, resolve
 
 TOP_KEYS = ("campaign", "scene", "sweep", "fidelity", "quick")
-CAMPAIGN_KEYS = ("name", "task", "description", "modules", "seed", "replicates")
+CAMPAIGN_KEYS = ("name", "task", "description", "modules", "seed", "replicates", "chain")
 QUICK_KEYS = ("campaign", "scene", "sweep", "fidelity")
 QUICK_CAMPAIGN_KEYS = ("replicates",)
 RANGE_KEYS = ("start", "stop", "step")
 FILE_SUFFIXES = ("_file", "_path")
-RESERVED_INPUTS = ("fidelity",)
+RESERVED_INPUTS = ("fidelity", "previous")
 MAX_POINTS = 1_000_000
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
@@ -141,6 +154,10 @@ class Point:
         Derived seed, :func:`derive_seed`.
     key : str
         Stable key, :func:`point_key`.
+    chained : bool
+        The point belongs to a chain (``[campaign] chain``).
+    after : str or None
+        The key of the point before it in its chain (None for a chain's first point).
     """
 
     index: int
@@ -151,10 +168,16 @@ class Point:
     identity: dict
     seed: int
     key: str
+    chained: bool = False
+    after: str | None = None
 
-    def task_input(self) -> dict:
-        """The dict handed to the task function: inputs plus ``"fidelity"``."""
-        return {**self.inputs, "fidelity": dict(self.fidelity)}
+    def task_input(self, previous=None) -> dict:
+        """The dict handed to the task function: inputs plus ``"fidelity"`` (and, for a chained
+        point, ``"previous"``: the predecessor's result rows, None for a chain's first point)."""
+        out = {**self.inputs, "fidelity": dict(self.fidelity)}
+        if self.chained:
+            out["previous"] = previous
+        return out
 
     def label(self) -> str:
         """Short text for progress lines, e.g. ``frequency_hz=5.5 force_n=0.1 r=0``."""
@@ -179,6 +202,7 @@ class Campaign:
     fidelity: dict
     quick: bool = False
     bundle_keys: tuple[str, ...] = field(default=())
+    chain: str | None = None
 
     @property
     def table_name(self) -> str:
@@ -379,9 +403,17 @@ def load_campaign(path: str | Path, *, quick: bool = False) -> Campaign:
                 raise InputError(f"{where}: sets {k!r}, which {set_by[k]} also sets; set it in one place")
             set_by[k] = where
         sweep[key] = values
+    chain = camp.get("chain")
+    if chain is not None:
+        if not isinstance(chain, str) or chain not in sweep or chain in bundle_keys:
+            valid = ", ".join(k for k in sweep if k not in bundle_keys) or "none (no swept key of values)"
+            raise InputError(f"campaign.chain = {chain!r}: valid: a swept key of values ({valid})")
+        if not kind.chains:
+            raise InputError(f"campaign.chain = {chain!r}: task kind {kind.name!r} does not take a "
+                             "predecessor's result (registered without chains=True)")
     campaign = Campaign(path=path.resolve(), name=name, description=description, task=ref, kind=kind,
                         seed=seed, replicates=replicates, scene=scene, sweep=sweep, fidelity=fidelity,
-                        quick=quick, bundle_keys=tuple(bundle_keys))
+                        quick=quick, bundle_keys=tuple(bundle_keys), chain=chain)
     n = campaign.n_points()
     if n > MAX_POINTS:
         raise InputError(f"sweep: {n} points in all; valid: at most {MAX_POINTS}")
@@ -435,6 +467,8 @@ def points(campaign: Campaign) -> list[Point]:
     out: list[Point] = []
     fidelity = dict(campaign.fidelity)
     context = canonical(campaign.kind.context()) if campaign.kind.context is not None else None
+    last_in_chain: dict = {}  # (the other swept indices, replicate) -> key of the chain's latest point
+    chain_at = keys.index(campaign.chain) if campaign.chain is not None else None
     for combo in itertools.product(*(range(len(campaign.sweep[k])) for k in keys)):
         inputs = dict(fixed)
         ident = dict(fixed_id)
@@ -458,9 +492,17 @@ def points(campaign: Campaign) -> list[Point]:
             seed = derive_seed(campaign.seed, identity)
             if context is not None:  # the model behind the task: enters the key, not the seed
                 identity = {**identity, "context": context}
+            after = None
+            if chain_at is not None:  # product order: a chain's points come in its key's sweep order
+                group = (combo[:chain_at] + combo[chain_at + 1:], r)
+                after = last_in_chain.get(group)
+                identity = {**identity, "chain": campaign.chain, "after": after}
+            key = point_key(identity, seed)
+            if chain_at is not None:
+                last_in_chain[group] = key
             out.append(Point(index=len(out), replicate=r, labels=dict(labels), inputs=dict(inputs),
-                             fidelity=fidelity, identity=identity, seed=seed,
-                             key=point_key(identity, seed)))
+                             fidelity=fidelity, identity=identity, seed=seed, key=key,
+                             chained=chain_at is not None, after=after))
     return out
 
 

@@ -19,7 +19,9 @@ the same modules before their first point, so registration is the same in the
 parent, in local worker processes and on Dask workers.
 
 ``point`` holds the scene inputs and the swept values of one point, plus the
-reserved key ``"fidelity"`` (a dict, possibly empty).  ``seed`` is the point's
+reserved key ``"fidelity"`` (a dict, possibly empty), and, in a campaign whose points form chains
+(``[campaign] chain``, a kind registered with ``chains=True``), the reserved key ``"previous"``: the
+result rows of the point before it in its chain (a list of dicts), or None for a chain's first point.  ``seed`` is the point's
 own seed (see :func:`rig.campaign.spec.derive_seed`), never a worker's.
 """
 from __future__ import annotations
@@ -63,6 +65,8 @@ class TaskKind:
         (e.g. hashes of its data files and code). Called once per campaign in the parent; it
         enters every point's key, not its seed, so a changed model reruns the points from the
         same seeds.
+    chains : bool
+        The kind accepts the reserved input ``previous`` (a chained campaign's predecessor result).
     """
 
     name: str
@@ -71,6 +75,7 @@ class TaskKind:
     warmup: WarmupFn | None = None
     module: str = ""
     context: Callable[[], Any] | None = None
+    chains: bool = False
 
 
 @dataclass(frozen=True)
@@ -87,7 +92,8 @@ _WARMED: set[str] = set()
 
 def register_task(name: str, *, validate: ValidateFn | None = None,
                   warmup: WarmupFn | None = None,
-                  context: Callable[[], Any] | None = None) -> Callable[[TaskFn], TaskFn]:
+                  context: Callable[[], Any] | None = None,
+                  chains: bool = False) -> Callable[[TaskFn], TaskFn]:
     """Decorator: register ``fn`` as task kind ``name``.
 
     Registering the same function again (a module imported twice) is harmless;
@@ -98,7 +104,7 @@ def register_task(name: str, *, validate: ValidateFn | None = None,
 
     def decorate(fn: TaskFn) -> TaskFn:
         kind = TaskKind(name=name, fn=fn, validate=validate, warmup=warmup,
-                        module=getattr(fn, "__module__", ""), context=context)
+                        module=getattr(fn, "__module__", ""), context=context, chains=bool(chains))
         old = _REGISTRY.get(name)
         if old is not None and (old.module, getattr(old.fn, "__qualname__", None)) != (
                 kind.module, getattr(fn, "__qualname__", None)):

@@ -44,6 +44,20 @@ def flaky(point: dict, seed: int):
     return pd.DataFrame({"j": np.arange(rows), "y": float(x) ** 2 + np.arange(rows), "u": u})
 
 
+def _check_running_sum(point: dict) -> None:
+    check_keys("", {k: v for k, v in point.items() if k not in ("fidelity", "previous")}, ("x", "g", "fail_at"),
+               required=("x", "g"))
+
+
+@register_task("running_sum", validate=_check_running_sum, chains=True)
+def running_sum(point: dict, seed: int):
+    """y = g * x + the previous point's y in its chain (a chain's running sum); raises at ``fail_at``."""
+    if point["x"] == point.get("fail_at"):
+        raise ValueError(f"x = {point['x']} is where this task fails")
+    prev = point["previous"]
+    return {"y": point["g"] * point["x"] + (prev[0]["y"] if prev else 0.0), "links": (prev[0]["links"] + 1) if prev else 1}
+
+
 def write(path: Path, text: str) -> Path:
     """Write dedented ``text`` to ``path`` and return it."""
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -57,7 +57,7 @@ def test_impossible_ranges_name_key_and_value(spec, msg):
 
 
 @pytest.mark.parametrize("body, msg", [
-    (HEAD + "nmae = 'x'\n" + SCENE, r"campaign\.nmae: unknown key; valid: description, modules, name, replicates, seed, task"),
+    (HEAD + "nmae = 'x'\n" + SCENE, r"campaign\.nmae: unknown key; valid: chain, description, modules, name, replicates, seed, task"),
     (HEAD + SCENE + "[sweeps]\nfrequency_hz = [1.0]\n", r"^sweeps: unknown key; valid: campaign, fidelity, quick, scene, sweep"),
     (HEAD + SCENE + "[sweep]\nfrequency_hz = {start = 6.0, stop = 5.0, step = 0.1}\n", r"sweep\.frequency_hz\.stop = 5\.0 < start = 6\.0"),
     (HEAD + SCENE + "[sweep]\nfrequency_hz = {start = 5.0, stop = 6.0, step = 0.0}\n", r"sweep\.frequency_hz\.step = 0\.0"),
