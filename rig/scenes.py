@@ -41,6 +41,15 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``point_name``  optional label of the scene point (carried to the table, no effect)
 ``bed_seed``    optional seed of the particles' initial bed, overriding the point's own seed, so runs
                 that must start from the same bed (a comparison of settings) do
+``chain_step``  scene_peak in a chained campaign: the local pass's first steps either side of the last
+                level's peak (Hz); default 2 ``xtol``
+``previous``    reserved, set by the runner in a chained campaign (``[campaign] chain = "level"``): the
+                result row of the same search at the level before. scene_peak then searches locally
+                from that level's peak (:func:`sim.peaks.peak_search` with ``start``) instead of the
+                coarse pass, its first run starting from that peak run's final state with the beam's
+                motion scaled by (level / last level)^p, p the exponent d ln A / d ln level measured
+                between the two levels before (1, linear, at a chain's second level), the bed moved
+                with its enclosure. It finds the peak nearest the last one (continuation).
 
 Configurations without DEM (1, 3, and glued particles) take the closed-form steady state unless
 ``duration`` or ``history`` asks for a time history.
@@ -49,7 +58,11 @@ Rows: the run's :meth:`sim.coupled.RunResult.to_row` (SI; ``stopped_below`` mark
 scene_peak adds ``peak_frequency`` (Hz), ``peak_amplitude`` (m), ``peak_resolution`` (Hz, the final
 bracket's half width), ``peak_at_edge``, ``peak_runs``, ``band_low``/``band_high`` (Hz),
 ``peak_evaluations`` (JSON: one ``[Hz, amplitude m, simulated s, CPU s, steady, stopped_below]`` per
-run, in run order), ``wall_time_search`` and ``cpu_time_search`` (s, summed over the runs).
+run, in run order), ``wall_time_search`` and ``cpu_time_search`` (s, summed over the runs),
+``peak_start`` (Hz: where a chained search started; NaN after a coarse pass); in a chained campaign
+also ``level_exponent`` (d ln A / d ln level from the level before; NaN at a chain's first level)
+and ``final_state`` (JSON, :func:`sim.coupled.state_to_json`: the peak run's final modal, base and
+particle state, the next level's start).
 """
 from __future__ import annotations
 
@@ -62,7 +75,7 @@ from sim.errors import InputError
 
 _KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
          "band", "xtol", "warm_start", "linear_start", "prune", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
-         "fidelity_overrides", "setting", "point_name", "bed_seed"}
+         "fidelity_overrides", "setting", "point_name", "bed_seed", "chain_step", "previous"}
 
 
 def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
@@ -196,6 +209,23 @@ def _linear_shift(scene, f_old: float, beam: tuple, r_old) -> dict | None:
     return {"beam_state": (eta + d_eta, etad + d_etad, gb, gv), "dem_frame": frame}
 
 
+def _continued_start(scene, prev: dict) -> dict:
+    """A chained search's first run: the last level's peak run's final state, the beam's (and base's)
+    motion scaled by (level / last level)^p, p the last level's ``level_exponent`` (1 if none), the
+    bed moved with its enclosure (see the module docstring)."""
+    from sim.coupled import state_from_json
+
+    (eta, etad, gb, gv), bed = state_from_json(prev["final_state"])
+    p = prev.get("level_exponent")
+    p = 1.0 if p is None or not math.isfinite(p) else float(p)
+    s = (scene.excitation.amplitude / float(prev["level"])) ** p
+    m = scene.modal
+    out = {"beam_state": (eta * s, etad * s, gb * s, gv * s)}
+    if bed is not None and scene.uses_dem:
+        out.update(dem_state=bed, dem_frame=(float(m.phi_enc @ eta) + gb, float(m.phi_enc @ etad) + gv))
+    return out
+
+
 def _rows(result, extra: dict | None = None):
     import pandas as pd
 
@@ -239,10 +269,10 @@ def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
     return f_fixed * (1 - margin), f_free * (1 + margin)
 
 
-@register_task("scene_peak", validate=_validate_peak, warmup=_warmup, context=_context)
+@register_task("scene_peak", validate=_validate_peak, warmup=_warmup, context=_context, chains=True)
 def scene_peak(point: dict, seed: int):
     """Peak search inside a band (see the module docstring): the run at the peak, plus the search."""
-    from sim.coupled import Excitation, Scene
+    from sim.coupled import Excitation, Scene, state_to_json
     from sim.peaks import peak_search
 
     inputs, fid, ex = _common(point, True)
@@ -251,6 +281,11 @@ def scene_peak(point: dict, seed: int):
     # near-linear starts only where the run seeks the steady state (Table 3's runs start from rest)
     linear = point.get("linear_start", True) and point.get("steady_stop", True) and not point.get("history", False)
     states: dict[float, tuple] = {}  # final state and result of every run, by frequency
+    chained = "previous" in point
+    prev = (point.get("previous") or [None])[0]
+    start_f = None
+    if prev is not None and math.isfinite(prev.get("peak_frequency", math.nan)):
+        start_f = min(max(float(prev["peak_frequency"]), lo), hi)
 
     def evaluate(f, best):
         scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
@@ -263,6 +298,8 @@ def scene_peak(point: dict, seed: int):
             start = {"beam_state": beam, "dem_state": dem}
             if linear:
                 start.update(_linear_shift(scene, near, beam, r_near) or {})
+        elif warm and scene.uses_dem and prev is not None and prev.get("final_state") and f == start_f:
+            start = _continued_start(scene, prev)
         elif linear and scene.uses_dem:
             start = _rigid_bed_start(scene)
         # pruning: a run stops once it surely stays below the best run so far (within its tolerance)
@@ -271,9 +308,18 @@ def scene_peak(point: dict, seed: int):
         states[f] = (r.final_state, r)
         return r.amplitude, r
 
-    pk = peak_search(evaluate, lo, hi, float(point.get("xtol", 0.005)), int(point.get("n_coarse", 5)))
+    xtol = float(point.get("xtol", 0.005))
+    pk = peak_search(evaluate, lo, hi, xtol, int(point.get("n_coarse", 5)), start=start_f,
+                     step=float(point.get("chain_step", 2 * xtol)))
     best = pk.results[[f for f, _ in pk.evaluations].index(pk.frequency)]
-    return _rows(best, {"peak_frequency": pk.frequency, "peak_amplitude": pk.amplitude,
+    extra = {}
+    if chained:
+        extra["level_exponent"] = math.nan
+        if prev is not None and prev.get("peak_amplitude", 0) > 0 and float(prev["level"]) != ex.amplitude:
+            extra["level_exponent"] = (math.log(pk.amplitude / prev["peak_amplitude"])
+                                       / math.log(ex.amplitude / float(prev["level"])))
+        extra["final_state"] = state_to_json(best.final_state) if best.final_state is not None else None
+    return _rows(best, {"peak_start": math.nan if start_f is None else start_f, **extra,"peak_frequency": pk.frequency, "peak_amplitude": pk.amplitude,
                         "peak_resolution": pk.resolution, "peak_at_edge": pk.at_edge, "peak_runs": pk.n_runs,
                         "band_low": lo, "band_high": hi,
                         "peak_evaluations": json.dumps([[f, a, r.sim_time, r.cpu_time, bool(r.steady), bool(r.below)]

@@ -189,6 +189,39 @@ class RunResult:
         return row
 
 
+class BedState(NamedTuple):
+    """The particles of a bed for a warm start (lab frame), each (n, 3): centres (m), velocities (m/s)
+    and angular velocities (rad/s); a :class:`sim.dem.DemState` serves as one too."""
+
+    x: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+
+
+def state_to_json(final_state: tuple) -> str:
+    """A run's :attr:`RunResult.final_state` as JSON text (exact: floats by their repr), for a stored
+    row that a later run starts from (a chained campaign's next level)."""
+    import json
+
+    beam, bed = final_state
+    eta, etad = np.asarray(beam[0], float), np.asarray(beam[1], float)
+    gb, gv = (float(beam[2]), float(beam[3])) if len(beam) == 4 else (0.0, 0.0)
+    out = {"eta": eta.tolist(), "etad": etad.tolist(), "base": [gb, gv]}
+    if bed is not None:
+        out["bed"] = {k: np.asarray(getattr(bed, k), float).tolist() for k in ("x", "v", "w")}
+    return json.dumps(out)
+
+
+def state_from_json(text: str) -> tuple:
+    """The inverse of :func:`state_to_json`: ``((eta, etad, gb, gv), BedState or None)``."""
+    import json
+
+    d = json.loads(text)
+    beam = (np.array(d["eta"], float), np.array(d["etad"], float), float(d["base"][0]), float(d["base"][1]))
+    bed = d.get("bed")
+    return beam, (BedState(*(np.array(bed[k], float).reshape(-1, 3) for k in ("x", "v", "w"))) if bed else None)
+
+
 # -- the scene ----------------------------------------------------------------------------------------
 class Scene:
     """A configuration under one excitation, ready to run.

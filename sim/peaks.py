@@ -9,6 +9,12 @@ did not halve in two steps (Brent's safeguard), so the search needs only that th
 unimodal inside the bracket and tolerates the small run-to-run scatter of a DEM response. Every new
 point lies at least ``xtol / 2`` from the points it sits between, so the bracket shrinks by that
 much per run at worst. The frequency resolution is stated: the final bracket's half width (<= xtol).
+
+Given a ``start`` (continuation: the peak of a neighbouring level), the coarse pass is replaced by a
+local one: the start, then ``start ± step``, stepping on outwards with doubling steps while the
+largest response sits at the outermost point, until it is bracketed or a band edge is reached. It
+finds the peak nearest the start, not necessarily the band's largest (a peak that jumps between
+levels is followed only if the response rises towards it).
 """
 from __future__ import annotations
 
@@ -47,14 +53,38 @@ def _vertex(a, fa, x, fx, b, fb) -> float:
     return x - 0.5 * p / q
 
 
+def _local_pass(f, memo: dict, lo: float, hi: float, start: float, step: float) -> None:
+    """The start, then start ± step (the upper side first), then on outwards from the outermost point
+    with doubling steps while it holds the largest response and is not a band edge."""
+    f(start)
+    for v in (min(start + step, hi), max(start - step, lo)):
+        if v != start:
+            f(v)
+    h = step
+    for _ in range(60):
+        xs = sorted(memo)
+        best = max(xs, key=memo.get)
+        if best == xs[-1] and best < hi:
+            h *= 2.0
+            f(min(best + h, hi))
+        elif best == xs[0] and best > lo:
+            h *= 2.0
+            f(max(best - h, lo))
+        else:
+            return
+
+
 def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]], lo: float, hi: float,
-                xtol: float, n_coarse: int = 5) -> PeakResult:
+                xtol: float, n_coarse: int = 5, start: float | None = None,
+                step: float | None = None) -> PeakResult:
     """Maximise ``evaluate(f, best)[0]`` over ``[lo, hi]`` (Hz) to a bracket of half width <= ``xtol`` (Hz).
 
     ``evaluate(f, best)`` returns (amplitude, anything); ``best`` is the largest amplitude found so far
     (None at the first run), so a run that can be shown to stay below it may stop early and return
     an estimate (a pruned run is never taken for the peak, only used to place the next steps). The
     coarse pass runs from the band's middle outwards, so the runs far from the peak come last.
+    With ``start`` (Hz, inside the band) the local pass replaces the coarse one, its first steps
+    ``step`` (Hz, default 2 xtol) either side.
     """
     if not (0 < lo < hi and math.isfinite(hi)):
         raise InputError(f"band = [{lo!r}, {hi!r}] Hz; valid: 0 < low < high")
@@ -62,6 +92,11 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
         raise InputError(f"xtol = {xtol!r} Hz; valid: > 0")
     if not (isinstance(n_coarse, int) and n_coarse >= 3):
         raise InputError(f"n_coarse = {n_coarse!r}; valid: an integer >= 3")
+    if start is not None and not (lo <= start <= hi):
+        raise InputError(f"start = {start!r} Hz; valid: inside the band [{lo!r}, {hi!r}]")
+    step = 2.0 * xtol if step is None else step
+    if not (step > 0 and math.isfinite(step)):
+        raise InputError(f"step = {step!r} Hz; valid: > 0")
     out = PeakResult(math.nan, -math.inf, math.inf, False)
     memo: dict[float, float] = {}
 
@@ -73,15 +108,20 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
             out.results.append(extra)
         return memo[x]
 
-    grid = [lo + (hi - lo) * i / (n_coarse - 1) for i in range(n_coarse)]
-    for k in sorted(range(n_coarse), key=lambda k: (abs(k - (n_coarse - 1) / 2), k)):
-        f(grid[k])
+    if start is None:
+        grid = [lo + (hi - lo) * i / (n_coarse - 1) for i in range(n_coarse)]
+        for k in sorted(range(n_coarse), key=lambda k: (abs(k - (n_coarse - 1) / 2), k)):
+            f(grid[k])
+    else:
+        _local_pass(f, memo, lo, hi, start, max(step, 0.5 * xtol))
+        grid = sorted(memo)
     vals = [memo[x] for x in grid]
-    i = max(range(n_coarse), key=lambda k: vals[k])
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, n_coarse - 1)]
+    i = max(range(len(grid)), key=lambda k: vals[k])
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
     x = grid[i]
+    n_first = len(memo)
     widths = [b - a]
-    while (b - a) / 2 > xtol and len(memo) < n_coarse + 100:
+    while (b - a) / 2 > xtol and len(memo) < n_first + 100:
         gap = 0.5 * xtol
         near = 0.999 * gap  # a point exactly gap away is not "near" in floating point
         if x - a < near or b - x < near:  # the best point sits at the band's edge

@@ -195,3 +195,32 @@ def test_rigid_bed_phasor_is_the_dem_low_level_limit(tmp_path, monkeypatch):
     assert r.steady and r.sim_time < 5.0
     assert r.amplitude == pytest.approx(abs(z), rel=0.01)
     assert r.ledger["closure_relative"] < 5e-3
+
+
+def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_linear(tmp_path, monkeypatch):
+    """A chained search's first run (rig.scenes._continued_start): from the steady state at 0.01 N (PD,
+    a bed that cannot lift off, so the response is linear in the force) the final state, stored as JSON
+    and read back bit for bit, scaled by the level ratio, is the steady state at 0.02 N: the run from it
+    passes the steady-state test at its first chance with twice the amplitude (within 1 %), its ledger
+    closes, and the bed starts where it was in the enclosure."""
+    from rig.scenes import _continued_start, _rigid_bed_start
+    from sim.coupled import CoupledStepper, state_from_json, state_to_json
+
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+    low = Scene(INPUTS, "pd", Excitation("force", 0.01, 7.1), seed=1)
+    a = low.run(duration=6.0, **_rigid_bed_start(low))
+    text = state_to_json(a.final_state)
+    (eta, etad, gb, gv), bed = state_from_json(text)
+    assert np.array_equal(eta, a.final_state[0][0]) and np.array_equal(bed.x, a.final_state[1].x)
+    assert np.array_equal(bed.w, a.final_state[1].w) and (gb, gv) == (0.0, 0.0)
+    high = Scene(INPUTS, "pd", Excitation("force", 0.02, 7.1), seed=1)
+    prev = {"final_state": text, "level": 0.01, "level_exponent": float("nan")}
+    start = _continued_start(high, prev)
+    np.testing.assert_allclose(start["beam_state"][0], 2 * eta, rtol=1e-15)
+    b = high.run(duration=6.0, **start)
+    assert a.steady and b.steady and b.cycles <= a.cycles
+    assert b.amplitude == pytest.approx(2 * a.amplitude, rel=0.01)
+    assert b.ledger["closure_relative"] < 5e-3
+    st = CoupledStepper(high, 1.0 / 7.1 / 400, start["dem_state"], start["beam_state"], dem_frame=start["dem_frame"])
+    z_was = float(low.modal.phi_enc @ eta) + gb
+    assert np.max(np.abs((st.dem.x[:, 2] - st.enclosure_z()) - (bed.x[:, 2] - z_was))) < 1e-12

@@ -83,3 +83,40 @@ def test_pruned_runs_guide_but_are_never_the_peak():
     assert seen[0][1] is None and all(b == max(a for g, a in r.evaluations[:i]) for i, (_, b) in enumerate(seen) if i)
     assert pruned and r.frequency not in pruned
     assert abs(r.frequency - 7.10 * math.sqrt(1 - 2 * 0.0063**2)) <= 2 * r.resolution
+
+
+@settings(max_examples=150, deadline=None)
+@given(fn=st.floats(4.0, 12.0), zeta=st.floats(0.003, 0.05), off=st.floats(-0.03, 0.03),
+       xtol=st.sampled_from([0.002, 0.005, 0.01]))
+def test_local_pass_from_a_nearby_start_finds_the_peak(fn, zeta, off, xtol):
+    """Continuation: from a start up to 3 % off the peak, the local pass brackets it (stepping out with
+    doubling steps) and the refinement meets the stated resolution, as from the coarse pass."""
+    fpk = fn * math.sqrt(1 - 2 * zeta**2)
+    lo, hi = fpk * 0.95, fpk * 1.05
+    r = peak_search(sdof(fn, zeta), lo, hi, xtol, start=fpk * (1 + off))
+    assert r.resolution <= xtol and not r.at_edge
+    assert abs(r.frequency - fpk) <= 2 * r.resolution
+    assert r.evaluations[0][0] == fpk * (1 + off)
+
+
+def test_local_pass_needs_few_runs_from_the_last_levels_peak():
+    """The study's drift between levels is 0.003-0.012 Hz: from there the local pass with its default
+    step of 2 xtol takes at most 6 runs, fewer than the coarse pass and refinement (7-10 here)."""
+    for fn, zeta, lo, hi, drift in ((7.10, 0.0063, 6.95, 7.28, 0.004), (5.70, 0.04, 5.56, 6.04, -0.012),
+                                    (9.95, 0.03, 9.75, 10.5, 0.008)):
+        fpk = fn * math.sqrt(1 - 2 * zeta**2)
+        local = peak_search(sdof(fn, zeta), lo, hi, 0.005, start=fpk + drift)
+        full = peak_search(sdof(fn, zeta), lo, hi, 0.005)
+        assert local.n_runs <= 6 and local.n_runs < full.n_runs, (local.evaluations, full.n_runs)
+        assert abs(local.frequency - fpk) <= 2 * local.resolution
+
+
+def test_local_pass_reaches_a_band_edge_and_flags_it():
+    f = lambda x, best=None: (x, None)  # rising everywhere: the peak is past the upper edge
+    r = peak_search(f, 5.0, 6.0, 0.005, start=5.2)
+    assert r.at_edge and r.frequency == 6.0 and r.n_runs < 15
+
+
+def test_local_pass_refuses_a_start_outside_the_band():
+    with pytest.raises(InputError, match="start = 7.0 Hz; valid: inside the band"):
+        peak_search(sdof(5.7, 0.04), 5.5, 6.0, 0.005, start=7.0)

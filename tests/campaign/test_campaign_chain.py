@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import io
+import math
 
 import pandas as pd
 import pytest
@@ -106,3 +107,38 @@ def test_chain_must_name_a_swept_key_of_a_task_that_takes_it(tmp_path):
     """
     with pytest.raises(InputError, match="does not take a predecessor's result"):
         load_campaign(write(tmp_path / "b.toml", flaky))
+
+
+def test_chained_peak_search_follows_the_peak_from_level_to_level(tmp_path):
+    """scene_peak in a chain along the level (closed-form configurations: linear, so the peak stays
+    put): each level after the first searches locally from the last level's peak, in fewer runs, finds
+    the coarse pass's peak within the resolution, and measures the response's exponent in the level
+    as 1 (linear)."""
+    body = """
+    [campaign]
+    name = "pk"
+    task = "rig.scenes:scene_peak"
+    seed = 1
+    {chain}
+    [scene]
+    excitation = "force"
+    xtol = 0.005
+    [sweep]
+    level = [0.05, 0.1, 0.2]
+    case = [{{config = "baseline", band = {{mode = 1, margin = 0.02}}}}, {{config = "absorber", band = {{mode = 2, margin = 0.02}}}}]
+    """
+    chained = run_campaign(write(tmp_path / "c.toml", body.format(chain='chain = "level"')), workers=1,
+                           out=tmp_path / "c", **quiet())
+    plain = run_campaign(write(tmp_path / "p.toml", body.format(chain="")), workers=1, out=tmp_path / "p", **quiet())
+    c, p = pd.read_parquet(chained.table), pd.read_parquet(plain.table)
+    assert chained.ok and plain.ok and len(c) == len(p) == 6
+    for rc, rp in zip(c.itertuples(), p.itertuples()):
+        assert abs(rc.peak_frequency - rp.peak_frequency) <= 2 * max(rc.peak_resolution, rp.peak_resolution)
+        assert rc.peak_amplitude == pytest.approx(rp.peak_amplitude, rel=1e-4)
+        if rc.level == 0.05:
+            assert math.isnan(rc.peak_start) and math.isnan(rc.level_exponent)
+        else:
+            prev = c[(c.case == rc.case) & (c.level == rc.level / 2)].iloc[0]
+            assert rc.peak_start == prev.peak_frequency and rc.peak_runs < rp.peak_runs
+            assert rc.level_exponent == pytest.approx(1.0, abs=1e-3)
+    assert "level_exponent" not in p.columns
