@@ -41,6 +41,9 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``point_name``  optional label of the scene point (carried to the table, no effect)
 ``bed_seed``    optional seed of the particles' initial bed, overriding the point's own seed, so runs
                 that must start from the same bed (a comparison of settings) do
+``amp_rtol``    scene_peak: stop also once the bracket's runs lie within this fraction of the best (a flat
+                peak: its amplitude is known, its frequency to the stated ``peak_resolution``); default
+                0 (off), see :func:`sim.peaks.peak_search`
 ``chain_step``  scene_peak in a chained campaign: the local pass's first steps either side of the last
                 level's peak (Hz); default 2 ``xtol``
 ``previous``    reserved, set by the runner in a chained campaign (``[campaign] chain = "level"``): the
@@ -75,7 +78,7 @@ from sim.errors import InputError
 
 _KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
          "band", "xtol", "warm_start", "linear_start", "prune", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
-         "fidelity_overrides", "setting", "point_name", "bed_seed", "chain_step", "previous"}
+         "fidelity_overrides", "setting", "point_name", "bed_seed", "chain_step", "previous", "amp_rtol"}
 
 
 def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
@@ -134,6 +137,14 @@ def _validate_peak(point: dict) -> None:
     band = point.get("band")
     if not isinstance(band, dict) or not (set(band) <= {"mode", "margin"} and "mode" in band or set(band) == {"low", "high"}):
         raise InputError(f"band = {band!r}; valid: {{mode = k, margin = m}} or {{low = f1, high = f2}} (Hz)")
+    checks = {"xtol": (lambda v: v > 0, "a frequency resolution > 0 Hz"),
+              "chain_step": (lambda v: v > 0, "a step > 0 Hz"),
+              "amp_rtol": (lambda v: 0 <= v < 0.5, "0 (off) <= amp_rtol < 0.5"),
+              "n_coarse": (lambda v: isinstance(v, int) and v >= 3, "an integer >= 3")}
+    for key, (ok, valid) in checks.items():
+        v = point.get(key)
+        if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool) and ok(v)):
+            raise InputError(f"{key} = {v!r}; valid: {valid}")
 
 
 def _context() -> dict:
@@ -310,7 +321,7 @@ def scene_peak(point: dict, seed: int):
 
     xtol = float(point.get("xtol", 0.005))
     pk = peak_search(evaluate, lo, hi, xtol, int(point.get("n_coarse", 5)), start=start_f,
-                     step=float(point.get("chain_step", 2 * xtol)))
+                     step=float(point.get("chain_step", 2 * xtol)), amp_rtol=float(point.get("amp_rtol", 0.0)))
     best = pk.results[[f for f, _ in pk.evaluations].index(pk.frequency)]
     extra = {}
     if chained:

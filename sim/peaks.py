@@ -15,6 +15,12 @@ local one: the start, then ``start ± step``, stepping on outwards with doubling
 largest response sits at the outermost point, until it is bracketed or a band edge is reached. It
 finds the peak nearest the start, not necessarily the band's largest (a peak that jumps between
 levels is followed only if the response rises towards it).
+
+With ``amp_rtol`` the search also stops once the bracket's three responses lie within that fraction
+of the best: the peak's amplitude is then known (on a parabola through them the vertex exceeds the
+best run by at most an eighth of the larger difference, for evenly spaced points) though its
+frequency only to the bracket, which is what a flat peak allows anyway; the stated resolution is
+that bracket's half width.
 """
 from __future__ import annotations
 
@@ -76,7 +82,7 @@ def _local_pass(f, memo: dict, lo: float, hi: float, start: float, step: float) 
 
 def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]], lo: float, hi: float,
                 xtol: float, n_coarse: int = 5, start: float | None = None,
-                step: float | None = None) -> PeakResult:
+                step: float | None = None, amp_rtol: float = 0.0) -> PeakResult:
     """Maximise ``evaluate(f, best)[0]`` over ``[lo, hi]`` (Hz) to a bracket of half width <= ``xtol`` (Hz).
 
     ``evaluate(f, best)`` returns (amplitude, anything); ``best`` is the largest amplitude found so far
@@ -84,7 +90,8 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
     an estimate (a pruned run is never taken for the peak, only used to place the next steps). The
     coarse pass runs from the band's middle outwards, so the runs far from the peak come last.
     With ``start`` (Hz, inside the band) the local pass replaces the coarse one, its first steps
-    ``step`` (Hz, default 2 xtol) either side.
+    ``step`` (Hz, default 2 xtol) either side. ``amp_rtol`` > 0: stop also when the bracket's
+    responses are within that fraction of the best (a flat peak).
     """
     if not (0 < lo < hi and math.isfinite(hi)):
         raise InputError(f"band = [{lo!r}, {hi!r}] Hz; valid: 0 < low < high")
@@ -97,6 +104,8 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
     step = 2.0 * xtol if step is None else step
     if not (step > 0 and math.isfinite(step)):
         raise InputError(f"step = {step!r} Hz; valid: > 0")
+    if not (0.0 <= amp_rtol < 0.5):
+        raise InputError(f"amp_rtol = {amp_rtol!r}; valid: 0 (off) <= amp_rtol < 0.5")
     out = PeakResult(math.nan, -math.inf, math.inf, False)
     memo: dict[float, float] = {}
 
@@ -121,7 +130,10 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
     x = grid[i]
     n_first = len(memo)
     widths = [b - a]
-    while (b - a) / 2 > xtol and len(memo) < n_first + 100:
+    def flat() -> bool:
+        return amp_rtol > 0 and a != x != b and min(memo[a], memo[b]) >= (1.0 - amp_rtol) * memo[x]
+
+    while (b - a) / 2 > xtol and len(memo) < n_first + 100 and not flat():
         gap = 0.5 * xtol
         near = 0.999 * gap  # a point exactly gap away is not "near" in floating point
         if x - a < near or b - x < near:  # the best point sits at the band's edge

@@ -120,3 +120,22 @@ def test_local_pass_reaches_a_band_edge_and_flags_it():
 def test_local_pass_refuses_a_start_outside_the_band():
     with pytest.raises(InputError, match="start = 7.0 Hz; valid: inside the band"):
         peak_search(sdof(5.7, 0.04), 5.5, 6.0, 0.005, start=7.0)
+
+
+def test_amplitude_stop_on_a_flat_peak_keeps_the_amplitude_and_states_the_wider_bracket():
+    """On a flat peak (zeta 4 %) the amplitude stop ends the search once the bracket's responses are
+    within 0.5 % of the best: fewer runs, the amplitude within 0.1 % of the true peak's (the bound is
+    an eighth of 0.5 %), the true peak inside the stated resolution; a sharp peak is unaffected."""
+    for fn, zeta, lo, hi in ((5.70, 0.04, 5.56, 6.04), (7.10, 0.0063, 6.95, 7.28)):
+        fpk = fn * math.sqrt(1 - 2 * zeta**2)
+        true = sdof(fn, zeta)(fpk)[0]
+        plain = peak_search(sdof(fn, zeta), lo, hi, 0.005, start=fpk + 0.012)
+        flat = peak_search(sdof(fn, zeta), lo, hi, 0.005, start=fpk + 0.012, amp_rtol=0.005)
+        assert flat.amplitude >= true * (1 - 1e-3)
+        assert abs(flat.frequency - fpk) <= 2 * flat.resolution
+        if zeta > 0.01:
+            assert flat.n_runs < plain.n_runs and flat.resolution > 0.005
+        else:
+            assert flat.evaluations == plain.evaluations
+    with pytest.raises(InputError, match="amp_rtol = 0.7"):
+        peak_search(sdof(5.7, 0.04), 5.5, 6.0, 0.005, amp_rtol=0.7)

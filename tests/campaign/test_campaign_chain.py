@@ -142,3 +142,20 @@ def test_chained_peak_search_follows_the_peak_from_level_to_level(tmp_path):
             assert rc.peak_start == prev.peak_frequency and rc.peak_runs < rp.peak_runs
             assert rc.level_exponent == pytest.approx(1.0, abs=1e-3)
     assert "level_exponent" not in p.columns
+
+
+@pytest.mark.parametrize("key,value", [("amp_rtol", 0.9), ("chain_step", 0.0), ("xtol", -1), ("n_coarse", 2)])
+def test_peak_search_settings_are_checked_before_anything_runs(tmp_path, key, value):
+    body = f"""
+    [campaign]
+    name = "bad"
+    task = "rig.scenes:scene_peak"
+    [scene]
+    excitation = "force"
+    {key} = {value}
+    [sweep]
+    level = [0.05]
+    case = [{{config = "baseline", band = {{mode = 1, margin = 0.02}}}}]
+    """
+    with pytest.raises(InputError, match=f"point 0 .*{key} = {value}; valid"):
+        plan(load_campaign(write(tmp_path / "b.toml", body)))
