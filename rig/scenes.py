@@ -16,8 +16,9 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 particles-free k-th natural frequencies of the configuration, widened by the
                 fraction m) or ``{low = f1, high = f2}`` in Hz
 ``xtol``        scene_peak: frequency resolution (Hz); default 0.005
-``warm_start``  scene_peak: start each run of the search from the state of the run nearest in frequency (default true)
-``linear_start`` scene_peak, steady-state runs only: near-linear starts (default true): the first run from the rigid-bed
+``warm_start``  scene_peak: start each run of the search from the state of the run nearest in frequency;
+                scene_point in a chain: from the point before's (default true)
+``linear_start`` steady-state runs only: near-linear starts (default true): the first run (scene_point: the run) from the rigid-bed
                 model's steady state where that model's enclosure stays below the lift-off
                 fraction of g, and a warm start moved by that model's change of steady state
                 when it predicted the near run within 10 % (``LINEAR_MATCH``)
@@ -46,7 +47,12 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 0 (off), see :func:`sim.peaks.peak_search`
 ``chain_step``  scene_peak in a chained campaign: the local pass's first steps either side of the last
                 level's peak (Hz); default 2 ``xtol``
-``previous``    reserved, set by the runner in a chained campaign (``[campaign] chain = "level"``): the
+``previous``    reserved, set by the runner in a chained campaign (``[campaign] chain = KEY``). scene_point
+                (chained along ``frequency``: a stepped sweep, as on the shaker) starts from the point
+                before's final state (the bed as it was; the beam's motion scaled by the level ratio
+                if the level changed, and moved by the rigid-bed model's change of steady state
+                where that model matched the point before, as a search's warm start is), and its row
+                gains ``final_state``. scene_peak (chained along ``level``) gets the
                 result row of the same search at the level before. scene_peak then searches locally
                 from that level's peak (:func:`sim.peaks.peak_search` with ``start``) instead of the
                 coarse pass, its first run starting from that peak run's final state with the beam's
@@ -254,15 +260,42 @@ def _rows(result, extra: dict | None = None):
     return pd.DataFrame([row])
 
 
-@register_task("scene_point", validate=_validate_point, warmup=_warmup, context=_context)
+def _swept_start(scene, prev: dict, linear: bool) -> dict:
+    """A chained scene point's start: the point before's final state (a stepped sweep), its motion
+    scaled by the level ratio where the level changed, moved by the rigid-bed model's change of steady
+    state where the frequency changed and that model matched the point before (``_linear_shift``)."""
+    from types import SimpleNamespace
+
+    start = _continued_start(scene, {**prev, "level_exponent": 1.0})
+    f_old = float(prev["frequency"])
+    if linear and scene.uses_dem and f_old != scene.excitation.frequency:
+        s = scene.excitation.amplitude / float(prev["level"])
+        r_old = SimpleNamespace(steady=bool(prev["steady"]), amplitude=s * float(prev["amplitude"]),
+                                phase=float(prev["phase"]))
+        start.update(_linear_shift(scene, f_old, start["beam_state"], r_old) or {})
+    return start
+
+
+@register_task("scene_point", validate=_validate_point, warmup=_warmup, context=_context, chains=True)
 def scene_point(point: dict, seed: int):
     """One scene point (see the module docstring)."""
-    from sim.coupled import Scene
+    from sim.coupled import Scene, state_to_json
 
     inputs, fid, ex = _common(point, False)
     scene = Scene(inputs, point["config"], ex, fid, point.get("particles", "free"),
                   seed=int(point.get("bed_seed", seed)))
-    return _rows(_run(scene, point), {"setting": point.get("setting"), "point_name": point.get("point_name")})
+    prev = (point.get("previous") or [None])[0]
+    linear = point.get("linear_start", True) and point.get("steady_stop", True) and not point.get("history", False)
+    start = {}
+    if prev is not None and prev.get("final_state") and scene.uses_dem and point.get("warm_start", True):
+        start = _swept_start(scene, prev, linear)
+    elif linear and scene.uses_dem:
+        start = _rigid_bed_start(scene)
+    r = _run(scene, point, start)
+    extra = {"setting": point.get("setting"), "point_name": point.get("point_name")}
+    if "previous" in point:
+        extra["final_state"] = state_to_json(r.final_state) if r.final_state is not None else None
+    return _rows(r, extra)
 
 
 def band_of(inputs, config: str, band: dict) -> tuple[float, float]:

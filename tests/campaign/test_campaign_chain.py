@@ -159,3 +159,37 @@ def test_peak_search_settings_are_checked_before_anything_runs(tmp_path, key, va
     """
     with pytest.raises(InputError, match=f"point 0 .*{key} = {value}; valid"):
         plan(load_campaign(write(tmp_path / "b.toml", body)))
+
+
+def test_stepped_sweep_starts_each_frequency_from_the_last(tmp_path, monkeypatch):
+    """scene_point chained along the frequency (a stepped sine sweep, PD at 0.01 N where the bed cannot
+    lift off): the first point starts from the rigid-bed model, each next one from the point before's
+    final state moved by that model's change of steady state; every point is steady at its first
+    chance and within 1 % of the rigid-bed model (the DEM's low-level limit), its ledger closed."""
+    from sim.coupled import Excitation, Scene
+    from sim.parameters import load_inputs
+
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path / "cache"))
+    body = """
+    [campaign]
+    name = "sw"
+    task = "rig.scenes:scene_point"
+    seed = 1
+    chain = "frequency"
+    [scene]
+    excitation = "force"
+    config = "pd"
+    level = 0.01
+    [sweep]
+    frequency = [7.0, 7.05]
+    """
+    s = run_campaign(write(tmp_path / "sw.toml", body), workers=1, out=tmp_path / "o", **quiet())
+    t = pd.read_parquet(s.table)
+    assert s.ok and len(t) == 2 and t.final_state.notna().all()
+    inputs = load_inputs()
+    for r in t.itertuples():
+        scene = Scene(inputs, "pd", Excitation("force", 0.01, r.frequency))
+        model = abs(complex(scene.modal.phi_tip @ scene.rigid_bed_phasor()))
+        assert r.steady and r.amplitude == pytest.approx(model, rel=0.01)
+        assert r.closure_relative < 5e-3
+    assert t.cycles.iloc[1] <= t.cycles.iloc[0]
