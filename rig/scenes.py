@@ -21,7 +21,9 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``linear_start`` steady-state runs only: near-linear starts (default true): the first run (scene_point: the run) from the rigid-bed
                 model's steady state where that model's enclosure stays below the lift-off
                 fraction of g, and a warm start moved by that model's change of steady state
-                when it predicted the near run within 10 % (``LINEAR_MATCH``)
+                when it predicted the near run within 10 % (``LINEAR_MATCH``); scene_peak without a
+                previous level: the search starts locally from the rigid-bed model's peak in the band
+                where the model's enclosure stays below the lift-off fraction there (no coarse pass)
 ``prune``       scene_peak: stop a run once its amplitude plus the remaining transient's estimate is
                 below the best run so far (less the steady-state tolerance): it cannot be the peak
                 (default true; phasor steady-state rule only)
@@ -45,8 +47,8 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``amp_rtol``    scene_peak: stop also once the bracket's runs lie within this fraction of the best (a flat
                 peak: its amplitude is known, its frequency to the stated ``peak_resolution``); default
                 0 (off), see :func:`sim.peaks.peak_search`
-``chain_step``  scene_peak in a chained campaign: the local pass's first steps either side of the last
-                level's peak (Hz); default 2 ``xtol``
+``chain_step``  scene_peak with a start (chained, or the rigid-bed model's peak): the local pass's first
+                steps either side of it (Hz); default ``xtol`` (a peak that stayed put: three runs)
 ``previous``    reserved, set by the runner in a chained campaign (``[campaign] chain = KEY``). scene_point
                 (chained along ``frequency``: a stepped sweep, as on the shaker) starts from the point
                 before's final state (the bed as it was; the beam's motion scaled by the level ratio
@@ -68,7 +70,8 @@ scene_peak adds ``peak_frequency`` (Hz), ``peak_amplitude`` (m), ``peak_resoluti
 bracket's half width), ``peak_at_edge``, ``peak_runs``, ``band_low``/``band_high`` (Hz),
 ``peak_evaluations`` (JSON: one ``[Hz, amplitude m, simulated s, CPU s, steady, stopped_below]`` per
 run, in run order), ``wall_time_search`` and ``cpu_time_search`` (s, summed over the runs),
-``peak_start`` (Hz: where a chained search started; NaN after a coarse pass); in a chained campaign
+``peak_start`` (Hz: where a local search started, the last level's peak or the rigid-bed model's;
+NaN after a coarse pass); in a chained campaign
 also ``level_exponent`` (d ln A / d ln level from the level before; NaN at a chain's first level)
 and ``final_state`` (JSON, :func:`sim.coupled.state_to_json`: the peak run's final modal, base and
 particle state, the next level's start).
@@ -205,6 +208,25 @@ def _rigid_bed_start(scene) -> dict:
     return {"beam_state": (q.imag.copy(), w * q.real.copy()), "dem_frame": (0.0, 0.0)}
 
 
+def rigid_bed_peak(scene, lo: float, hi: float) -> float | None:
+    """Frequency (Hz) of the rigid-bed model's largest tip response in ``[lo, hi]`` (Hz), if the
+    model's enclosure stays below the lift-off fraction of g there (the bed cannot leave the floor,
+    the model holds); else None. A grid of 201 points, then a bounded Brent search around the best."""
+    from scipy.optimize import minimize_scalar
+
+    m = scene.modal
+    lift = scene.fidelity.liftoff_fraction * scene.inputs["gravity"]
+    tip = lambda f: abs(complex(m.phi_tip @ scene.rigid_bed_phasor(f)))
+    grid = np.linspace(lo, hi, 201)
+    k = int(np.argmax([tip(f) for f in grid]))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    f = float(minimize_scalar(lambda f: -tip(f), bounds=(a, b), method="bounded",
+                              options={"xatol": 1e-6 * (hi - lo)}).x)
+    if (2 * math.pi * f) ** 2 * abs(complex(m.phi_enc @ scene.rigid_bed_phasor(f))) >= lift:
+        return None
+    return f
+
+
 def _linear_shift(scene, f_old: float, beam: tuple, r_old) -> dict | None:
     """The warm start moved by the rigid-bed model's change of steady state from ``f_old`` to the
     scene's frequency, scaled by the ratio c of the measured to the modelled tip phasor at ``f_old``,
@@ -330,6 +352,10 @@ def scene_peak(point: dict, seed: int):
     start_f = None
     if prev is not None and math.isfinite(prev.get("peak_frequency", math.nan)):
         start_f = min(max(float(prev["peak_frequency"]), lo), hi)
+    elif linear and warm:
+        scene = Scene(inputs, point["config"], ex, fid, point.get("particles", "free"),
+                      seed=int(point.get("bed_seed", seed)))
+        start_f = rigid_bed_peak(scene, lo, hi) if scene.uses_dem else None
 
     def evaluate(f, best):
         scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
@@ -354,7 +380,7 @@ def scene_peak(point: dict, seed: int):
 
     xtol = float(point.get("xtol", 0.005))
     pk = peak_search(evaluate, lo, hi, xtol, int(point.get("n_coarse", 5)), start=start_f,
-                     step=float(point.get("chain_step", 2 * xtol)), amp_rtol=float(point.get("amp_rtol", 0.0)))
+                     step=float(point.get("chain_step", xtol)), amp_rtol=float(point.get("amp_rtol", 0.0)))
     best = pk.results[[f for f, _ in pk.evaluations].index(pk.frequency)]
     extra = {}
     if chained:

@@ -14,7 +14,9 @@ Given a ``start`` (continuation: the peak of a neighbouring level), the coarse p
 local one: the start, then ``start ± step``, stepping on outwards with doubling steps while the
 largest response sits at the outermost point, until it is bracketed or a band edge is reached. It
 finds the peak nearest the start, not necessarily the band's largest (a peak that jumps between
-levels is followed only if the response rises towards it).
+levels is followed only if the response rises towards it). The default step is ``xtol``: a peak
+that has not moved from the start by more than the resolution is then found in three runs, its
+bracket's half width already ``xtol``.
 
 With ``amp_rtol`` the search also stops once the bracket's three responses lie within that fraction
 of the best: the peak's amplitude is then known (on a parabola through them the vertex exceeds the
@@ -90,7 +92,7 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
     an estimate (a pruned run is never taken for the peak, only used to place the next steps). The
     coarse pass runs from the band's middle outwards, so the runs far from the peak come last.
     With ``start`` (Hz, inside the band) the local pass replaces the coarse one, its first steps
-    ``step`` (Hz, default 2 xtol) either side. ``amp_rtol`` > 0: stop also when the bracket's
+    ``step`` (Hz, default xtol) either side. ``amp_rtol`` > 0: stop also when the bracket's
     responses are within that fraction of the best (a flat peak).
     """
     if not (0 < lo < hi and math.isfinite(hi)):
@@ -101,7 +103,7 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
         raise InputError(f"n_coarse = {n_coarse!r}; valid: an integer >= 3")
     if start is not None and not (lo <= start <= hi):
         raise InputError(f"start = {start!r} Hz; valid: inside the band [{lo!r}, {hi!r}]")
-    step = 2.0 * xtol if step is None else step
+    step = xtol if step is None else step
     if not (step > 0 and math.isfinite(step)):
         raise InputError(f"step = {step!r} Hz; valid: > 0")
     if not (0.0 <= amp_rtol < 0.5):
@@ -133,7 +135,7 @@ def peak_search(evaluate: Callable[[float, float | None], tuple[float, object]],
     def flat() -> bool:
         return amp_rtol > 0 and a != x != b and min(memo[a], memo[b]) >= (1.0 - amp_rtol) * memo[x]
 
-    while (b - a) / 2 > xtol and len(memo) < n_first + 100 and not flat():
+    while (b - a) / 2 > xtol * (1 + 1e-9) and len(memo) < n_first + 100 and not flat():
         gap = 0.5 * xtol
         near = 0.999 * gap  # a point exactly gap away is not "near" in floating point
         if x - a < near or b - x < near:  # the best point sits at the band's edge

@@ -197,6 +197,25 @@ def test_rigid_bed_phasor_is_the_dem_low_level_limit(tmp_path, monkeypatch):
     assert r.ledger["closure_relative"] < 5e-3
 
 
+def test_rigid_bed_peak_is_the_models_largest_response_and_none_where_the_bed_lifts_off():
+    """The first local search's start (rig.scenes.rigid_bed_peak) is the rigid-bed model's peak: it
+    agrees with a dense grid of the model (1e-4 of the band), lies between the PD's particles-fixed
+    and particles-free frequencies, and is refused where the model's enclosure reaches the lift-off
+    fraction of g (TMPD at 0.30 N, whose particles hit the ceiling)."""
+    from rig.scenes import band_of, rigid_bed_peak
+
+    for config, level, mode in (("pd", 0.01, 1), ("tmpd", 0.01, 1), ("tmpd", 0.01, 2)):
+        lo, hi = band_of(INPUTS, config, {"mode": mode, "margin": 0.02})
+        scene = Scene(INPUTS, config, Excitation("force", level, 1.0))
+        f = rigid_bed_peak(scene, lo, hi)
+        grid = np.linspace(lo, hi, 40001)
+        amp = [abs(complex(scene.modal.phi_tip @ scene.rigid_bed_phasor(g))) for g in grid]
+        assert f == pytest.approx(grid[int(np.argmax(amp))], abs=1e-4 * (hi - lo))
+        assert lo < f < hi
+    lo, hi = band_of(INPUTS, "tmpd", {"mode": 1, "margin": 0.02})
+    assert rigid_bed_peak(Scene(INPUTS, "tmpd", Excitation("force", 0.30, 1.0)), lo, hi) is None
+
+
 def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_linear(tmp_path, monkeypatch):
     """A chained search's first run (rig.scenes._continued_start): from the steady state at 0.01 N (PD,
     a bed that cannot lift off, so the response is linear in the force) the final state, stored as JSON

@@ -22,7 +22,7 @@ def test_peak_of_one_mode_within_the_stated_resolution(fn, zeta, lo_off, hi_off,
     fpk = fn * math.sqrt(1 - 2 * zeta**2)
     lo, hi = fpk * (1 - lo_off), fpk * (1 + hi_off)
     r = peak_search(sdof(fn, zeta), lo, hi, xtol)
-    assert r.resolution <= xtol and not r.at_edge
+    assert r.resolution <= xtol * (1 + 1e-9) and not r.at_edge  # the bracket to rounding
     assert abs(r.frequency - fpk) <= 2 * r.resolution
     assert r.amplitude <= sdof(fn, zeta)(fpk)[0] * (1 + 1e-12)
     assert r.n_runs <= 5 + 12
@@ -46,13 +46,13 @@ def test_noisy_flat_peak_is_found_within_its_noise():
     true = sdof(fn, zeta)
     noisy = lambda f, best=None: (true(f)[0] * (1 + 0.002 * rng.standard_normal()), None)  # noqa: E731
     r = peak_search(noisy, 5.56, 6.04, 0.005)
-    assert r.resolution <= 0.005 and r.n_runs <= 20
+    assert r.resolution <= 0.005 * (1 + 1e-9) and r.n_runs <= 20
     assert true(r.frequency)[0] >= true(fn * math.sqrt(1 - 2 * zeta**2))[0] * (1 - 0.01)
 
 
 def test_peak_beyond_the_band_is_flagged_at_its_edge():
     r = peak_search(sdof(7.5, 0.01), 6.9, 7.2, 0.005)
-    assert r.at_edge and r.frequency == 7.2 and r.resolution <= 0.005
+    assert r.at_edge and r.frequency == 7.2 and r.resolution <= 0.005 * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("args,words", [((6.0, 5.0, 0.01), "band"), ((5.0, 6.0, 0.0), "xtol"),
@@ -94,14 +94,15 @@ def test_local_pass_from_a_nearby_start_finds_the_peak(fn, zeta, off, xtol):
     fpk = fn * math.sqrt(1 - 2 * zeta**2)
     lo, hi = fpk * 0.95, fpk * 1.05
     r = peak_search(sdof(fn, zeta), lo, hi, xtol, start=fpk * (1 + off))
-    assert r.resolution <= xtol and not r.at_edge
+    assert r.resolution <= xtol * (1 + 1e-9) and not r.at_edge  # the bracket to rounding
     assert abs(r.frequency - fpk) <= 2 * r.resolution
     assert r.evaluations[0][0] == fpk * (1 + off)
 
 
 def test_local_pass_needs_few_runs_from_the_last_levels_peak():
     """The study's drift between levels is 0.003-0.012 Hz: from there the local pass with its default
-    step of 2 xtol takes at most 6 runs, fewer than the coarse pass and refinement (7-10 here)."""
+    step of xtol takes at most 6 runs, fewer than the coarse pass and refinement (7-10 here); a peak
+    that stayed within a fraction of xtol of the start is found in three runs to the full resolution."""
     for fn, zeta, lo, hi, drift in ((7.10, 0.0063, 6.95, 7.28, 0.004), (5.70, 0.04, 5.56, 6.04, -0.012),
                                     (9.95, 0.03, 9.75, 10.5, 0.008)):
         fpk = fn * math.sqrt(1 - 2 * zeta**2)
@@ -109,6 +110,8 @@ def test_local_pass_needs_few_runs_from_the_last_levels_peak():
         full = peak_search(sdof(fn, zeta), lo, hi, 0.005)
         assert local.n_runs <= 6 and local.n_runs < full.n_runs, (local.evaluations, full.n_runs)
         assert abs(local.frequency - fpk) <= 2 * local.resolution
+        still = peak_search(sdof(fn, zeta), lo, hi, 0.005, start=fpk + 0.001)
+        assert still.n_runs == 3 and still.resolution == pytest.approx(0.005) and still.frequency == fpk + 0.001
 
 
 def test_local_pass_reaches_a_band_edge_and_flags_it():
