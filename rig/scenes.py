@@ -222,8 +222,7 @@ def _linear_shift(scene, f_old: float, beam: tuple, r_old) -> dict | None:
     d_eta = (c * (q_new - q_old)).imag
     d_etad = w_new * (c * q_new).real - w_old * (c * q_old).real
     gb, gv = (beam[2], beam[3]) if len(beam) == 4 else (0.0, 0.0)
-    frame = (float(m.phi_enc @ eta) + gb, float(m.phi_enc @ etad) + gv)
-    return {"beam_state": (eta + d_eta, etad + d_etad, gb, gv), "dem_frame": frame}
+    return {"beam_state": (eta + d_eta, etad + d_etad, gb, gv), "dem_frame": _frame(m, eta, etad, gb, gv)}
 
 
 def _continued_start(scene, prev: dict) -> dict:
@@ -239,8 +238,15 @@ def _continued_start(scene, prev: dict) -> dict:
     m = scene.modal
     out = {"beam_state": (eta * s, etad * s, gb * s, gv * s)}
     if bed is not None and scene.uses_dem:
-        out.update(dem_state=bed, dem_frame=(float(m.phi_enc @ eta) + gb, float(m.phi_enc @ etad) + gv))
+        out.update(dem_state=bed, dem_frame=_frame(m, eta, etad, gb, gv))
     return out
+
+
+def _frame(m, eta, etad, gb, gv) -> tuple:
+    """The enclosure a bed was in at the beam state ``(eta, etad, gb, gv)``: its node's height (m) and
+    speed (m/s), the slope (rad) and its rate (rad/s) there (the last two for a rotating enclosure)."""
+    return (float(m.phi_enc @ eta) + gb, float(m.phi_enc @ etad) + gv, float(m.dphi_enc @ eta),
+            float(m.dphi_enc @ etad))
 
 
 def _rows(result, extra: dict | None = None):
@@ -399,6 +405,9 @@ def _parse_fidelity(items: list[str]) -> dict:
         if "=" not in item:
             raise InputError(f"--fidelity {item!r}; valid: KEY=VALUE with a data/fidelity.toml key")
         k, v = item.split("=", 1)
+        if v.strip().lower() in ("true", "false"):  # a switch (enclosure_rotation)
+            out[k] = v.strip().lower() == "true"
+            continue
         try:
             out[k] = int(v) if v.strip().lstrip("-").isdigit() else float(v)
         except ValueError:

@@ -106,10 +106,13 @@ class Fidelity:
     liftoff_fraction: float
     steady_rule: str
     steady_block_tau: float
+    enclosure_rotation: bool
 
     def __post_init__(self):
         from sim.steady import RULES
 
+        if not isinstance(self.enclosure_rotation, bool):
+            raise InputError(f"fidelity.enclosure_rotation = {self.enclosure_rotation!r}; valid: true or false")
         if self.steady_rule not in RULES:
             raise InputError(f"fidelity.steady_rule = {self.steady_rule!r}; valid: {' or '.join(map(repr, RULES))}")
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
@@ -392,6 +395,8 @@ class CoupledStepper:
         placed in: they are moved with the enclosure to where it starts now, so the bed keeps its
         place and speed relative to it. Default: a warm start's frame is ``beam_state``'s own
         enclosure (only a jump of the base velocity moves the particles); a settled bed is not moved.
+        With ``fidelity.enclosure_rotation`` a 4-tuple adds the slope (rad) and its rate (rad/s) of that
+        frame (default: a warm start's own, else untilted): the bed is turned with the enclosure.
     """
 
     def __init__(self, scene: "Scene", H: float, dem_state=None, beam_state=None, base_velocity: float = 0.0,
@@ -408,6 +413,11 @@ class CoupledStepper:
             self.gb, gv_was = float(beam_state[2]), float(beam_state[3])
         self.m_p = particle_mass(scene.inputs) if scene.uses_dem else 0.0
         self.grav = scene.inputs["gravity"]
+        self.rotation = scene.uses_dem and scene.fidelity.enclosure_rotation
+        # the enclosure's floor centre from its node (m), and the moment of the bed's weight about the
+        # node at rest (N m, conjugate to the slope): the bed centred over the floor's centre
+        self.arm = np.array(scene.structure.enclosure_floor, float)
+        self.M_static = -self.m_p * self.grav * float(self.arm[0]) if self.rotation else 0.0
         self.dem, self.n_sub = (None, 0)
         self._work = None  # the compiled loop's DEM work arrays, made at the first step
         if scene.uses_dem:
@@ -418,10 +428,19 @@ class CoupledStepper:
                 shift = (0.0, self.gv - gv_was) if dem_state is not None else (0.0, 0.0)
             else:
                 shift = (box[0] - float(dem_frame[0]), box[1] - float(dem_frame[1]))
-            self.dem, self.n_sub = _make_dem(scene, H, dem_state, box, shift)
+            tilt = None
+            if self.rotation:  # the slope now and the one the bed was placed at (untilted unless told)
+                th = (self.enclosure_theta(), float(m.dphi_enc @ self.etad))
+                was = th if dem_state is not None and dem_frame is None else (0.0, 0.0)
+                if dem_frame is not None and len(dem_frame) == 4:
+                    was = (float(dem_frame[2]), float(dem_frame[3]))
+                tilt = (th, was, self.arm)
+            self.dem, self.n_sub = _make_dem(scene, H, dem_state, box, shift, tilt)
         self.t = 0.0
         self.Fp = -self.m_p * self.grav  # particles' force on the enclosure (N, vertical); at rest: their weight
         self.Np = 0.0  # its dynamic part F_p + m_p g, held over the last step
+        self.Mp = self.M_static  # their moment about the node (N m, conjugate to the slope); at rest: the weight's
+        self.Nm = 0.0  # its dynamic part, held over the last step
         self.restart_ledger()
 
     def restart_ledger(self) -> None:
@@ -431,21 +450,26 @@ class CoupledStepper:
         self.E0_beam = self.s.modal.energy(self.eta, self.etad)
         self.dem_snap = self.dem.snapshot() if self.dem is not None else None
         self.z_e0 = self.enclosure_z()
+        self.theta0 = self.enclosure_theta()
         self.t0 = self.t
 
     def set_motion(self, eta, etad, base_displacement: float, base_velocity: float, particle_force: float,
-                   time: float, dem=None) -> None:
+                   time: float, dem=None, particle_moment: float | None = None) -> None:
         """Put the stepper in a given state (an external controller's saved state); the ledger restarts.
 
         eta, etad : modal coordinates (kg^0.5 m) and rates; base displacement (m) and velocity (m/s);
         particle_force : the particles' force on the enclosure over the last macro step (N, weight
-        included); time (s); dem : a DEM state to continue from (copied), or None to keep this one's.
+        included); time (s); dem : a DEM state to continue from (copied), or None to keep this one's;
+        particle_moment : with the enclosure rotation, their moment about the node over the last macro
+        step (N m, conjugate to the slope, weight included; default the weight's at rest).
         """
         self.eta[:] = eta
         self.etad[:] = etad
         self.gb, self.gv = float(base_displacement), float(base_velocity)
         self.Fp = float(particle_force)
         self.Np = self.Fp + self.m_p * self.grav
+        self.Mp = self.M_static if particle_moment is None else float(particle_moment)
+        self.Nm = self.Mp - self.M_static if self.rotation else 0.0
         self.t = float(time)
         if dem is not None and self.dem is not None:
             self.dem = dem.copy()  # same step, same n_sub: the work arrays still fit
@@ -458,6 +482,10 @@ class CoupledStepper:
     def enclosure_v(self) -> float:
         """Absolute vertical velocity of the enclosure node (m/s)."""
         return float(self.s.modal.phi_enc @ self.etad) + self.gv
+
+    def enclosure_theta(self) -> float:
+        """Slope of the beam at the enclosure node (rad; the base does not turn)."""
+        return float(self.s.modal.dphi_enc @ self.eta)
 
     def step(self, force0: float = 0.0, force1: float = 0.0, a0: float = 0.0, a1: float = 0.0) -> "StepOutput":
         """One macro step with the point force at x = L1 going linearly from ``force0`` to ``force1`` (N)
@@ -479,7 +507,8 @@ class CoupledStepper:
             raise InputError(f"force0, force1, a0, a1 shapes {[np.shape(x) for x in (force0, force1, a0, a1)]}; "
                              "valid: four 1-D arrays of one length")
         m, H = self.s.modal, self.H
-        sc = np.array([self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb])
+        sc = np.array([self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb, self.Mp,
+                       self.Nm])
         outs = tuple(np.empty(n) for _ in range(4))
         d = self.disc
         args = (f0, f1, g0, g1, self.eta, self.etad, sc, d.Phi, d.G0, d.G1, m.omega, m.zeta, m.phi_tip, m.phi_enc,
@@ -489,13 +518,15 @@ class CoupledStepper:
             if self._work is None:
                 from sim.dem import kernel as K
 
-                self._work = (np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)),
+                self._work = (np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)),
+                              np.zeros((self.n_sub if self.rotation else 0, 2)), np.zeros((self.n_sub, 3)),
                               np.zeros((self.n_sub, 3)), np.zeros((0, 4), np.int64), np.zeros((0, K.N_LEDGER)))
             status, _ = CK.march(*args, self.m_p, self.grav, M, self.n_sub, self.dem.kernel_arrays(), *self._work,
-                                 *outs)
+                                 *outs, m.dphi_enc, self.arm, self.M_static)
         else:
             status, _ = CK.march_modal(*args, M, *outs)
-        self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb = (float(x) for x in sc)
+        (self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb, self.Mp,
+         self.Nm) = (float(x) for x in sc)
         if status != 0:
             from sim.dem.state import _raise
 
@@ -513,7 +544,9 @@ class CoupledStepper:
                "energy_beam_change": E_beam - self.E0_beam, "work_particles_on_beam": self.W_pb}
         if self.dem is not None:
             led = self.dem.ledger_since(self.dem_snap)
-            stored_rel = led.stored_change - self.m_p * self.grav * (self.enclosure_z() - self.z_e0)
+            # the weight's static force and moment drive the beam's equilibrium, not its motion
+            stored_rel = (led.stored_change - self.m_p * self.grav * (self.enclosure_z() - self.z_e0)
+                          + self.M_static * (self.enclosure_theta() - self.theta0))
             d, fr = led.damping, led.friction
             out.update({
                 "dissipation_pp": d["pp"] + fr["pp"],
@@ -653,9 +686,13 @@ def _dem_config(scene: "Scene"):
     return cfg, v_imp, cfg.time_step(v_imp)
 
 
-def _make_dem(scene: "Scene", H: float, dem_state, box: tuple[float, float], shift=(0.0, 0.0)):
+def _make_dem(scene: "Scene", H: float, dem_state, box: tuple[float, float], shift=(0.0, 0.0), tilt=None):
     """A settled bed (or the warm-start state), moved up by ``shift[0]`` m and sped up by ``shift[1]``
-    m/s, with a DEM step that divides the macro step H; the enclosure at height and speed ``box``."""
+    m/s, with a DEM step that divides the macro step H; the enclosure's node at height and speed ``box``.
+
+    ``tilt`` (rotating enclosure): ``((theta, rate), (theta_was, rate_was), arm)``, the slope (rad) and
+    its rate (rad/s) now and where the bed was placed, and the floor centre's offset from the node (m):
+    the box starts pitched with the slope, and the bed is turned with it about the node."""
     from sim.dem import DemConfig, DemState
 
     cfg, v_imp, dt_max = _dem_config(scene)
@@ -671,8 +708,32 @@ def _make_dem(scene: "Scene", H: float, dem_state, box: tuple[float, float], shi
         v, w = np.zeros_like(x), None
     x[:, 2] += dz
     v[:, 2] += dv
+    if tilt is not None:
+        (th, thd), (th0, thd0), (ax, az) = tilt
+        beta, rate = -th, -thd  # the box turns by -slope about +y
+        c, s = math.cos(beta), math.sin(beta)
+        rx, rz = c * ax + s * az, c * az - s * ax
+        where = {"box_pos": (rx - ax, 0.0, box[0] + rz - az), "box_vel": (rate * rz, 0.0, box[1] - rate * rx),
+                 "box_rot": (beta, rate)}
+        if th != th0 or thd != thd0:
+            x, v, w = _turn_bed(x, v, np.zeros_like(x) if w is None else w, np.array([-ax, 0.0, box[0] - az]),
+                                th0 - th, -thd0, rate)
     st = DemState.create(cfg, x, dt=dt, impact_speed=v_imp, velocities=v, angular_velocities=w, **where)
     return st, n_sub
+
+
+def _turn_bed(x, v, w, pivot, d_beta, rate0, rate1):
+    """The bed (lab centres m, velocities m/s, angular velocities rad/s) turned by ``d_beta`` (rad) about
+    the lab's y axis through ``pivot`` (m), its motion taken from a frame turning at ``rate0`` to one at
+    ``rate1`` (rad/s, about +y): it keeps its place and motion relative to the turned enclosure."""
+    c, s = math.cos(d_beta), math.sin(d_beta)
+    Rm = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    om0, om1 = np.array([0.0, rate0, 0.0]), np.array([0.0, rate1, 0.0])
+    r = x - pivot
+    r1 = r @ Rm.T
+    v1 = (v - np.cross(om0, r)) @ Rm.T + np.cross(om1, r1)
+    w1 = (w - om0) @ Rm.T + om1
+    return pivot + r1, v1, w1
 
 
 def cache_dir() -> Path:

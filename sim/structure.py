@@ -82,18 +82,24 @@ def bed_height(inputs: Inputs) -> float:
     return min(vol / (inputs["particles.packing_fraction"] * L * W), inputs["enclosure.inner_height"])
 
 
+def floor_height(inputs: Inputs) -> float:
+    """Height of the enclosure's inner floor above the beam axis (m): half the TMPD beam's thickness
+    plus the floor's wall."""
+    return 0.5 * inputs["tmpd_beam.thickness"] + enclosure_geometry(inputs).wall
+
+
 def bed_inertia(inputs: Inputs) -> float:
     """Pitch inertia of the bed glued to the floor (kg·m²), about the beam axis below its centre.
 
     A uniform slab of the enclosure's inner length and the bed height, plus
-    ``m z²`` for its centre at ``z`` = half the TMPD beam's thickness + the
-    floor's wall + half the bed above the beam axis (the bed swings about the
-    axially rigid beam), plus the spheres' own spin inertia (2/5 m r² each).
+    ``m z²`` for its centre at ``z`` = :func:`floor_height` + half the bed above
+    the beam axis (the bed swings about the axially rigid beam), plus the
+    spheres' own spin inertia (2/5 m r² each).
     """
     m = particle_mass(inputs)
     d = inputs["particles.diameter"]
     h = bed_height(inputs)
-    z = 0.5 * inputs["tmpd_beam.thickness"] + enclosure_geometry(inputs).wall + 0.5 * h
+    z = floor_height(inputs) + 0.5 * h
     return m * (inputs["enclosure.inner_length"] ** 2 + h**2) / 12.0 + m * z**2 + 0.4 * m * (d / 2) ** 2
 
 
@@ -108,6 +114,10 @@ class Structure:
     beam : SegmentedBeam  The modal model.
     primary_tip : float  x of the tip of the primary structure, the force/accelerometer point (m).
     enclosure_x : float  x of the enclosure's node (m).
+    enclosure_floor : (float, float)  Where the centre of the enclosure's inner floor sits relative to
+        its node (m): axially, the enclosure's centre-of-mass offset (its particles' centre when
+        glued), and above the beam axis, :func:`floor_height`; the pivot of the rotating enclosure
+        is the node (``fidelity.enclosure_rotation``).
     """
 
     config: str
@@ -115,6 +125,7 @@ class Structure:
     beam: SegmentedBeam
     primary_tip: float
     enclosure_x: float
+    enclosure_floor: tuple[float, float] = (0.0, 0.0)
 
 
 def build(inputs: Inputs, config: str, particles: str = "free") -> Structure:
@@ -140,6 +151,7 @@ def build(inputs: Inputs, config: str, particles: str = "free") -> Structure:
     enclosure = RigidBody.from_com(m_enc, e_enc, g("enclosure.rotary_inertia"), "enclosure")
     if particles == "fixed":
         enclosure = enclosure + RigidBody.from_com(m_p, e_enc, bed_inertia(inputs), "particles")
+    floor = (float(e_enc), floor_height(inputs))
     clamp = g("clamp.rotational_stiffness")
     L1 = host.length
     if on_tmpd:
@@ -147,6 +159,6 @@ def build(inputs: Inputs, config: str, particles: str = "free") -> Structure:
                                    g("tmpd_beam.youngs_modulus"), g("tmpd_beam.density"), "tmpd_beam")
         link = g("tip_block.tmpd_root_offset")
         beam = SegmentedBeam((host, tmpd), (block, enclosure), clamp, ("host_beam", "tmpd_beam"), (link,))
-        return Structure(config, particles, beam, L1, float(beam.node_x[-1]))
+        return Structure(config, particles, beam, L1, float(beam.node_x[-1]), floor)
     beam = SegmentedBeam((host,), (block + enclosure,), clamp, ("host_beam",))
-    return Structure(config, particles, beam, L1, L1)
+    return Structure(config, particles, beam, L1, L1, floor)

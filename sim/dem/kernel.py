@@ -11,6 +11,27 @@ would need the inertial force ``-m a_box`` and a conversion of its work back
 to the lab frame; the list rebuild and the cells use enclosure coordinates
 (see :mod:`sim.dem.neighbours`), so the lab frame costs nothing there.
 
+Rotating walls (optional).  Given a pitch ``beta(t)`` of the box about the
+lab's ``y`` axis through ``B`` (``box_rot``; lab = ``R(beta)`` box, ``R`` the
+right-handed rotation about +y, so a positive ``beta`` turns the box's +x end
+down), the wall contacts are evaluated in the box frame with the same contact
+code: at each step every particle's box-frame position ``l = R^T (x - B)``,
+angular velocity ``R^T w`` and velocity relative to the wall's material point
+at the contact point ``c``, ``R^T (u - V) - omega x c`` (``omega = (0, beta', 0)``,
+the wall's own velocity at ``c`` being ``V + omega x R c``).  The walls'
+forces and torques are summed in the box frame and turned to the lab before
+the kick; the force and moment on the enclosure (about B, at the contact
+points) are returned as lab vectors; the tangential wall springs live in the
+box frame (they turn with the wall).  The wall work is booked with the wall's
+velocity at ``c``, so it is the work the enclosure's translation and rotation
+receive.  The list, its cells and the wall candidates are built from the
+box-frame positions and the rebuild test measures box-frame displacements, so
+the rule below stays rigorous; a change of frame (rotation on or off) forces
+a rebuild.  Gravity stays the lab's.  The fixed walls' code path is untouched
+(the walls only translate when ``box_rot`` is empty); with ``beta = 0``
+imposed the rotating path gives its numbers to round-off (the wall forces are
+summed before they join the others).
+
 Loop order of one step ``n -> n+1`` (leapfrog, Eqs. 20-21)::
 
     B, V  <- box_pos[s], box_vel[s]                  # enclosure at t_n
@@ -101,7 +122,8 @@ N_IPAR = 2
 # counters
 C_STEPS, C_REBUILDS, C_NPAIRS, C_STATUS, C_BAD_STEP, C_BAD_PARTICLE, C_SUM_PP, C_FORCE_REBUILD, C_SUM_WALL = range(9)
 C_LAST_PP = 9  # particle-particle contacts of the last step
-N_COUNTERS = 10
+C_FRAME = 10  # frame of the last list build: 0 lab (walls translate only), 1 box frame (rotating walls)
+N_COUNTERS = 11
 # scalars
 S_T0, S_D1, S_D2, S_BAD_VALUE = range(4)
 N_SCAL = 4
@@ -311,7 +333,8 @@ def _wall_contacts(wall, cnt, wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, w
     finds the normal.  Adds the force to ``acc[:, 0:3]``, the torque to ``acc[:, 12:15]``; keeps
     the dashpot force, normal force and tangential force ``(fd, f_axis, ft_p, ft_q)`` in ``wall_f``
     for the ledger.  Returns (status, slot, value, force on the enclosure (3), moment about B (3),
-    tangential spring energy).
+    tangential spring energy).  (Rotating walls: :func:`_all_wall_contacts_rot` calls it with
+    box-frame arrays.)
     """
     axis, sg, off = _wall_offset(wall, half_l, half_w, height)
     kp = (axis + 1) % 3
@@ -547,12 +570,156 @@ def _all_wall_powers(wcnt, wall_con, wall_f, radius, acc, vb):
     return e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw
 
 
+@njit(cache=True, inline="always")
+def _cyclic(axis, a0, a1, a2):
+    """Components ``(a_axis, a_p, a_q)`` of a vector in the frame ``(axis, p, q)`` (cyclic)."""
+    if axis == 0:
+        return a0, a1, a2
+    if axis == 1:
+        return a1, a2, a0
+    return a2, a0, a1
+
+
 @njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
-def run_steps(box_pos, box_vel,
+def _wall_powers_rot(wcnt, wall_con, wall_f, radius, acc, xr, half_l, half_w, height, cr, sr, vb, om):
+    """:func:`_all_wall_powers` with rotating walls: the step-mean velocities ``acc[:, 15:21]`` turned
+    to the box frame (``R^T``; ``cr, sr`` the pitch's cosine and sine) and the wall's velocity taken at
+    the contact point ``c`` on the wall (from the box-frame centres ``xr`` at the step's start):
+    ``R^T V + omega x c``, ``V = vb`` (m/s, lab) the velocity of B, ``omega = (0, om, 0)`` (rad/s)."""
+    V0 = cr * vb[0] - sr * vb[2]
+    V1 = vb[1]
+    V2 = sr * vb[0] + cr * vb[2]
+    e_dn_fc = 0.0
+    e_wt_fc = 0.0
+    e_enc_fc = 0.0
+    e_dn_sw = 0.0
+    e_wt_sw = 0.0
+    e_enc_sw = 0.0
+    for wall in range(6):
+        axis, sg, off = _wall_offset(wall, half_l, half_w, height)
+        e_dn = 0.0
+        e_wt = 0.0
+        e_enc = 0.0
+        for c in range(wcnt[wall]):
+            i = wall_con[wall, c]
+            rsg = sg * radius[i]
+            fd = wall_f[wall, 0, c]
+            fk = wall_f[wall, 1, c]
+            ftp = wall_f[wall, 2, c]
+            ftq = wall_f[wall, 3, c]
+            cx = sg * off if axis == 0 else xr[i, 0]
+            cz = sg * off if axis == 2 else xr[i, 2]
+            Wk, Wp, Wq = _cyclic(axis, V0 + om * cz, V1, V2 - om * cx)
+            a0 = acc[i, 15]
+            a2 = acc[i, 17]
+            rk, rp, rq = _cyclic(axis, cr * a0 - sr * a2, acc[i, 16], sr * a0 + cr * a2)
+            g0 = acc[i, 18]
+            g2 = acc[i, 20]
+            wk, wp, wq = _cyclic(axis, cr * g0 - sr * g2, acc[i, 19], sr * g0 + cr * g2)
+            rk -= Wk
+            rp -= Wp
+            rq -= Wq
+            e_dn -= sg * fd * rk
+            e_wt += ftp * rp + ftq * rq - rsg * ftq * wp + rsg * ftp * wq
+            e_enc += fk * Wk + ftp * Wp + ftq * Wq
+        if wall < 4:
+            e_dn_sw += e_dn
+            e_wt_sw += e_wt
+            e_enc_sw += e_enc
+        else:
+            e_dn_fc += e_dn
+            e_wt_fc += e_wt
+            e_enc_fc += e_enc
+    return e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw
+
+
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _to_box_frame(x, u, uw, b, vb, cr, sr, om, box_frame):
+    """The box-frame arrays of rotating walls, ``box_frame`` (5, n, 3): [0] the centres
+    ``l = R^T (x - b)`` (m); [1], [2], [3] the velocities ``R^T (u - vb)`` relative to the wall's
+    motion (m/s) for the y walls, the x walls and the floor and ceiling: each less ``omega x c`` at
+    the contact point ``c``, its parts that vary with the particle (the constant parts, ``omega x``
+    the wall's own offset, are the walls' velocities of :func:`_all_wall_contacts_rot`); [4] the
+    angular velocities ``R^T uw`` (rad/s). ``R`` is the pitch about y (cosine ``cr``, sine ``sr``),
+    ``omega = (0, om, 0)`` (rad/s)."""
+    for i in range(x.shape[0]):
+        l0 = x[i, 0] - b[0]
+        l2 = x[i, 2] - b[2]
+        p0 = cr * l0 - sr * l2
+        p2 = sr * l0 + cr * l2
+        box_frame[0, i, 0] = p0
+        box_frame[0, i, 1] = x[i, 1] - b[1]
+        box_frame[0, i, 2] = p2
+        d0 = u[i, 0] - vb[0]
+        d2 = u[i, 2] - vb[2]
+        q0 = cr * d0 - sr * d2
+        q1 = u[i, 1] - vb[1]
+        q2 = sr * d0 + cr * d2
+        qx = q0 - om * p2  # omega x c = (om c_z, 0, -om c_x)
+        qz = q2 + om * p0
+        box_frame[1, i, 0] = qx  # y walls: c_x, c_z are the centre's
+        box_frame[1, i, 1] = q1
+        box_frame[1, i, 2] = qz
+        box_frame[2, i, 0] = qx  # x walls: c_z is the centre's, c_x the wall's
+        box_frame[2, i, 1] = q1
+        box_frame[2, i, 2] = q2
+        box_frame[3, i, 0] = q0  # floor, ceiling: c_x is the centre's, c_z the wall's
+        box_frame[3, i, 1] = q1
+        box_frame[3, i, 2] = qz
+        box_frame[4, i, 0] = cr * uw[i, 0] - sr * uw[i, 2]
+        box_frame[4, i, 1] = uw[i, 1]
+        box_frame[4, i, 2] = sr * uw[i, 0] + cr * uw[i, 2]
+
+
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def _all_wall_contacts_rot(wcnt, wall_con, wall_f, box_frame, radius, kw, cw, mtw, wall_xi, box_acc,
+                           half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model, om):
+    """:func:`_all_wall_contacts` with rotating walls, all in the box frame (:func:`_to_box_frame`'s
+    arrays, B at the origin): each wall with its velocity arrays and the constant part of its
+    velocity at the contact, ``omega x`` its own offset (``om`` the pitch rate, rad/s). The forces and
+    torques on the particles go to ``box_acc`` (box frame), the force and moment on the enclosure
+    are box-frame. Returns what :func:`_all_wall_contacts` does."""
+    zero3 = np.zeros(3)
+    vb = np.zeros(3)
+    xr = box_frame[0]
+    wr = box_frame[4]
+    fb0 = 0.0
+    fb1 = 0.0
+    fb2 = 0.0
+    mb0 = 0.0
+    mb1 = 0.0
+    mb2 = 0.0
+    ut_fc = 0.0
+    ut_sw = 0.0
+    for wall in range(6):
+        axis, sg, off = _wall_offset(wall, half_l, half_w, height)
+        vb[0] = om * sg * off if axis == 2 else 0.0
+        vb[2] = -om * sg * off if axis == 0 else 0.0
+        ur = box_frame[2] if axis == 0 else (box_frame[1] if axis == 1 else box_frame[3])
+        st, slot, val, g0, g1, g2, h0, h1, h2, ut = _wall_contacts(
+            wall, wcnt[wall], wall_con, wall_f, xr, ur, wr, radius, kw, cw, mtw, wall_xi, box_acc, zero3, vb,
+            half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+        if st != OK:
+            return st, wall_con[wall, slot], val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+        fb0 += g0
+        fb1 += g1
+        fb2 += g2
+        mb0 += h0
+        mb1 += h1
+        mb2 += h2
+        if wall < 4:
+            ut_sw += ut
+        else:
+            ut_fc += ut
+    return OK, 0, 0.0, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw
+
+
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
+def run_steps(box_pos, box_vel, box_rot,
               x, v, w, u, uw, x_build, box_build, box_half,
               radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
               nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, con_d, wall_cand,
-              wall_ncand, wall_con, wall_f, cell_head, cell_next, ncell, csize, acc,
+              wall_ncand, wall_con, wall_f, cell_head, cell_next, ncell, csize, acc, box_frame, box_acc,
               fpar, ipar, counters, scal, ledger,
               out_force, out_moment, out_contacts, out_ledger):
     """Advance the particles by ``box_pos.shape[0]`` steps; return a status code (0 = ok).
@@ -562,16 +729,21 @@ def run_steps(box_pos, box_vel,
     box_pos, box_vel : (s, 3) float64
         Enclosure reference point (centre of the inner floor) and its velocity at each
         step's start time ``t_n`` (m, m/s), lab frame.
-    x : (n, 3) float64
+    box_rot : (s, 2) or (0, 2) float64
+        The box's pitch ``beta`` about the lab's y axis through B (rad; lab = R(beta) box, +x end
+        down for beta > 0) and its rate (rad/s) at each step's start: rotating walls (module
+        docstring); empty: the walls only translate (the fixed-axis code path).
         Positions at ``t_n`` (m), updated in place.
     v, w : (n, 3) float64
         Velocities (m/s) and angular velocities (rad/s) at ``t_n - dt/2``, updated.
     u, uw : (n, 3) float64
         Their predictions at ``t_n`` (``v + a dt/2``) used in the dashpot and friction.
     x_build, box_build : float64 arrays
-        Positions and enclosure point at the last list build (m).
-    box_half : (3,) float64
-        Enclosure point at ``t_n - dt/2`` (m); set to ``B + V dt/2`` after each step.
+        Positions and enclosure point at the last list build (m); with rotating walls the box-frame
+        positions and zero.
+    box_half : (4,) float64
+        Enclosure point (m) and pitch (rad) at ``t_n - dt/2``; set to ``B + V dt/2``,
+        ``beta + beta' dt/2`` (0 without rotation) after each step.
     radius, mass, inv_mass, inv_inertia : (n,) float64
         m, kg, 1/kg, 1/(kg m^2).
     kw, cw, mtw : (n,) float64
@@ -585,7 +757,9 @@ def run_steps(box_pos, box_vel,
         (see :func:`_wall_contacts`); ``acc`` columns 0-2 particle-particle spring plus wall
         forces, 3-5 particle-particle dashpot, 6-8 particle-particle tangential force, 9-11
         particle-particle torques divided by the particle's radius, 12-14 wall torques, 15-20
-        step-mean velocities and angular velocities (for the wall works).
+        step-mean velocities and angular velocities (for the wall works); with rotating walls
+        ``box_frame`` (5, n, 3) the box-frame arrays of :func:`_to_box_frame` and ``box_acc``
+        (n, 15) the wall forces and torques in the box frame (columns as ``acc``'s).
     fpar, ipar : float64, int64 arrays
         Parameters (slots ``F_*``, ``I_*`` of this module; SI).
     counters, scal, ledger : int64, float64, float64 arrays
@@ -617,7 +791,16 @@ def run_steps(box_pos, box_vel,
     rec_l = out_ledger.shape[0] > 0
     bvec = np.zeros(3)
     vbox = np.zeros(3)
+    zero3 = np.zeros(3)
     wcnt = np.zeros(6, np.int64)
+    rot = box_rot.shape[0] > 0
+    frame = 1 if rot else 0
+    xr = box_frame[0]
+    cr = 1.0
+    sr = 0.0
+    om = 0.0
+    # the centres and box the wall lists use: the lab's, or the box frame's (box at the origin)
+    xw, bw = (xr, zero3) if rot else (x, bvec)
 
     for i in range(n):  # accumulators of the first step (the kick resets them for the next)
         acc[i, 0] = mass[i] * gx
@@ -632,33 +815,45 @@ def run_steps(box_pos, box_vel,
         v0b = box_vel[s, 0]
         v1b = box_vel[s, 1]
         v2b = box_vel[s, 2]
-        if counters[C_FORCE_REBUILD] != 0 or (verlet and scal[S_D1] + scal[S_D2] > skin):
-            st = _rebuild(x, radius, mass, inv_mass, inv_inertia, b0, b1, b2, fpar, ipar, counters, scal,
-                          x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
-                          old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand)
-            if st != OK:
-                counters[C_STATUS] = st
-                counters[C_BAD_STEP] = counters[C_STEPS]
-                return st
-
-        # the particles touching each wall (of those near it at the list build), in particle order
         bvec[0] = b0
         bvec[1] = b1
         bvec[2] = b2
         vbox[0] = v0b
         vbox[1] = v1b
         vbox[2] = v2b
-        wcnt[0] = _wall_list(0, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
-        wcnt[1] = _wall_list(1, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
-        wcnt[2] = _wall_list(2, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
-        wcnt[3] = _wall_list(3, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
-        wcnt[4] = _wall_list(4, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
-        wcnt[5] = _wall_list(5, wall_cand, wall_ncand, x, radius, bvec, half_l, half_w, height, wall_con)
+        if rot:
+            om = box_rot[s, 1]
+            cr = math.cos(box_rot[s, 0])
+            sr = math.sin(box_rot[s, 0])
+            _to_box_frame(x, u, uw, bvec, vbox, cr, sr, om, box_frame)
+        if (counters[C_FORCE_REBUILD] != 0 or counters[C_FRAME] != frame
+                or (verlet and scal[S_D1] + scal[S_D2] > skin)):
+            if rot:  # list, cells and wall candidates from the box-frame centres, the box at the origin
+                st = _rebuild(xr, radius, mass, inv_mass, inv_inertia, 0.0, 0.0, 0.0, fpar, ipar, counters, scal,
+                              x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
+                              old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand)
+            else:
+                st = _rebuild(x, radius, mass, inv_mass, inv_inertia, b0, b1, b2, fpar, ipar, counters, scal,
+                              x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
+                              old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand)
+            counters[C_FRAME] = frame
+            if st != OK:
+                counters[C_STATUS] = st
+                counters[C_BAD_STEP] = counters[C_STEPS]
+                return st
+
+        # the particles touching each wall (of those near it at the list build), in particle order
+        wcnt[0] = _wall_list(0, wall_cand, wall_ncand, xw, radius, bw, half_l, half_w, height, wall_con)
+        wcnt[1] = _wall_list(1, wall_cand, wall_ncand, xw, radius, bw, half_l, half_w, height, wall_con)
+        wcnt[2] = _wall_list(2, wall_cand, wall_ncand, xw, radius, bw, half_l, half_w, height, wall_con)
+        wcnt[3] = _wall_list(3, wall_cand, wall_ncand, xw, radius, bw, half_l, half_w, height, wall_con)
+        wcnt[4] = _wall_list(4, wall_cand, wall_ncand, xw, radius, bw, half_l, half_w, height, wall_con)
+        wcnt[5] = _wall_list(5, wall_cand, wall_ncand, xw, radius, bw, half_l, half_w, height, wall_con)
         if model == 1:  # a tangential spring that separated from its wall starts from zero next time
             for i in range(n):
-                l0 = x[i, 0] - b0
-                l1 = x[i, 1] - b1
-                l2 = x[i, 2] - b2
+                l0 = xw[i, 0] - bw[0]
+                l1 = xw[i, 1] - bw[1]
+                l2 = xw[i, 2] - bw[2]
                 for wall in range(6):
                     axis, sg, off = _wall_offset(wall, half_l, half_w, height)
                     lk = l0 if axis == 0 else (l1 if axis == 1 else l2)
@@ -767,15 +962,34 @@ def run_steps(box_pos, box_vel,
                 _pp_accumulate(acc, i, j, nx, ny, nz, fs, fd, ftx, fty, ftz)
 
         # ---------------- wall contacts (six analytic planes, Eqs. 12-18) ----------------
-        st, bad, val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw = _all_wall_contacts(
-            wcnt, wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, bvec, vbox,
-            half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
+        if rot:
+            st, bad, val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw = _all_wall_contacts_rot(
+                wcnt, wall_con, wall_f, box_frame, radius, kw, cw, mtw, wall_xi, box_acc,
+                half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model, om)
+            # the wall forces and torques to the lab: x = c x_b + s z_b, z = c z_b - s x_b
+            for i in range(n):
+                for q in (0, 12):
+                    a0 = box_acc[i, q]
+                    a2 = box_acc[i, q + 2]
+                    acc[i, q] += cr * a0 + sr * a2
+                    acc[i, q + 1] += box_acc[i, q + 1]
+                    acc[i, q + 2] += cr * a2 - sr * a0
+                    box_acc[i, q] = 0.0
+                    box_acc[i, q + 1] = 0.0
+                    box_acc[i, q + 2] = 0.0
+        else:
+            st, bad, val, fb0, fb1, fb2, mb0, mb1, mb2, ut_fc, ut_sw = _all_wall_contacts(
+                wcnt, wall_con, wall_f, x, u, uw, radius, kw, cw, mtw, wall_xi, acc, bvec, vbox,
+                half_l, half_w, height, mu, ktr, alpha, stick, sod, dt, maxov, model)
         if st != OK:
             counters[C_STATUS] = st
             counters[C_BAD_STEP] = counters[C_STEPS]
             counters[C_BAD_PARTICLE] = bad
             scal[S_BAD_VALUE] = val
             return st
+        if rot:  # the force and moment on the enclosure as lab vectors
+            fb0, fb2 = cr * fb0 + sr * fb2, cr * fb2 - sr * fb0
+            mb0, mb2 = cr * mb0 + sr * mb2, cr * mb2 - sr * mb0
         n_floor = wcnt[4]
         n_ceil = wcnt[5]
         n_side = wcnt[0] + wcnt[1] + wcnt[2] + wcnt[3]
@@ -885,8 +1099,28 @@ def run_steps(box_pos, box_vel,
                     d1max = dsq
                 else:
                     d2max = dsq
-        e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw = _all_wall_powers(wcnt, wall_con, wall_f, radius,
-                                                                                   acc, vbox)
+        if rot:
+            # displacements since the build in the box frame (x_build holds box-frame centres)
+            d1max = 0.0
+            d2max = 0.0
+            for i in range(n):
+                l0 = x[i, 0] - b0
+                l2 = x[i, 2] - b2
+                e0 = cr * l0 - sr * l2 - x_build[i, 0]
+                e1 = x[i, 1] - b1 - x_build[i, 1]
+                e2 = sr * l0 + cr * l2 - x_build[i, 2]
+                dsq = e0 * e0 + e1 * e1 + e2 * e2
+                if dsq > d2max:
+                    if dsq > d1max:
+                        d2max = d1max
+                        d1max = dsq
+                    else:
+                        d2max = dsq
+            e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw = _wall_powers_rot(
+                wcnt, wall_con, wall_f, radius, acc, xr, half_l, half_w, height, cr, sr, vbox, om)
+        else:
+            e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw = _all_wall_powers(wcnt, wall_con, wall_f,
+                                                                                       radius, acc, vbox)
 
         p_wall = e_enc_fc + e_enc_sw
         ledger[W_ENC_FC] += e_enc_fc * dt
@@ -907,6 +1141,7 @@ def run_steps(box_pos, box_vel,
         box_half[0] = b0 + v0b * hdt
         box_half[1] = b1 + v1b * hdt
         box_half[2] = b2 + v2b * hdt
+        box_half[3] = box_rot[s, 0] + om * hdt if rot else 0.0
         counters[C_STEPS] += 1
         counters[C_SUM_PP] += n_pp
         counters[C_SUM_WALL] += n_floor + n_ceil + n_side
@@ -931,7 +1166,8 @@ def run_steps(box_pos, box_vel,
 
 @njit(cache=True)
 def stored_energy(x, v, w, radius, mass, inertia, kw, fpar, box_half, out):
-    """Stored energies (J) at the half-step positions ``x - v dt/2``, box at ``box_half``.
+    """Stored energies (J) at the half-step positions ``x - v dt/2``, box at ``box_half`` (B (m) and
+    pitch (rad), see :func:`run_steps`).
 
     ``out`` (6,): translational and rotational kinetic energy (half-step
     velocities), gravitational potential ``-m g . x``, Hertz elastic energy
@@ -946,6 +1182,8 @@ def stored_energy(x, v, w, radius, mass, inertia, kw, fpar, box_half, out):
     height = fpar[F_H]
     gx, gy, gz = fpar[F_GX], fpar[F_GY], fpar[F_GZ]
     cpp = fpar[F_CPP]
+    cr = math.cos(box_half[3])
+    sr = math.sin(box_half[3])
     ke = 0.0
     kr = 0.0
     pe = 0.0
@@ -963,6 +1201,8 @@ def stored_energy(x, v, w, radius, mass, inertia, kw, fpar, box_half, out):
         l0 = h0 - box_half[0]
         l1 = h1 - box_half[1]
         l2 = h2 - box_half[2]
+        if box_half[3] != 0.0:  # rotating walls: box-frame coordinates
+            l0, l2 = cr * l0 - sr * l2, sr * l0 + cr * l2
         for dist, side in ((l0 + half_l, 1), (half_l - l0, 1), (l1 + half_w, 1), (half_w - l1, 1),
                            (l2, 0), (height - l2, 0)):
             d = ri - dist

@@ -84,15 +84,15 @@ class DemState:
     _ARRAYS = ("x", "v", "w", "u", "uw", "x_build", "box_build", "box_half", "radius", "mass", "inv_mass",
                "inertia", "inv_inertia", "kw", "cw", "mtw", "nbr_start", "nbr_i", "nbr_j", "nbr_f",
                "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "con", "con_d", "wall_cand", "wall_ncand",
-               "wall_con", "wall_f", "cell_head", "cell_next", "ncell", "csize", "acc", "fpar", "ipar", "counters",
-               "scal", "ledger")
+               "wall_con", "wall_f", "cell_head", "cell_next", "ncell", "csize", "acc", "box_frame", "box_acc",
+               "fpar", "ipar", "counters", "scal", "ledger")
 
     config: DemConfig
 
     @classmethod
     def create(cls, config: DemConfig, positions, *, dt: float, impact_speed: float,
                velocities=None, angular_velocities=None, box_pos=(0.0, 0.0, 0.0), box_vel=(0.0, 0.0, 0.0),
-               time: float = 0.0, neighbour_mode: str = "verlet") -> "DemState":
+               box_rot=(0.0, 0.0), time: float = 0.0, neighbour_mode: str = "verlet") -> "DemState":
         """A new state.
 
         Parameters
@@ -108,6 +108,9 @@ class DemState:
             At ``time - dt/2`` (m/s, rad/s); zero by default.
         box_pos, box_vel : 3 floats
             Enclosure reference point (m) and velocity (m/s) at ``time``.
+        box_rot : 2 floats
+            The box's pitch about y through B (rad) and its rate (rad/s) at ``time``, for rotating
+            walls (see :func:`advance`).
         time : float
             Start time (s).
         neighbour_mode : str
@@ -163,6 +166,8 @@ class DemState:
         s.cell_head = np.zeros(int(np.prod(ncell)), np.int64)
         s.cell_next = np.zeros(n, np.int64)
         s.acc = np.zeros((n, K.N_ACC))
+        s.box_frame = np.zeros((5, n, 3))  # rotating walls' work arrays (kernel.run_steps)
+        s.box_acc = np.zeros((n, 15))
         s.wall_cand = np.zeros((6, n), np.int64)
         s.wall_ncand = np.zeros(6, np.int64)
         s.wall_con = np.zeros((6, n), np.int64)
@@ -171,7 +176,8 @@ class DemState:
         bv = np.array(box_vel, dtype=np.float64).reshape(3)
         s.x_build = x.copy()
         s.box_build = b.copy()
-        s.box_half = b - 0.5 * dt * bv
+        beta, beta_rate = (float(r) for r in box_rot)
+        s.box_half = np.append(b - 0.5 * dt * bv, beta - 0.5 * dt * beta_rate)
         f = np.zeros(K.N_FPAR)
         f[K.F_L], f[K.F_W], f[K.F_H] = enc.length, enc.width, enc.height
         f[K.F_GX:K.F_GZ + 1] = config.gravity
@@ -242,8 +248,8 @@ class DemState:
                 self.radius, self.mass, self.inv_mass, self.inv_inertia, self.kw, self.cw, self.mtw,
                 self.nbr_start, self.nbr_i, self.nbr_j, self.nbr_f, self.nbr_xi, self.old_start, self.old_j,
                 self.old_xi, self.wall_xi, self.con, self.con_d, self.wall_cand, self.wall_ncand, self.wall_con,
-                self.wall_f, self.cell_head, self.cell_next, self.ncell, self.csize, self.acc, self.fpar,
-                self.ipar, self.counters, self.scal, self.ledger)
+                self.wall_f, self.cell_head, self.cell_next, self.ncell, self.csize, self.acc, self.box_frame,
+                self.box_acc, self.fpar, self.ipar, self.counters, self.scal, self.ledger)
 
     def energy_array(self) -> np.ndarray:
         """Stored energies (J) in :data:`sim.dem.ledger.STORED_NAMES` order, at the half step."""
@@ -279,9 +285,10 @@ def _vec(a, n, name) -> np.ndarray:
 _EMPTY3 = np.zeros((0, 3))
 _EMPTY4I = np.zeros((0, 4), np.int64)
 _EMPTYL = np.zeros((0, K.N_LEDGER))
+_NO_ROT = np.zeros((0, 2))
 
 
-def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> StepResult:
+def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = (), box_rot=None) -> StepResult:
     """Advance ``state`` by ``len(box_pos)`` substeps with the enclosure where given.
 
     Parameters
@@ -292,6 +299,10 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> 
         Enclosure reference point (m) and velocity (m/s) at substep times ``state.time + k dt``.
     record : tuple of str
         Any of ``"force"``, ``"moment"``, ``"contacts"``, ``"ledger"``: per substep outputs.
+    box_rot : array (s, 2), optional
+        Rotating walls: the box's pitch about the lab's y axis through ``B`` (rad; lab = R box with
+        R the right-handed rotation about +y, the +x end going down for a positive pitch) and its
+        rate (rad/s) at the substep times; gravity stays the lab's. None: the walls only translate.
 
     Raises
     ------
@@ -303,6 +314,9 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> 
     bv = np.ascontiguousarray(box_vel, dtype=np.float64)
     if bp.ndim != 2 or bp.shape[1] != 3 or bv.shape != bp.shape:
         raise InputError(f"box_pos, box_vel shapes {bp.shape}, {bv.shape}; valid: equal (s, 3)")
+    br = _NO_ROT if box_rot is None else np.ascontiguousarray(box_rot, dtype=np.float64)
+    if box_rot is not None and br.shape != (bp.shape[0], 2):
+        raise InputError(f"box_rot shape {br.shape}; valid: ({bp.shape[0]}, 2), pitch (rad) and rate (rad/s)")
     for r in record:
         if r not in RECORDABLE:
             raise InputError(f"record = {r!r}; valid: any of {', '.join(RECORDABLE)}")
@@ -312,7 +326,7 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = ()) -> 
     contacts = np.zeros((s, 4), np.int64) if "contacts" in record else _EMPTY4I
     led = np.zeros((s, K.N_LEDGER)) if "ledger" in record else _EMPTYL
     before = state.ledger.copy()
-    st = K.run_steps(bp, bv, *state.kernel_arrays(), force, moment, contacts, led)
+    st = K.run_steps(bp, bv, br, *state.kernel_arrays(), force, moment, contacts, led)
     if st != K.OK:
         _raise(state, st)
     return StepResult(steps=s, force_mean=force.mean(axis=0) if s else np.zeros(3),
