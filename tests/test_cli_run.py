@@ -32,6 +32,13 @@ def test_run_json_keys_and_cycle_amplitudes(tmp_path):
     assert out["ledger_j"]["closure_relative"] < 5e-3
 
 
+def test_fidelity_switch_is_parsed_as_a_boolean():
+    p = tmpd("run", "--config", "baseline", "--force", "0.11", "--freq", "7.14", "--fidelity",
+             "enclosure_rotation=true", "--json")
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["fidelity"]["enclosure_rotation"] is True
+
+
 def test_closed_form_point_has_no_cycles():
     p = tmpd("run", "--config", "baseline", "--force", "0.11", "--freq", "7.14", "--json")
     assert p.returncode == 0, p.stderr
@@ -46,6 +53,8 @@ def test_closed_form_point_has_no_cycles():
      "fidelity.steady_rule = 3"),
     (["--config", "tmpd", "--force", "0.11", "--freq", "5.7", "--fidelity", "stiffness_scale=soft"],
      "fidelity.stiffness_scale = 'soft'"),
+    (["--config", "tmpd", "--force", "0.11", "--freq", "5.7", "--fidelity", "enclosure_rotation=1"],
+     "fidelity.enclosure_rotation = 1; valid: true or false"),
 ])
 def test_bad_fidelity_is_one_line(args, message):
     p = tmpd("run", *args)

@@ -1,11 +1,12 @@
 """The modal stepper and the coupled simulator: exactness, order, closed form vs marching, ledgers."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sim.coupled import Excitation, Fidelity, Scene
+from sim.coupled import CoupledStepper, Excitation, Fidelity, Scene
 from sim.errors import InputError
 from sim.modal import ModalSystem
 from sim.parameters import load_inputs
@@ -224,3 +225,60 @@ def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_l
     st = CoupledStepper(high, 1.0 / 7.1 / 400, start["dem_state"], start["beam_state"], dem_frame=start["dem_frame"])
     z_was = float(low.modal.phi_enc @ eta) + gb
     assert np.max(np.abs((st.dem.x[:, 2] - st.enclosure_z()) - (bed.x[:, 2] - z_was))) < 1e-12
+
+
+def test_enclosure_rotation_is_off_by_default_and_then_changes_nothing():
+    """``enclosure_rotation`` defaults to false, and false is the translating enclosure bit for bit
+    (the same run with the flag given explicitly); a non-boolean value is refused by name."""
+    assert Fidelity.load().enclosure_rotation is False
+    runs = [Scene(INPUTS, "tmpd", Excitation("force", 0.11, 5.7), fid, seed=3).run(duration=0.3, steady_stop=False)
+            for fid in (fast(stiffness_scale=1e-3), fast(stiffness_scale=1e-3, enclosure_rotation=False))]
+    a, b = runs
+    assert a.ledger == b.ledger and a.amplitude == b.amplitude
+    assert np.array_equal(a.final_state[1].x, b.final_state[1].x)
+    with pytest.raises(InputError, match=r"fidelity.enclosure_rotation = 'yes'; valid: true or false"):
+        Fidelity.load(enclosure_rotation="yes")
+
+
+def test_rotating_enclosure_closes_its_ledger_at_the_tmpd_resonance():
+    """Rotation on, a resonant TMPD point (0.11 N, 5.70 Hz, 2.5 s, softened contacts): the run's ledger
+    closes within the 0.5 % of the cold runs above, the beam's own balance holds with the particles'
+    work including their moment's (M dtheta), and the rotation changes the response."""
+    fid = Fidelity.load(stiffness_scale=1e-3, dem_dt_fraction=0.05, enclosure_rotation=True)
+    scene = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 5.7), fid, seed=0)
+    r = scene.run(duration=2.5, steady_stop=False)
+    led = r.ledger
+    assert r.method == "coupled_dem"
+    assert led["closure_relative"] < 5e-3
+    assert led["dissipation_particles"] > 0.05 * led["work_external"]
+    beam = led["work_external"] - led["dissipation_structural"] + led["work_particles_on_beam"]
+    # (the moment's work is small, about 1e-4 of the drive's at 1 s, but the balance is 5e-6)
+    assert abs(led["energy_beam_change"] - beam) < 3e-5 * led["work_external"]
+    off = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 5.7), replace(fid, enclosure_rotation=False),
+                seed=0).run(duration=2.5, steady_stop=False)
+    assert abs(r.amplitude / off.amplitude - 1) > 1e-3
+
+
+def test_rotating_enclosure_starts_with_the_bed_turned_with_it():
+    """A rotating enclosure started from a deflected beam (the rigid-bed model's steady state) with the
+    settled bed: the box starts pitched by the slope, the bed in it where it settled (box frame), and
+    at the bed's rest moment the held moment has no dynamic part."""
+    from rig.scenes import _rigid_bed_start
+
+    fid = Fidelity.load(stiffness_scale=1e-3, dem_dt_fraction=0.05, enclosure_rotation=True)
+    scene = Scene(INPUTS, "pd", Excitation("force", 0.01, 7.1), fid, seed=1)
+    start = _rigid_bed_start(scene)
+    st = CoupledStepper(scene, 1.0 / 7.1 / 400, None, start["beam_state"], dem_frame=start["dem_frame"])
+    theta = st.enclosure_theta()
+    assert abs(theta) > 1e-4
+    from sim.coupled import settled_positions
+    from sim.dem import DemConfig
+
+    bed = settled_positions(DemConfig.from_inputs(INPUTS), 1)
+    beta = -theta
+    c, s = math.cos(beta), math.sin(beta)
+    Rm = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    ax, az = scene.structure.enclosure_floor
+    B = np.array([c * ax + s * az - ax, 0.0, st.enclosure_z() + c * az - s * ax - az])
+    np.testing.assert_allclose((st.dem.x - B) @ Rm, bed, atol=1e-12)  # B at the start: node + R arm - arm
+    assert st.Nm == 0.0 and st.Mp == pytest.approx(-st.m_p * st.grav * ax)
