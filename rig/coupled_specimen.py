@@ -98,6 +98,9 @@ class CoupledState(NamedTuple):
     macro_step : float or None  The macro step H (s) the DEM state's time step belongs to (None:
         the rest state before any step).
     macro_per_substep : int  Macro steps per rig substep when the state was taken.
+    particle_moment : float or None  With ``fidelity.enclosure_rotation``: the particles' mean moment
+        about the enclosure's node over the last macro step (N m, conjugate to the slope, weight
+        included); None: the weight's at rest.
     """
 
     eta: np.ndarray
@@ -109,6 +112,7 @@ class CoupledState(NamedTuple):
     dem: Any
     macro_step: float | None
     macro_per_substep: int = 1
+    particle_moment: float | None = None
 
 
 def _residual_mass(scene) -> tuple[float, float]:
@@ -189,7 +193,8 @@ class CoupledSpecimen:
     def _capture(self) -> CoupledState:
         st = self._st
         return CoupledState(st.eta.copy(), st.etad.copy(), float(st.gb), float(st.gv), float(st.Fp),
-                            float(st.t), st.dem.copy() if st.dem is not None else None, float(st.H), self._k)
+                            float(st.t), st.dem.copy() if st.dem is not None else None, float(st.H), self._k,
+                            float(st.Mp))
 
     def _rebuild(self, s: CoupledState, H: float) -> None:
         """A new stepper of macro step ``H`` holding state ``s``."""
@@ -200,7 +205,7 @@ class CoupledSpecimen:
 
     def _restore_into(self, st, s: CoupledState, dem_copied: bool = False) -> None:
         st.set_motion(s.eta, s.etad, s.base_displacement, s.base_velocity, s.particle_force, s.time,
-                      None if dem_copied else s.dem)
+                      None if dem_copied else s.dem, s.particle_moment)
 
     def step(self, a_base: float | np.ndarray, dt: float) -> SpecimenStep:
         """Advance ``dt`` (s) under the held base acceleration(s) ``a_base`` (m/s^2).

@@ -29,6 +29,18 @@ per-cycle work (Fourier sums, ledger, steady-state test) is Python.
 ``F_p + m_p g`` is what reaches the beam: the modal coordinates are measured from the static
 equilibrium under the particles' weight, so the static offset appears neither as work nor as
 remaining energy (the particles' gravitational energy is booked relative to the floor).
+
+With ``fidelity.enclosure_rotation`` (off by default) the enclosure is a rigid body on its node that
+also turns with the beam's slope θ = φ'_e·η there: the pivot is the node, the inner floor's centre
+sits at the structure's enclosure offset from it (axially the enclosure's centre of mass,
+``enclosure.com_offset`` on the TMPD beam, and above the beam axis by half the TMPD beam's thickness
+plus the floor's wall: :attr:`sim.structure.Structure.enclosure_floor`), the DEM's walls turn with θ
+(θ on the same constant-acceleration path over a macro step as the node's height), and the
+particles' moment M about the node joins the force, N = … + φ_e (F_p + m_p g) + φ'_e (M − M_0),
+held likewise; M_0 = −m_p g e is the weight's moment at rest (the bed centred over the floor at
+the axial offset e), which, like the weight, belongs to the static equilibrium. The ledger's
+``work_particles_on_beam`` then includes ∫(M − M_0) dθ and the particles' stored energy is booked
+relative to the floor's centre of mass point (``- m_p g Δz_e + M_0 Δθ``). Gravity stays vertical.
 """
 from __future__ import annotations
 

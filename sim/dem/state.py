@@ -4,6 +4,7 @@
 
     state = DemState.create(config, positions, dt=dt, impact_speed=v_max, box_pos=B0, box_vel=V0)
     res = advance(state, box_pos, box_vel)                 # (s, 3) arrays: enclosure at each substep
+    res = advance(state, box_pos, box_vel, box_rot=rot)    # (s, 2): walls pitched about y through B
     res = advance_constant_acceleration(state, s, B0, V0, A0)   # enclosure at constant acceleration
     res.force_mean, res.moment_mean                        # particles on enclosure, averaged (N, N m)
     res.force, res.moment                                  # per substep, if asked for (record=...)
