@@ -171,3 +171,13 @@ def test_ledger_closes_in_a_rocking_box(model):
     led = _rocking(make_config(100, PAPER_BOX, model=model), 0.2, 40_000, seed=3)
     assert led.dissipated > 0 and all(v >= 0 for v in led.friction.values())
     assert abs(led.residual) < 5e-4 * led.gross
+
+
+def test_bad_pitch_path_is_refused():
+    from sim.errors import InputError
+
+    cfg = make_config(1, BOX)
+    s = DemState.create(cfg, [[0.0, 0.0, 0.01]], dt=cfg.time_step(0.5), impact_speed=0.5)
+    z = np.zeros((3, 3))
+    with pytest.raises(InputError, match=r"box_rot shape \(2, 2\); valid: \(3, 2\)"):
+        advance(s, z, z, box_rot=np.zeros((2, 2)))
