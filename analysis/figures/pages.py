@@ -130,7 +130,8 @@ def title_page(book, ctx) -> None:
         "Seeds: each point's seed derives from its campaign's seed (column 'seed', from data/campaigns/) and the "
         "point's inputs (rig/campaign/spec.py), so a table is the same on any executor. "
         "Full-fidelity defaults (data/fidelity.toml): " + ", ".join(f"{k} = {v:g}" if isinstance(v, (int, float))
-                                                                    else f"{k} = {v}" for k, v in d.items()) + ".",
+                                                                    and not isinstance(v, bool)
+                                                                    else f"{k} = {str(v).lower()}" for k, v in d.items()) + ".",
     ]
     with book.page("Replica of the TMPD paper: comparison report", cap, kind="text",
                    subtitle="'On Vibration Suppression and Energy Dissipation Using Tuned Mass Particle Damper': "
