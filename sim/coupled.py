@@ -119,12 +119,14 @@ class Fidelity:
     steady_rule: str
     steady_block_tau: float
     enclosure_rotation: bool
+    dem_dt_adaptive: bool
 
     def __post_init__(self):
         from sim.steady import RULES
 
-        if not isinstance(self.enclosure_rotation, bool):
-            raise InputError(f"fidelity.enclosure_rotation = {self.enclosure_rotation!r}; valid: true or false")
+        for f in ("enclosure_rotation", "dem_dt_adaptive"):
+            if not isinstance(getattr(self, f), bool):
+                raise InputError(f"fidelity.{f} = {getattr(self, f)!r}; valid: true or false")
         if self.steady_rule not in RULES:
             raise InputError(f"fidelity.steady_rule = {self.steady_rule!r}; valid: {' or '.join(map(repr, RULES))}")
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
@@ -189,6 +191,7 @@ class RunResult:
     final_state: tuple | None = field(default=None, repr=False)  # ((eta, etad, gb, gv), DemState or None): warm start
     cpu_time: float = math.nan  # process CPU time of the run (s): the speed measure on a shared machine
     below: bool = False  # stopped early: its steady amplitude is surely below ``stop_below`` (not steady)
+    dem_steps: dict | None = None  # the DEM's steps: count, smallest and largest dt (s), changes (CoupledStepper.dem_steps)
 
     def to_row(self) -> dict:
         """A flat dict for a pandas row (SI units in the column names' documentation)."""
@@ -199,6 +202,8 @@ class RunResult:
                "enclosure_amplitude": self.enclosure_amplitude, "steady": self.steady, "cycles": self.cycles,
                "sim_time": self.sim_time, "wall_time": self.wall_time, "cpu_time": self.cpu_time,
                "stopped_below": self.below}
+        if self.dem_steps is not None:
+            row.update({f"dem_{k}": v for k, v in self.dem_steps.items()})
         row.update({f"fidelity_{k}": v for k, v in self.fidelity.as_dict().items()})
         row.update({k: v for k, v in self.ledger.items() if isinstance(v, (int, float))})
         return row
@@ -432,6 +437,7 @@ class CoupledStepper:
         self.M_static = -self.m_p * self.grav * float(self.arm[0]) if self.rotation else 0.0
         self.dem, self.n_sub = (None, 0)
         self._work = None  # the compiled loop's DEM work arrays, made at the first step
+        self.vrel2 = np.zeros(1)  # largest squared particle speed relative to the box since the last adapt (m^2/s^2)
         if scene.uses_dem:
             # a warm-start bed keeps its place in the enclosure; a jump of the base's velocity (a new
             # drive starts with its own) carries the particles with the structure
@@ -448,6 +454,9 @@ class CoupledStepper:
                     was = (float(dem_frame[2]), float(dem_frame[3]))
                 tilt = (th, was, self.arm)
             self.dem, self.n_sub = _make_dem(scene, H, dem_state, box, shift, tilt)
+            self.dem_steps0 = self.dem.steps
+            self.dt_range = [self.dem.dt, self.dem.dt]  # smallest and largest DEM step used (s)
+            self.dt_changes = 0
         self.t = 0.0
         self.Fp = -self.m_p * self.grav  # particles' force on the enclosure (N, vertical); at rest: their weight
         self.Np = 0.0  # its dynamic part F_p + m_p g, held over the last step
@@ -484,7 +493,10 @@ class CoupledStepper:
         self.Nm = self.Mp - self.M_static if self.rotation else 0.0
         self.t = float(time)
         if dem is not None and self.dem is not None:
-            self.dem = dem.copy()  # same step, same n_sub: the work arrays still fit
+            self.dem = dem.copy()
+            n_sub = max(1, int(round(self.H / self.dem.dt)))
+            if n_sub != self.n_sub:  # a state saved after an adaptive step change
+                self.n_sub, self._work = n_sub, None
         self.restart_ledger()
 
     def enclosure_z(self) -> float:
@@ -534,7 +546,7 @@ class CoupledStepper:
                               np.zeros((self.n_sub if self.rotation else 0, 2)), np.zeros((self.n_sub, 3)),
                               np.zeros((self.n_sub, 3)), np.zeros((0, 4), np.int64), np.zeros((0, K.N_LEDGER)))
             status, _ = CK.march(*args, self.m_p, self.grav, M, self.n_sub, self.dem.kernel_arrays(), *self._work,
-                                 *outs, m.dphi_enc, self.arm, self.M_static)
+                                 *outs, m.dphi_enc, self.arm, self.M_static, self.vrel2)
         else:
             status, _ = CK.march_modal(*args, M, *outs)
         (self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb, self.Mp,
@@ -544,6 +556,60 @@ class CoupledStepper:
 
             _raise(self.dem, status)
         return StepOutput(*outs)
+
+    def adapt_dem_step(self, hysteresis: float = 0.1) -> bool:
+        """Resize the DEM step to the particles' motion since the last call (``fidelity.dem_dt_adaptive``);
+        True if it changed.
+
+        The fixed step (:func:`_dem_config`) is sized for the worst impact the scene could see (free
+        fall over the box plus the particles-free response's enclosure speed); this one for the
+        contacts the bed has: the Hertz contact time, pp and wall, at the larger of the impact speed
+        that the largest relative speed seen at the macro steps' ends allows (twice it between two
+        particles) and the speed of an impact whose peak overlap equals the largest overlap now (a
+        resting bed's contacts carry its weight: their stiffness, not an impact, sets the step), times
+        the DEM's ``impact_speed_margin``, and at least ``g H`` (what a particle at rest can gain
+        between two samples). The step is ``dem_dt_fraction`` of it, a whole fraction of the macro
+        step; it shrinks at once and grows only when ``hysteresis`` of the substeps or more are saved.
+        A later impact faster than foreseen meets a step too long by (its speed / the design's)^0.2
+        at most: 10 times faster, 1.6 times the intended fraction of its contact time, until the
+        next call."""
+        from sim.dem.contact import hertz_contact_time
+
+        if self.dem is None:
+            return False
+        d = self.dem
+        cfg = d.config
+        v_rel = math.sqrt(float(self.vrel2[0]))
+        self.vrel2[0] = 0.0
+        ov_pp, ov_pw = d.max_overlaps()
+        r, m = cfg.particles.radius, cfg.particles.mass
+        k_pp, k_pw = cfg.contact.k_pp(r, r), cfg.contact.k_pw(r)
+        # the impact speed whose peak overlap is ov: ov = (5 m* v^2 / (4 k))^(2/5)
+        v_eq_pp = math.sqrt(0.8 * k_pp * ov_pp ** 2.5 / (0.5 * m))
+        v_eq_pw = math.sqrt(0.8 * k_pw * ov_pw ** 2.5 / m)
+        margin = cfg.numerics.impact_speed_margin
+        v_min = self.grav * self.H
+        v_pp = max(margin * max(2.0 * v_rel, v_eq_pp), v_min)
+        v_pw = max(margin * max(v_rel, v_eq_pw), v_min)
+        tc = min(hertz_contact_time(0.5 * m, k_pp, v_pp), hertz_contact_time(m, k_pw, v_pw))
+        n_new = max(1, int(math.ceil(self.H / (self.s.fidelity.dem_dt_fraction * tc) * (1 - 1e-12))))
+        if n_new == self.n_sub or (self.n_sub > n_new >= self.n_sub * (1.0 - hysteresis)):
+            return False
+        dt = self.H / n_new
+        d.set_time_step(dt, min(v_pp, v_pw))
+        self.n_sub = n_new
+        self._work = None
+        self.dt_range = [min(self.dt_range[0], dt), max(self.dt_range[1], dt)]
+        self.dt_changes += 1
+        return True
+
+    def dem_steps(self) -> dict | None:
+        """The DEM's steps so far: ``steps`` taken since the start, smallest and largest step ``dt_min``,
+        ``dt_max`` (s), ``changes`` of the step; None without DEM."""
+        if self.dem is None:
+            return None
+        return {"steps": self.dem.steps - self.dem_steps0, "dt_min": self.dt_range[0], "dt_max": self.dt_range[1],
+                "changes": self.dt_changes}
 
     def ledger(self) -> dict:
         """The run's energies so far (J); see README for the keys."""
@@ -636,8 +702,11 @@ class _Marcher:
         phasor = fid.steady_rule == "phasor"
         steady = below = False
         rule = PhasorRule(self.block, self.tau_cycles, fid.steady_rtol, fid.min_cycles) if phasor else None
+        adaptive = fid.dem_dt_adaptive and st.dem is not None
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
+            if adaptive and cycle > 1:  # the DEM step for this cycle, from the motion of the last
+                st.adapt_dem_step()
             out = st.march(d0, d1, zero, zero) if ex.kind == "force" else st.march(zero, zero, d0, d1)
             xs, xe, aa = out.tip, out.enclosure, out.tip_accel_abs
             per_cycle.append((xs @ sin_t, xs @ cos_t, xe @ sin_t, xe @ cos_t, xs @ xs, aa @ aa))
@@ -670,7 +739,7 @@ class _Marcher:
         return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if st.dem is not None else "modal_march",
                          amp, phase, math.sqrt(tot[4] / n), math.sqrt(tot[5] / n), amp_e, steady, cycle,
                          st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state(),
-                         time.process_time() - t_cpu, below)
+                         time.process_time() - t_cpu, below, st.dem_steps())
 
 
 def _dem_config(scene: "Scene"):

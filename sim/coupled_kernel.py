@@ -137,7 +137,7 @@ def _arm(beta, ax, az):
 @njit(cache=True)
 def march(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, phi_enc, gamma, H, m_p, grav,
           total_mass, n_sub, dem, bp, bv, br, force, moment, contacts, led, out_tip, out_enc, out_acc, out_reaction,
-          dphi_enc, arm, m_static):
+          dphi_enc, arm, m_static, vrel2):
     """Macro steps ``k = 0 .. len(f0s) - 1`` with the point force going linearly from ``f0s[k]`` to
     ``f1s[k]`` (N) and the base acceleration from ``a0s[k]`` to ``a1s[k]`` (m/s^2) over step k.
 
@@ -150,7 +150,9 @@ def march(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, 
     (0, 2): translation only), with the slopes ``dphi_enc`` (1/m per modal unit), B's offset ``arm``
     (2,) from the node (m) and the weight's static moment ``m_static`` (N m). Outputs per macro step,
     at its end: primary tip and enclosure displacement relative to the base (m), tip absolute
-    acceleration (m/s^2), force of the structure on the base (N).
+    acceleration (m/s^2), force of the structure on the base (N). ``vrel2[0]`` (m^2/s^2) is raised to
+    the largest squared speed of a particle relative to the enclosure's point B seen at the macro
+    steps' ends (the adaptive DEM step's measure).
 
     Returns (status, macro steps done): status 0, or the DEM kernel's error code at that step.
     """
@@ -202,6 +204,13 @@ def march(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, 
         st = K.run_steps(bp, bv, br, *dem, force, moment, contacts, led)
         if st != 0:
             return st, k
+        vp = dem[1]  # the particles' velocities (m/s), at the last substep's middle
+        j = n_sub - 1
+        vx, vz = bv[j, 0], bv[j, 2]
+        for i in range(vp.shape[0]):
+            q = (vp[i, 0] - vx) ** 2 + vp[i, 1] ** 2 + (vp[i, 2] - vz) ** 2
+            if q > vrel2[0]:
+                vrel2[0] = q
         fs = 0.0
         for j in range(n_sub):
             fs += force[j, 2]

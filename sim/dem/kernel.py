@@ -125,8 +125,8 @@ C_LAST_PP = 9  # particle-particle contacts of the last step
 C_FRAME = 10  # frame of the last list build: 0 lab (walls translate only), 1 box frame (rotating walls)
 N_COUNTERS = 11
 # scalars
-S_T0, S_D1, S_D2, S_BAD_VALUE = range(4)
-N_SCAL = 4
+S_T0, S_D1, S_D2, S_BAD_VALUE, S_SHIFT = range(5)
+N_SCAL = 5
 # status codes
 OK, NONFINITE, OVERLAP, LIST_FULL = 0, 1, 2, 3
 
@@ -781,6 +781,7 @@ def run_steps(box_pos, box_vel, box_rot,
     dt = fpar[F_DT]
     hdt = 0.5 * dt
     sod = stick / dt
+    shift = scal[S_SHIFT]
     skin = fpar[F_SKIN]
     maxov = fpar[F_MAXOV]
     model = ipar[I_MODEL]
@@ -1038,6 +1039,13 @@ def run_steps(box_pos, box_vel, box_rot,
             wo0 = w[i, 0]
             wo1 = w[i, 1]
             wo2 = w[i, 2]
+            if shift != 0.0:  # the step changed (DemState.set_time_step): the velocities to t - dt/2
+                vo0 += a0 * shift
+                vo1 += a1 * shift
+                vo2 += a2 * shift
+                wo0 += al0 * shift
+                wo1 += al1 * shift
+                wo2 += al2 * shift
             vn0 = vo0 + a0 * dt
             vn1 = vo1 + a1 * dt
             vn2 = vo2 + a2 * dt
@@ -1122,6 +1130,8 @@ def run_steps(box_pos, box_vel, box_rot,
             e_dn_fc, e_wt_fc, e_enc_fc, e_dn_sw, e_wt_sw, e_enc_sw = _all_wall_powers(wcnt, wall_con, wall_f,
                                                                                        radius, acc, vbox)
 
+        shift = 0.0
+        scal[S_SHIFT] = 0.0
         p_wall = e_enc_fc + e_enc_sw
         ledger[W_ENC_FC] += e_enc_fc * dt
         ledger[W_ENC_SW] += e_enc_sw * dt

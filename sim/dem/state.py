@@ -31,7 +31,7 @@ from . import kernel as K
 from .bodies import DemConfig
 from .contact import FRICTION_MODELS
 from .ledger import Ledger, between
-from .neighbours import N_PAIR_F, cell_grid
+from .neighbours import N_PAIR_F, P_KST, cell_grid
 
 NEIGHBOUR_MODES = {"verlet": 0, "brute": 1}
 RECORDABLE = ("force", "moment", "contacts", "ledger")
@@ -242,6 +242,53 @@ class DemState:
             setattr(s, name, getattr(self, name).copy())
         return s
 
+    def set_time_step(self, dt: float, impact_speed: float) -> None:
+        """Continue with the time step ``dt`` (s), checked against the limit at ``impact_speed`` (m/s).
+
+        Between two steps the state holds the positions at ``t`` and the velocities at
+        ``t - dt_old/2``. The next step's kick, with the accelerations at ``t``, first carries them
+        over ``(dt_old - dt)/2`` to ``t - dt/2`` (``w`` alike): the variable-step leapfrog, whose
+        kick spans ``(dt_old + dt)/2``; exact under constant acceleration. Until that step the
+        stored energies are those of the old half step (:meth:`energy_array`); the time origin is
+        rebased so that :attr:`time` is continuous, and the listed pairs' Coulomb caps
+        ``(beta/dt) m_t`` are rescaled. A ``dt`` equal to the present step changes nothing.
+        """
+        dt = self.config.check_time_step(dt, impact_speed)
+        old = self.dt
+        self.impact_speed = float(impact_speed)
+        if dt == old:
+            return
+        shift = 0.5 * (old - dt)
+        self.scal[K.S_SHIFT] += shift  # the kernel's next step moves v, w from t - dt_old/2 to t - dt/2
+        t_now = self.time
+        n_pairs = int(self.counters[K.C_NPAIRS])
+        self.nbr_f[P_KST, :n_pairs] *= old / dt
+        self.fpar[K.F_DT] = dt
+        self.scal[K.S_T0] = t_now - self.counters[K.C_STEPS] * dt
+
+    def max_overlaps(self) -> tuple[float, float]:
+        """Largest particle-particle and particle-wall overlaps (m) at the half step (positions
+        ``x - v dt/2``, the enclosure at its half-step point and pitch), 0 where nothing touches."""
+        from scipy.spatial.distance import pdist
+
+        xh = self.x - (0.5 * self.dt + self.scal[K.S_SHIFT]) * self.v
+        r = self.radius
+        if self.n > 1:
+            d = pdist(xh)
+            i, j = np.triu_indices(self.n, 1)
+            pp = float(max(0.0, np.max(r[i] + r[j] - d)))
+        else:
+            pp = 0.0
+        enc = self.config.enclosure
+        rel = xh - self.box_half[:3]
+        c, s = math.cos(self.box_half[3]), math.sin(self.box_half[3])
+        bx = c * rel[:, 0] - s * rel[:, 2]  # box frame, as the kernel's _to_box_frame
+        bz = s * rel[:, 0] + c * rel[:, 2]
+        by = rel[:, 1]
+        gaps = np.stack([bz, enc.height - bz, 0.5 * enc.length - np.abs(bx), 0.5 * enc.width - np.abs(by)])
+        pw = float(max(0.0, np.max(r[None, :] - gaps)))
+        return pp, pw
+
     def kernel_arrays(self) -> tuple:
         """The state's arrays in the order :func:`sim.dem.kernel.run_steps` takes them (``x`` to
         ``ledger``), for compiled loops that call the kernel themselves (``sim.coupled_kernel``)."""
@@ -255,7 +302,11 @@ class DemState:
     def energy_array(self) -> np.ndarray:
         """Stored energies (J) in :data:`sim.dem.ledger.STORED_NAMES` order, at the half step."""
         out = np.zeros(6)
-        K.stored_energy(self.x, self.v, self.w, self.radius, self.mass, self.inertia, self.kw, self.fpar,
+        fpar = self.fpar
+        if self.scal[K.S_SHIFT] != 0.0:  # a step change not taken yet: v and box_half are the old step's
+            fpar = fpar.copy()
+            fpar[K.F_DT] += 2.0 * self.scal[K.S_SHIFT]
+        K.stored_energy(self.x, self.v, self.w, self.radius, self.mass, self.inertia, self.kw, fpar,
                         self.box_half, out)
         return out
 
