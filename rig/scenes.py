@@ -464,7 +464,7 @@ def run(args) -> int:
            "enclosure_amplitude_m": r.enclosure_amplitude, "steady": r.steady, "cycles": r.cycles,
            "sim_time_s": r.sim_time, "wall_time_s": r.wall_time, "cycle_amplitudes_m": [abs(z) for z in cycle_z],
            "cycle_phases_rad": [math.atan2(z.imag, z.real) for z in cycle_z],
-           "ledger_j": r.ledger,
+           "ledger_j": r.ledger, "dem_steps": r.dem_steps,
            "fidelity": fid.as_dict()}
     if args.json:
         print(dumps(out))
@@ -477,5 +477,9 @@ def run(args) -> int:
           f"absolute acceleration RMS {r.rms_accel_abs:.4g} m/s^2; enclosure amplitude {1e3 * r.enclosure_amplitude:.4f} mm")
     for k, v in r.ledger.items():
         print(f"  {k:36s} {v:.6g}")
+    if r.dem_steps is not None:
+        d = r.dem_steps
+        print(f"  DEM: {d['steps']} steps of {1e6 * d['dt_min']:.4g}-{1e6 * d['dt_max']:.4g} us "
+              f"({d['changes']} step changes)")
     print("  fidelity: " + ", ".join(f"{k}={v}" for k, v in fid.as_dict().items()))
     return 0

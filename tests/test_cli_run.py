@@ -14,7 +14,7 @@ def tmpd(*args, env=None):
 
 KEYS = {"config", "particles", "excitation", "level", "frequency", "seed", "method", "amplitude_m", "phase_rad",
         "rms_displacement_m", "rms_accel_abs_m_s2", "enclosure_amplitude_m", "steady", "cycles", "sim_time_s",
-        "wall_time_s", "cycle_amplitudes_m", "cycle_phases_rad", "ledger_j", "fidelity"}
+        "wall_time_s", "cycle_amplitudes_m", "cycle_phases_rad", "ledger_j", "dem_steps", "fidelity"}
 
 
 def test_run_json_keys_and_cycle_amplitudes(tmp_path):
@@ -30,6 +30,8 @@ def test_run_json_keys_and_cycle_amplitudes(tmp_path):
     assert all(b > a for a, b in zip(amps, amps[1:]))
     assert min(amps) < out["amplitude_m"] < max(amps) * 1.001
     assert out["ledger_j"]["closure_relative"] < 5e-3
+    d = out["dem_steps"]
+    assert d["steps"] > 0 and 0 < d["dt_min"] <= d["dt_max"] and d["changes"] >= 0
 
 
 def test_fidelity_switch_is_parsed_as_a_boolean():

@@ -301,3 +301,43 @@ def test_rotating_enclosure_starts_with_the_bed_turned_with_it():
     B = np.array([c * ax + s * az - ax, 0.0, st.enclosure_z() + c * az - s * ax - az])
     np.testing.assert_allclose((st.dem.x - B) @ Rm, bed, atol=1e-12)  # B at the start: node + R arm - arm
     assert st.Nm == 0.0 and st.Mp == pytest.approx(-st.m_p * st.grav * ax)
+
+
+def test_adaptive_dem_step_grows_for_a_resting_bed_and_the_ledger_still_closes(tmp_path, monkeypatch):
+    """The TMPD at 0.01 N (the bed rests on the floor): the adaptive step grows well past the fixed
+    one (sized for a fall from the ceiling), the ledger closes, the tip amplitude stays with the fixed
+    step's, and the same inputs give the same numbers."""
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+    ex = Excitation("force", 0.01, 5.7)
+    fixed = Scene(INPUTS, "tmpd", ex, fast(dem_dt_adaptive=False), seed=1).run(duration=1.2, steady_stop=False)
+    runs = [Scene(INPUTS, "tmpd", ex, fast(dem_dt_adaptive=True), seed=1).run(duration=1.2, steady_stop=False)
+            for _ in range(2)]
+    ad = runs[0]
+    assert fixed.dem_steps["changes"] == 0 and fixed.dem_steps["dt_min"] == fixed.dem_steps["dt_max"]
+    assert ad.dem_steps["dt_min"] == fixed.dem_steps["dt_min"]  # the first cycle: the fixed step
+    assert ad.dem_steps["dt_max"] > 1.5 * fixed.dem_steps["dt_max"]
+    assert ad.dem_steps["steps"] < 0.8 * fixed.dem_steps["steps"]
+    assert ad.ledger["closure_relative"] < 1e-3
+    # within 1 %: short transients of a resting bed differ by 0.3-0.6 % between DEM steps (README)
+    assert ad.amplitude == pytest.approx(fixed.amplitude, rel=1e-2)
+    assert runs[1].amplitude == ad.amplitude and runs[1].ledger == ad.ledger
+
+
+def test_adaptive_dem_step_shrinks_for_fast_particles_and_keeps_the_clocks_together(tmp_path, monkeypatch):
+    """Relative speeds above the fixed step's design give a shorter step at once; a speed a little
+    below the present design changes nothing (the hysteresis); the DEM's clock stays the beam's."""
+    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+    scene = Scene(INPUTS, "pd", Excitation("force", 0.11, 7.1), fast(), seed=2)
+    H = 1.0 / 7.1 / 100
+    st = scene.stepper(H)
+    f = 0.11 * np.sin(2 * np.pi * 7.1 * H * np.arange(101))
+    st.march(f[:-1], f[1:], np.zeros(100), np.zeros(100))
+    n0 = st.n_sub
+    st.vrel2[0] = 5.0 ** 2  # a particle 5 m/s off the box: faster than any the fixed step allows for
+    assert st.adapt_dem_step() and st.n_sub > n0
+    n1 = st.n_sub
+    st.vrel2[0] = 4.9 ** 2
+    assert not st.adapt_dem_step() and st.n_sub == n1
+    st.march(f[:-1], f[1:], np.zeros(100), np.zeros(100))
+    assert st.dem.time == pytest.approx(st.t, rel=1e-12)
+    assert st.dem.dt == pytest.approx(H / n1, rel=1e-12)
