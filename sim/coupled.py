@@ -21,7 +21,11 @@ Loop order of one macro step ``t -> t + H`` (``H = T / steps_per_cycle``)::
                N = N_ext (linear over the step) + φ_e (F_p + m_p g) (held)
     ledger     trapezoidal work of the drive, damping dissipation; F_p Δz_e exactly (held force)
     cycle      at the end of each drive period: Fourier sums of the response over the period,
-               the steady-state test
+               the steady-state test; with ``fidelity.dem_dt_adaptive`` (the default) the DEM
+               step for the next period from the bed's contacts
+               (:meth:`CoupledStepper.adapt_dem_step`; the first period runs at the fixed step,
+               sized for the worst impact the scene could see; an external controller's stepper
+               keeps the fixed step unless it calls the method)
 
 The macro steps of a period run in one compiled loop (:mod:`sim.coupled_kernel`); only the
 per-cycle work (Fourier sums, ledger, steady-state test) is Python.
