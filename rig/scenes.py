@@ -197,14 +197,22 @@ def _run(scene, point: dict, start: dict | None = None, stop_below=None):
 LINEAR_MATCH = 0.1
 
 
+def _bed_can_lift(scene, frequency: float | None = None) -> bool:
+    """Whether the rigid-bed model's enclosure reaches the lift-off fraction of g at ``frequency``
+    (Hz; default the scene's): where it does not, the bed cannot leave the floor and the model holds."""
+    f = scene.excitation.frequency if frequency is None else float(frequency)
+    q = scene.rigid_bed_phasor(f)
+    return (2 * math.pi * f) ** 2 * abs(complex(scene.modal.phi_enc @ q)) >= \
+        scene.fidelity.liftoff_fraction * scene.inputs["gravity"]
+
+
 def _rigid_bed_start(scene) -> dict:
-    """From rest, or, where the rigid-bed model's enclosure stays below the lift-off fraction of g
-    (the bed cannot leave the floor), from that model's steady state with the bed moving with the
-    enclosure."""
+    """From rest, or, where the bed cannot lift off (:func:`_bed_can_lift`), from the rigid-bed
+    model's steady state with the bed moving with the enclosure."""
+    if _bed_can_lift(scene):
+        return {}
     q = scene.rigid_bed_phasor()
     w = scene.excitation.omega
-    if w**2 * abs(scene.modal.phi_enc @ q) >= scene.fidelity.liftoff_fraction * scene.inputs["gravity"]:
-        return {}
     return {"beam_state": (q.imag.copy(), w * q.real.copy()), "dem_frame": (0.0, 0.0)}
 
 
@@ -215,16 +223,13 @@ def rigid_bed_peak(scene, lo: float, hi: float) -> float | None:
     from scipy.optimize import minimize_scalar
 
     m = scene.modal
-    lift = scene.fidelity.liftoff_fraction * scene.inputs["gravity"]
     tip = lambda f: abs(complex(m.phi_tip @ scene.rigid_bed_phasor(f)))
     grid = np.linspace(lo, hi, 201)
     k = int(np.argmax([tip(f) for f in grid]))
     a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
     f = float(minimize_scalar(lambda f: -tip(f), bounds=(a, b), method="bounded",
                               options={"xatol": 1e-6 * (hi - lo)}).x)
-    if (2 * math.pi * f) ** 2 * abs(complex(m.phi_enc @ scene.rigid_bed_phasor(f))) >= lift:
-        return None
-    return f
+    return None if _bed_can_lift(scene, f) else f
 
 
 def _linear_shift(scene, f_old: float, beam: tuple, r_old) -> dict | None:
