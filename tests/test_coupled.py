@@ -324,8 +324,8 @@ def test_adaptive_dem_step_grows_for_a_resting_bed_and_the_ledger_still_closes(t
 
 
 def test_adaptive_dem_step_shrinks_for_fast_particles_and_keeps_the_clocks_together(tmp_path, monkeypatch):
-    """Relative speeds above the fixed step's design give a shorter step at once; a speed a little
-    below the present design changes nothing (the hysteresis); the DEM's clock stays the beam's."""
+    """The step grows for a bed at rest, goes back to the fixed step at once when a particle moves
+    fast, never below it, and the DEM's clock stays the beam's through the changes."""
     monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     scene = Scene(INPUTS, "pd", Excitation("force", 0.11, 7.1), fast(), seed=2)
     H = 1.0 / 7.1 / 100
@@ -333,11 +333,14 @@ def test_adaptive_dem_step_shrinks_for_fast_particles_and_keeps_the_clocks_toget
     f = 0.11 * np.sin(2 * np.pi * 7.1 * H * np.arange(101))
     st.march(f[:-1], f[1:], np.zeros(100), np.zeros(100))
     n0 = st.n_sub
-    st.vrel2[0] = 5.0 ** 2  # a particle 5 m/s off the box: faster than any the fixed step allows for
-    assert st.adapt_dem_step() and st.n_sub > n0
+    st.vrel2[0] = 5.0 ** 2  # a particle 5 m/s off the box: faster than the fixed step is sized for,
+    assert not st.adapt_dem_step() and st.n_sub == n0  # but the step never goes below the fixed one
+    st.vrel2[0] = 0.0  # a bed at rest: the step grows (its contacts' overlaps still bound it)
+    assert st.adapt_dem_step() and st.n_sub < n0
     n1 = st.n_sub
-    st.vrel2[0] = 4.9 ** 2
-    assert not st.adapt_dem_step() and st.n_sub == n1
+    assert not st.adapt_dem_step() and st.n_sub == n1  # the same motion changes nothing
+    st.vrel2[0] = 5.0 ** 2  # fast again: back to the fixed step at once
+    assert st.adapt_dem_step() and st.n_sub == n0
     st.march(f[:-1], f[1:], np.zeros(100), np.zeros(100))
     assert st.dem.time == pytest.approx(st.t, rel=1e-12)
-    assert st.dem.dt == pytest.approx(H / n1, rel=1e-12)
+    assert st.dem.dt == pytest.approx(H / n0, rel=1e-12)
