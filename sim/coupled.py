@@ -574,9 +574,9 @@ class CoupledStepper:
         resting bed's contacts carry its weight: their stiffness, not an impact, sets the step), times
         the DEM's ``impact_speed_margin``, and at least ``g H`` (what a particle at rest can gain
         between two samples). The step is ``dem_dt_fraction`` of it, a whole fraction of the macro
-        step, but never shorter than the fixed step: where the bed moves, twice its fastest particle
-        (the bound for two particles meeting) asks for a shorter step than the fixed one, which the
-        accuracy benchmark found within 1 % there, and the full Fig. 11 study ran 8 % longer for it.
+        step, but never shorter than the fixed step, which the accuracy benchmark found within 1 %
+        where the bed moves (there the rule asks for about the fixed step anyway: 0-3 % more steps
+        without the floor in warm-started runs at three of Fig. 11's peaks, README).
         It shrinks at once and grows only when ``hysteresis`` of the substeps or more are saved.
         A later impact faster than foreseen meets a step too long by (its speed / the design's)^0.2
         at most: 10 times faster, 1.6 times the intended fraction of its contact time, until the
@@ -601,7 +601,7 @@ class CoupledStepper:
         v_pw = max(margin * max(v_rel, v_eq_pw), v_min)
         tc = min(hertz_contact_time(0.5 * m, k_pp, v_pp), hertz_contact_time(m, k_pw, v_pw))
         n_new = max(1, int(math.ceil(self.H / (self.s.fidelity.dem_dt_fraction * tc) * (1 - 1e-12))))
-        n_new = min(n_new, self.n_sub_fixed)  # never below the fixed step (measured: README)
+        n_new = min(n_new, self.n_sub_fixed)  # never below the fixed step
         if n_new == self.n_sub or (self.n_sub > n_new >= self.n_sub * (1.0 - hysteresis)):
             return False
         dt = self.H / n_new
