@@ -581,25 +581,18 @@ class CoupledStepper:
         A later impact faster than foreseen meets a step too long by (its speed / the design's)^0.2
         at most: 10 times faster, 1.6 times the intended fraction of its contact time, until the
         next call."""
-        from sim.dem.contact import hertz_contact_time
-
         if self.dem is None:
             return False
         d = self.dem
         cfg = d.config
         v_rel = math.sqrt(float(self.vrel2[0]))
         self.vrel2[0] = 0.0
-        ov_pp, ov_pw = d.max_overlaps()
-        r, m = cfg.particles.radius, cfg.particles.mass
-        k_pp, k_pw = cfg.contact.k_pp(r, r), cfg.contact.k_pw(r)
-        # the impact speed whose peak overlap is ov: ov = (5 m* v^2 / (4 k))^(2/5)
-        v_eq_pp = math.sqrt(0.8 * k_pp * ov_pp ** 2.5 / (0.5 * m))
-        v_eq_pw = math.sqrt(0.8 * k_pw * ov_pw ** 2.5 / m)
+        v_eq_pp, v_eq_pw = cfg.overlap_speeds(*d.max_overlaps())
         margin = cfg.numerics.impact_speed_margin
         v_min = self.grav * self.H
         v_pp = max(margin * max(2.0 * v_rel, v_eq_pp), v_min)
         v_pw = max(margin * max(v_rel, v_eq_pw), v_min)
-        tc = min(hertz_contact_time(0.5 * m, k_pp, v_pp), hertz_contact_time(m, k_pw, v_pw))
+        tc = cfg.contact_time(v_pp, v_pw)
         n_new = max(1, int(math.ceil(self.H / (self.s.fidelity.dem_dt_fraction * tc) * (1 - 1e-12))))
         n_new = min(n_new, self.n_sub_fixed)  # never below the fixed step
         if n_new == self.n_sub or (self.n_sub > n_new >= self.n_sub * (1.0 - hysteresis)):

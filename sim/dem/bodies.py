@@ -21,7 +21,7 @@ import numpy as np
 
 from sim.errors import InputError
 
-from .contact import ContactLaw, hertz_contact_time
+from .contact import ContactLaw, hertz_contact_time, hertz_overlap_speed
 
 NUMERICS_NAME = "dem_numerics.toml"  # in the data directory (sim.parameters.data_dir)
 
@@ -242,13 +242,22 @@ class DemConfig:
         return replace(self, **changes)
 
     # -- derived numbers ---------------------------------------------------
-    def contact_time(self, impact_speed: float) -> float:
-        """Shortest undamped Hertz contact time (s) at ``impact_speed`` (m/s), over pp and wall contacts."""
+    def contact_time(self, impact_speed: float, wall_speed: float | None = None) -> float:
+        """Shortest undamped Hertz contact time (s) over particle-particle contacts at ``impact_speed``
+        and wall contacts at ``wall_speed`` (m/s; default ``impact_speed``)."""
         v = _positive("DemConfig.contact_time", "impact_speed", impact_speed, "m/s")
+        vw = v if wall_speed is None else _positive("DemConfig.contact_time", "wall_speed", wall_speed, "m/s")
         r, m = self.particles.radius, self.particles.mass
         t_pp = hertz_contact_time(0.5 * m, self.contact.k_pp(r, r), v)
-        t_pw = hertz_contact_time(m, self.contact.k_pw(r), v)
+        t_pw = hertz_contact_time(m, self.contact.k_pw(r), vw)
         return min(t_pp, t_pw)
+
+    def overlap_speeds(self, overlap_pp: float, overlap_pw: float) -> tuple[float, float]:
+        """Impact speeds (m/s), particle-particle and against a wall, whose undamped Hertz impacts
+        reach the overlaps ``overlap_pp`` and ``overlap_pw`` (m) (:func:`hertz_overlap_speed`)."""
+        r, m = self.particles.radius, self.particles.mass
+        return (hertz_overlap_speed(0.5 * m, self.contact.k_pp(r, r), overlap_pp),
+                hertz_overlap_speed(m, self.contact.k_pw(r), overlap_pw))
 
     def time_step(self, impact_speed: float) -> float:
         """Default time step (s): ``dt_fraction`` x :meth:`contact_time`."""

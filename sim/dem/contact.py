@@ -167,6 +167,12 @@ def hertz_max_overlap(m_eff: float, k_n: float, speed: float) -> float:
     return (1.25 * m_eff * speed * speed / k_n) ** 0.4
 
 
+def hertz_overlap_speed(m_eff: float, k_n: float, overlap: float) -> float:
+    """Impact speed (m/s) of an undamped Hertz impact whose largest overlap is ``overlap`` (m): the
+    inverse of :func:`hertz_max_overlap`, ``sqrt(4 k_n overlap^(5/2) / (5 m*))``."""
+    return math.sqrt(0.8 * k_n * overlap ** 2.5 / m_eff)
+
+
 def mindlin_ratio(poisson_ratio: float) -> float:
     """Mindlin's tangential over Hertz's normal tangent stiffness, ``2(1-nu)/(2-nu)`` (1)."""
     return 2.0 * (1.0 - poisson_ratio) / (2.0 - poisson_ratio)

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sim.dem import DemState, advance, hertz_contact_time, restitution_from_alpha, tsuji_alpha
-from sim.dem.contact import HERTZ_TAU, _collide_dimensionless, contact_force, hertz_max_overlap
+from sim.dem.contact import HERTZ_TAU, _collide_dimensionless, contact_force, hertz_max_overlap, hertz_overlap_speed
 from sim.errors import InputError
 
 from dem_helpers import CPP, CPW, D, E, make_config, mass
@@ -147,3 +147,9 @@ def test_coulomb_law_matches_reference_and_never_injects_energy(th, ph, delta, v
     assert ftx * vt[0] + fty * vt[1] + ftz * vt[2] <= 1e-18  # friction opposes the slip
     assert math.hypot(ftx, fty, ftz) <= 0.52 * (fs + fd) * (1 + 1e-12)
     assert ut == 0.0
+
+
+def test_overlap_speed_inverts_the_largest_overlap():
+    k = CPW * math.sqrt(0.5 * D)
+    for v in (1e-3, 0.05, 1.5):
+        assert hertz_overlap_speed(mass(), k, hertz_max_overlap(mass(), k, v)) == pytest.approx(v, rel=1e-12)
