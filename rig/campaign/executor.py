@@ -26,6 +26,7 @@ the executor: a point's inputs and seed are fixed before it is submitted.
 """
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
 import os
 import signal
@@ -55,26 +56,55 @@ class Job:
 
 
 class JobQueue:
-    """The jobs still to submit, in order; a job waiting for another's result joins the ready ones
-    when :meth:`release` hands it that result (as its input ``previous``).
+    """The jobs still to submit; a job waiting for another's result joins the ready ones when
+    :meth:`release` hands it that result (as its input ``previous``).
 
     Executors take jobs with :meth:`popleft` (put one back with :meth:`appendleft`) while the queue
     is true (a job is ready); the runner calls :meth:`release` or :meth:`fail` for each outcome
     before the executor goes on, so a waiting job's predecessor is always queued, in flight or
     released, and an executor with nothing ready and nothing in flight is done.
+
+    Order: without chains, the order given. With chains the ready job that goes first is the one
+    whose chain has the most work left, estimated as the jobs left in the chain (this one and those
+    waiting on it) times the chain's mean cost per job so far (the ``cost`` given to
+    :meth:`release`, s), or the mean over every chain where it has none yet; ties keep the order
+    given. The longest chain sets a chained campaign's wall time, so it should never wait behind a
+    shorter one (:attr:`prioritised`; an executor then keeps no more jobs submitted than it has
+    workers, else the submitted ones would run in submission order).
     """
 
     def __init__(self, jobs: Sequence[Job] = (), results: dict | None = None):
-        self._ready: deque = deque()
+        self._ready: list[tuple[int, Job]] = []  # (order given, job)
         self._waiting: dict[str, list[Job]] = {}
+        self._order: dict[str, int] = {}
         results = results or {}
-        for job in jobs:
+        for n, job in enumerate(jobs):
+            self._order[job.key] = n
             if job.after is None:
-                self._ready.append(job)
+                self._ready.append((n, job))
             elif job.after in results:
-                self._ready.append(self._with(job, results[job.after]))
+                self._ready.append((n, self._with(job, results[job.after])))
             else:
                 self._waiting.setdefault(job.after, []).append(job)
+        #: whether jobs wait on others (a chained campaign): then the order is by work left
+        self.prioritised = bool(self._waiting)
+        self._chain: dict[str, str] = {}  # job key -> its chain's first job still to run here
+        self._left: dict[str, int] = {}  # job key -> jobs left in its chain from it on
+        for _, job in self._ready:
+            self._walk(job.key, job.key)
+        self._cost: dict[str, list[float]] = {}  # chain -> [total cost (s), jobs]
+
+    def _walk(self, key: str, chain: str) -> None:
+        """Label ``key`` and the jobs waiting on it (transitively) with ``chain`` and count each one's
+        jobs left."""
+        stack, order = [key], []
+        while stack:
+            k = stack.pop()
+            order.append(k)
+            self._chain[k] = chain
+            stack.extend(j.key for j in self._waiting.get(k, []))
+        for k in reversed(order):  # successors first
+            self._left[k] = 1 + sum(self._left[j.key] for j in self._waiting.get(k, []))
 
     @staticmethod
     def _with(job: Job, previous) -> Job:
@@ -91,15 +121,34 @@ class JobQueue:
         """Jobs waiting for a result."""
         return sum(len(v) for v in self._waiting.values())
 
+    def work_left(self, job: Job) -> float:
+        """The estimate :meth:`popleft` orders by (s; 0 before any cost is known)."""
+        chain = self._chain.get(job.key, job.key)
+        total, n = self._cost.get(chain, (0.0, 0))
+        if n == 0:
+            done = [c for c in self._cost.values() if c[1] > 0]
+            total, n = (sum(c[0] for c in done), sum(c[1] for c in done)) if done else (0.0, 1)
+        return self._left.get(job.key, 1) * total / n
+
     def popleft(self) -> Job:
-        return self._ready.popleft()
+        if not self.prioritised:
+            return self._ready.pop(0)[1]
+        k = max(range(len(self._ready)), key=lambda i: (self.work_left(self._ready[i][1]), -self._ready[i][0]))
+        return self._ready.pop(k)[1]
 
     def appendleft(self, job: Job) -> None:
-        self._ready.appendleft(job)
+        self._ready.insert(0, (min((n for n, _ in self._ready), default=0) - 1, job))
 
-    def release(self, key: str, previous) -> None:
-        """Job ``key`` succeeded with result rows ``previous``: the jobs waiting for it become ready."""
-        self._ready.extend(self._with(j, previous) for j in self._waiting.pop(key, []))
+    def release(self, key: str, previous, cost: float | None = None) -> None:
+        """Job ``key`` succeeded with result rows ``previous``, having taken ``cost`` (s, if given):
+        the jobs waiting for it become ready."""
+        chain = self._chain.get(key, key)
+        if cost is not None and math.isfinite(cost) and cost >= 0:
+            c = self._cost.setdefault(chain, [0.0, 0])
+            c[0] += float(cost)
+            c[1] += 1
+        for j in self._waiting.pop(key, []):
+            self._ready.append((self._order.get(j.key, len(self._order)), self._with(j, previous)))
 
     def fail(self, key: str) -> list[Job]:
         """Job ``key`` failed: remove and return every job that waits for it, directly or not."""
@@ -244,7 +293,8 @@ class ProcessExecutor(Executor):
         suspects: deque = deque()
         deaths: dict[str, int] = {}
         pending: dict = {}
-        window = 2 * self.workers
+        # with priorities, submit only what the workers can start: a queued one runs in submit order
+        window = self.workers if queue.prioritised else 2 * self.workers
         restarts = 0
         self._pool = self._new_pool(ref.modules)
 

@@ -213,7 +213,7 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
                 summary.run += 1
                 if frame is not None:
                     frames[point.key] = frame
-                    queue.release(point.key, _records(frame))
+                    queue.release(point.key, _records(frame), float(outcome.get("wall_s") or 0.0))
                 else:
                     summary.failed += 1
                     summary.failures.append({"index": point.index, "key": point.key,
