@@ -21,7 +21,7 @@ from pathlib import Path
 from rig.campaign.cli import positive_int
 
 #: the campaigns of the replica, in the paper's order
-REPLICA = ("sec3", "fig10", "fig11", "table3", "fig14", "fig15")
+REPLICA = ("sec3", "fig10", "fig11", "table3", "fig14", "table4", "fig15")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

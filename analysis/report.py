@@ -28,8 +28,10 @@ Replica values derived here (SI; the comparison table converts to the paper's un
   interpolated between levels.
 * Table 3: the last cycle of each 10-s (``--quick``: 2-s) run, WE = ``work_external``, RE =
   ``energy_primary`` through :func:`analysis.energy.table3`.
-* Table 4: :func:`analysis.energy.table4` of the Fig. 14 peak runs at 0.24 N (the paper does not
-  say which level; 0.24 N is the one its Sec. 4.2 text quotes).
+* Table 4: :func:`analysis.energy.table4` of the table4 campaign's runs (the first 10 s from rest
+  at each peak at 0.24 N, as Table 3; the paper does not say which level or window: 0.24 N is the
+  one its Sec. 4.2 text quotes) or, without that campaign, of the Fig. 14 peak runs at the level
+  nearest 0.24 N (steady-state runs of differing lengths: a ranking, not the paper's numbers).
 * "Particles dissipate noticeably after / before": the cycle from which the particles'
   per-cycle dissipation stays above :data:`NOTICEABLE` of the structural damping's to the end
   of the run (the report's definition; the paper does not quantify "noticeably").
@@ -57,6 +59,7 @@ CAMPAIGNS: dict[str, str] = {
     "fig11": "Fig. 11: suppression ratio per force level, modes 1 and 2",
     "table3": "Table 3, Figs. 12-13: energies over the first 10 s at the response peaks",
     "fig14": "Fig. 14, Table 4: enclosure aspect ratio at constant volume and width",
+    "table4": "Table 4: energies over the first 10 s at the TMPD's peaks per aspect ratio, 0.24 N",
     "fig15": "Fig. 15: volumetric filling ratio through the enclosure height",
 }
 #: "noticeable" particle dissipation: per-cycle fraction of the structural damping's dissipation
@@ -94,6 +97,7 @@ class CampaignTable:
     frame: Any  # pandas.DataFrame, every row of the table
     spec: dict | None = None  # the campaign TOML, if the project has it
     commits: list = field(default_factory=list)  # code versions that produced the points
+    span_s: float = math.nan  # s, first point's start to last point's finish (the manifests)
 
     @property
     def runs(self):
@@ -162,18 +166,29 @@ def find_table(dirs: Sequence[Path], name: str, prefer_quick: bool = False) -> t
     return None, seen
 
 
-def _commits(path: Path, keys) -> list:
-    """Distinct code versions recorded in the point manifests (``points/<key>.json``)."""
-    out = {}
+def _manifests(path: Path, keys) -> tuple[list, float]:
+    """From the point manifests (``points/<key>.json``): the distinct code versions that produced the
+    points, and the span (s) from the first point's start (its finish less its wall time) to the
+    last one's finish, the campaign's elapsed time if it ran in one go (a resumed one's includes
+    its pauses); nan without manifests."""
+    out, starts, ends = {}, [], []
     pts = path.parent / "points"
-    for k in list(dict.fromkeys(keys))[:400]:
+    for k in dict.fromkeys(keys):
         try:
-            cv = json.loads((pts / f"{k}.json").read_text()).get("code_version") or {}
+            doc = json.loads((pts / f"{k}.json").read_text())
         except (OSError, ValueError):
             continue
+        cv = doc.get("code_version") or {}
         tag = (cv.get("git_commit") or "unknown")[:10] + ("+dirty" if cv.get("git_dirty") else "")
         out[tag] = out.get(tag, 0) + 1
-    return [{"commit": k, "points": v} for k, v in out.items()]
+        try:
+            end = _dt.datetime.fromisoformat(doc["finished_utc"]).timestamp()
+            starts.append(end - float(doc.get("wall_s") or 0.0))
+            ends.append(end)
+        except (KeyError, TypeError, ValueError):
+            pass
+    span = max(ends) - min(starts) if ends else math.nan
+    return [{"commit": k, "points": v} for k, v in out.items()], span
 
 
 def load_campaign_table(path: Path, name: str):
@@ -188,8 +203,8 @@ def load_campaign_table(path: Path, name: str):
         except tomllib.TOMLDecodeError:
             spec = None
     quick = path.stem.endswith("-quick")
-    commits = _commits(path, frame["key"]) if "key" in frame.columns else []
-    t = CampaignTable(name, path, quick, frame, spec, commits)
+    commits, span = _manifests(path, frame["key"]) if "key" in frame.columns else ([], math.nan)
+    t = CampaignTable(name, path, quick, frame, spec, commits, span)
     if "band" in frame.columns or "band_low" in frame.columns:
         t.frame = frame.assign(mode=mode_column(frame))
     return t
@@ -455,6 +470,26 @@ def table4_frame(t: CampaignTable, level: float):
                   remaining="energy_primary")
 
 
+def table4_source(rs: "ResultSet"):
+    """Where Table 4 comes from: (table, level N, how) of the table4 campaign (runs from rest over a
+    fixed window at each peak, as Table 3) or, without it, of the Fig. 14 peak runs at the level
+    nearest :data:`TABLE4_LEVEL` (run to steady state from the last run's state: WE and RE/WE then
+    depend on each run's length); (None, None, "") without either."""
+    for name in ("table4", "fig14"):
+        t = rs.get(name)
+        if t is None:
+            continue
+        lv = _closest_level(peak_rows(t)["level"], TABLE4_LEVEL)
+        if lv is None:
+            continue
+        if name == "table4":
+            window = float(t.runs["sim_time"].max()) if "sim_time" in t.runs.columns else math.nan
+            return t, lv, f"table4 runs at {lv:g} N: the first {window:.3g} s from rest at each peak, as Table 3"
+        return t, lv, (f"Fig. 14 peak runs at {lv:g} N, run to steady state from the last run's state, not over a "
+                       "fixed window (no table4 campaign stored)")
+    return None, None, ""
+
+
 def closure_summary(rs: ResultSet) -> list[dict]:
     """Per campaign: how well the energy ledgers of its time-marched runs close."""
     out = []
@@ -627,27 +662,29 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
                                        f"cycle at the end of the {tend:.3g}-s run" + (f"; {note}" if note else ""))
             else:
                 out[key] = Value(None, "the stored run has no particle ledger (particles glued or no DEM)")
-    # Fig. 14 / Table 4
+    # Table 4
+    t4, lv4, how4 = table4_source(rs)
+    tab = table4_frame(t4, lv4) if t4 is not None else None
+    if tab is not None:
+        note = fidelity_note(t4, defaults)
+        res = _paper()
+        for mode in (1, 2):
+            gam = res[f"table4.gamma_mode{mode}"].value
+            vals = []
+            for g in gam:
+                col = (f"Mode {mode}", float(g))
+                vals.append(float(tab.loc["RE/WE", col]) if col in tab.columns else None)
+            why = [None if v is not None else f"gamma = {g:g} not run at {lv4:g} N, mode {mode}"
+                   for v, g in zip(vals, gam)]
+            if any(v is not None for v in vals):
+                out[f"table4.re_we_mode{mode}"] = Value(vals, how4 + " (paper: level and window not stated)"
+                                                        + (f"; {note}" if note else ""), why)
+    # Fig. 14
     t14 = rs.get("fig14")
     if t14 is not None:
         note = fidelity_note(t14, defaults)
         p = peak_rows(t14)
         lv = _closest_level(p["level"], TABLE4_LEVEL)
-        tab = table4_frame(t14, lv) if lv is not None else None
-        if tab is not None:
-            res = _paper()
-            for mode in (1, 2):
-                gam = res[f"table4.gamma_mode{mode}"].value
-                vals = []
-                for g in gam:
-                    col = (f"Mode {mode}", float(g))
-                    vals.append(float(tab.loc["RE/WE", col]) if col in tab.columns else None)
-                why = [None if v is not None else f"gamma = {g:g} not run at {lv:g} N, mode {mode}"
-                       for v, g in zip(vals, gam)]
-                if any(v is not None for v in vals):
-                    out[f"table4.re_we_mode{mode}"] = Value(vals, f"Fig. 14 peak runs at {lv:g} N (paper: level not "
-                                                                  f"stated); run to steady state, not a fixed window"
-                                                        + (f"; {note}" if note else ""), why)
         if lv is not None:
             res = _paper()
             sel = p[(np.isclose(p["level"], lv)) & (p["mode"] == 1)]
@@ -659,7 +696,7 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict) -> dict[str, Valu
                 out["fig14.peak_frequency_mode1"] = Value([None if v is None else float(v) for v in vals],
                                                           f"Fig. 14 peak search, mode 1, {lv:g} N" + (f"; {note}" if note else ""),
                                                           why)
-            out["fig14.force"] = Value(lv, "level used for Table 4 and the peak frequencies")
+            out["fig14.force"] = Value(lv, "level of the Fig. 14 peak frequencies")
     # Fig. 15
     t15 = rs.get("fig15")
     if t15 is not None:
@@ -691,7 +728,7 @@ def _closest_level(levels, target: float):
 
 
 #: paper keys that are coordinates of the study (levels, ratios), not results
-COORDINATES = {"table3.force": "table3", "table4.gamma_mode1": "fig14", "table4.gamma_mode2": "fig14",
+COORDINATES = {"table3.force": "table3", "table4.gamma_mode1": "table4", "table4.gamma_mode2": "table4",
                "fig14.gamma": "fig14", "fig15.force": "fig15"}
 #: paper keys the replica cannot compute, and why
 NOT_COMPUTED = {
@@ -846,7 +883,7 @@ def _coordinates(key: str, res: dict) -> list | None:
 #: which campaign a key's replica value comes from
 _SOURCE = (("sec4.fig10", "fig10"), ("sec4.pd_peak", "fig11"), ("sec4.tmpd_peak", "fig11"),
            ("sec4.pd_diss", "table3"), ("sec4.tmpd_diss", "table3"), ("sec4.", "fig11"),
-           ("table3.", "table3"), ("table4.", "fig14"), ("fig14.", "fig14"), ("fig15.", "fig15"))
+           ("table3.", "table3"), ("table4.", "table4"), ("fig14.", "fig14"), ("fig15.", "fig15"))
 
 
 def _why_missing(key: str, rs: ResultSet, rep: Value | None) -> str:
@@ -966,7 +1003,7 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
             except Exception as exc:  # noqa: BLE001 - one page's failure must not lose the others
                 error_page(book, f"Page not drawn: {draw.__name__}", exc)
     campaigns = {name: {"table": str(t.path), "quick": t.quick, "points": t.n_points, "rows": int(len(t.frame)),
-                        "compute_s": t.compute_s, "seed": t.seed, "fidelity": t.fidelity(), "commits": t.commits}
+                        "compute_s": t.compute_s, "span_s": t.span_s, "seed": t.seed, "fidelity": t.fidelity(), "commits": t.commits}
                  for name, t in rs.tables.items()}
     missing = {name: {"why": why, "command": campaign_command(name)} for name, why in rs.missing.items()}
     return Report(Path(out_pdf), book.pages, campaigns, missing, comparison, bounds, cv, time.monotonic() - t0)

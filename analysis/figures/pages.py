@@ -125,8 +125,9 @@ def title_page(book, ctx) -> None:
         "What to look at: which campaigns are stored, from which code, at what fidelity. A --quick table uses "
         "coarse grids, softened contacts (stiffness_scale < 1), fewer steps per cycle and short duration caps, so "
         "its differences from the paper are partly numerical; every figure page repeats the fidelity it used. "
-        "Compute time is the sum of the stored points' wall times (the whole peak search for peak campaigns), "
-        "not the elapsed time of a run on several workers.",
+        "Compute time is the sum of the stored points' wall times (the whole peak search for peak campaigns); "
+        "span is the elapsed time from the first point's start to the last point's finish (the point manifests): "
+        "the campaign's wall time on its workers if it ran in one go, its pauses included if it was resumed.",
         "Seeds: each point's seed derives from its campaign's seed (column 'seed', from data/campaigns/) and the "
         "point's inputs (rig/campaign/spec.py), so a table is the same on any executor. "
         "Full-fidelity defaults (data/fidelity.toml): " + ", ".join(f"{k} = {v:g}" if isinstance(v, (int, float))
@@ -147,21 +148,23 @@ def title_page(book, ctx) -> None:
             "the next pages list every value)",
         ]
         text_block(fig, (left, top - 0.15, right, top), lines, fontsize=10)
-        header = ["campaign", "what it replicates", "table", "points", "seed", "compute (s)", "fidelity (non-default)",
-                  "results from commit"]
+        header = ["campaign", "what it replicates", "table", "points", "seed", "compute (s)", "span (min)",
+                  "fidelity (non-default)", "results from commit"]
         rows, col = [], []
         for name, what in CAMPAIGNS.items():
             t = ctx.rs.get(name)
             if t is None:
-                rows.append([name, what, "missing", "-", "-", "-", f"produce: {campaign_command(name)}", "-"])
-                col.append([None, None, BAD, None, None, None, None, None])
+                rows.append([name, what, "missing", "-", "-", "-", "-", f"produce: {campaign_command(name)}", "-"])
+                col.append([None, None, BAD, None, None, None, None, None, None])
                 continue
             commits = ", ".join(f"{c['commit']} ({c['points']})" for c in t.commits) or "-"
-            rows.append([name, what, t.path.name, str(t.n_points), _fmt(t.seed), f"{t.compute_s:.0f}",
+            span = "-" if math.isnan(t.span_s) else f"{t.span_s / 60:.1f}"
+            rows.append([name, what, t.path.name, str(t.n_points), _fmt(t.seed), f"{t.compute_s:.0f}", span,
                          ctx.note(name) or "defaults", commits])
-            col.append([None, None, WARN if t.quick else GOOD, None, None, None, WARN if t.quick else None, None])
-        draw_table(fig, (left, bottom, right, top - 0.17), header, rows, widths=[0.55, 3.1, 1.35, 0.45, 0.4, 0.8, 3.4, 1.3],
-                   fontsize=7, colours=col, row_height=0.42, title="Campaigns", wrap_lines={1: 2, 6: 3, 7: 3})
+            col.append([None, None, WARN if t.quick else GOOD, None, None, None, None, WARN if t.quick else None, None])
+        draw_table(fig, (left, bottom, right, top - 0.17), header, rows,
+                   widths=[0.55, 2.75, 1.35, 0.45, 0.4, 0.75, 0.6, 3.2, 1.3],
+                   fontsize=7, colours=col, row_height=0.42, title="Campaigns", wrap_lines={1: 2, 7: 3, 8: 3})
         book.note("campaign table")
 
 
@@ -735,7 +738,7 @@ def table3_pages(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- Fig. 14 / Table 4
 def fig14_page(book, ctx) -> None:
-    from analysis.report import TABLE4_LEVEL, _closest_level, peak_rows, table4_frame
+    from analysis.report import TABLE4_LEVEL, _closest_level, peak_rows, table4_frame, table4_source
 
     title = "Fig. 14 and Table 4: enclosure aspect ratio gamma = height / length"
     t = ctx.rs.get("fig14")
@@ -745,7 +748,8 @@ def fig14_page(book, ctx) -> None:
     p = peak_rows(t)
     pp = ctx.paper
     lv = _closest_level(p["level"], TABLE4_LEVEL)
-    tab = table4_frame(t, lv)
+    t4, lv4, how4 = table4_source(ctx.rs)
+    tab = table4_frame(t4, lv4) if t4 is not None else None
     rows, col = [], []
     for mode in (1, 2):
         for g, paper in zip(pp[f"table4.gamma_mode{mode}"].value, pp[f"table4.re_we_mode{mode}"].value):
@@ -761,9 +765,12 @@ def fig14_page(book, ctx) -> None:
         "act as added mass), falling to an optimum, then flat once particles no longer reach the ceiling. (c) the "
         "mode-1 peak frequency at 0.24 N against the paper's 5.66 / 5.69 / 5.75 Hz at gamma = 1, 2, 3. The paper's "
         f"own enclosure has gamma = {g0:.3f} (dotted).",
-        f"Table 4 (right): RE/WE of the peak run at {lv:g} N (the paper states neither the level nor the window). The "
-        "replica's peak runs stop at steady state or the duration cap, not after a fixed time, so WE and RE/WE depend on "
-        "each run's length; read the ranking across gamma, not the absolute values.", _quick_tag(ctx, "fig14"),
+        f"Table 4 (right): RE/WE from the {how4} (the paper states neither the level nor the window)."
+        + ("" if t4 is not None and t4.name == "table4" else
+           " Those runs stop at steady state or the duration cap, not after a fixed time, so WE and RE/WE depend on each "
+           "run's length; read the ranking across gamma, not the absolute values; tmpd campaign "
+           "data/campaigns/table4.toml runs Table 4 as the paper's window."),
+        _quick_tag(ctx, "fig14"), *([_quick_tag(ctx, "table4")] if t4 is not None and t4.name == "table4" else []),
     ]
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
@@ -795,7 +802,7 @@ def fig14_page(book, ctx) -> None:
         draw_table(fig, (left + 0.72 * (right - left), bottom + 0.2, right, top), ["mode", "gamma", "RE/WE",
                                                                                     "paper", "rel. diff"],
                    rows, widths=[0.5, 0.6, 0.8, 0.8, 0.85], fontsize=7.5, colours=col, row_height=0.28,
-                   title=f"Table 4 at {lv:g} N", align=["left"] + ["right"] * 4)
+                   title=f"Table 4 at {lv4:g} N" if lv4 is not None else "Table 4", align=["left"] + ["right"] * 4)
 
 
 # ----------------------------------------------------------------------------------------- Fig. 15

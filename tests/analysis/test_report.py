@@ -95,6 +95,24 @@ case = [{{band = {{mode = 1, margin = 0.02}}}}, {{band = {{mode = 2, margin = 0.
 [fidelity]
 steps_per_cycle = 40
 """,
+    "table4": f"""
+[campaign]
+name = "table4"
+task = "rig.scenes:scene_peak"
+seed = 4
+[scene]
+{GLUED}config = "tmpd"
+level = 0.24
+duration = 0.5
+steady_stop = false
+xtol = 0.3
+n_coarse = 3
+warm_start = false
+[sweep]
+case = [{{gamma = 1.0, band = {{mode = 1, margin = 0.02}}}}, {{gamma = 2.0, band = {{mode = 2, margin = 0.02}}}}]
+[fidelity]
+steps_per_cycle = 40
+""",
     "fig15": f"""
 [campaign]
 name = "fig15"
@@ -236,7 +254,7 @@ def report(replicated):
 def test_replicate_runs_every_campaign_then_the_report(replicated):
     root, results, summary, rep = replicated
     assert summary["ok"]
-    assert [c["campaign"] for c in summary["campaigns"]] == ["fig10", "fig11", "table3", "fig14", "fig15"]
+    assert [c["campaign"] for c in summary["campaigns"]] == ["fig10", "fig11", "table3", "fig14", "table4", "fig15"]
     assert summary["absent"] == {"sec3": "data/campaigns/sec3.toml does not exist yet"}
     assert all(c["failed"] == 0 and c["run"] == c["total"] for c in summary["campaigns"])
     assert summary["report"]["page_count"] == len(rep.pages) and rep.pdf == root / "reports" / "r.pdf"
@@ -248,6 +266,10 @@ def test_replicate_runs_every_campaign_then_the_report(replicated):
     # the Sec. 3 compute time comes from run_wall_s, once per run: 4 configs x 3 levels x 2 bases x 2 s
     assert rep.campaigns["sec3"]["compute_s"] == pytest.approx(48.0)
     assert rep.campaigns["fig10"]["seed"] == 10 and rep.campaigns["fig10"]["points"] == 24
+    # the span, from the point manifests: one worker ran the points one after another, so it covers
+    # their summed wall time (the manifests' finish times are whole seconds)
+    f10 = rep.campaigns["fig10"]
+    assert f10["compute_s"] - 1.0 <= f10["span_s"] <= f10["compute_s"] + 30.0
 
 
 def test_every_page_and_figure_title_present(report):
@@ -310,6 +332,13 @@ def test_replica_values_against_the_stored_tables(report, stored):
     t11 = pd.read_parquet(results / "fig11" / "fig11.parquet")
     pdf = t11[(t11["config"] == "pd") & np.isclose(t11["level"], 0.11)]
     assert rows["sec4.pd_peak_frequency"]["replica"] == pytest.approx(float(pdf["peak_frequency"].iloc[0]))
+    # Table 4 comes from the table4 campaign (runs from rest over a fixed window), not from Fig. 14
+    t4 = pd.read_parquet(results / "table4" / "table4.parquet")
+    r4 = t4[(t4["gamma"] == 1.0) & (t4["band"].astype(str).str.contains("'mode': 1"))].iloc[0]
+    row = rows["table4.re_we_mode1[gamma=1]"]
+    assert row["status"] == "computed" and "table4 runs" in row["note"]
+    assert row["replica"] == pytest.approx(r4["energy_primary"] / r4["work_external"])
+    assert rows["table4.re_we_mode1[gamma=2]"]["status"] == "not computed"  # mode 1 ran at gamma = 1 only
     # every paper key appears, once per element
     from sim.parameters import load_results
 
