@@ -483,7 +483,11 @@ def table4_source(rs: "ResultSet"):
         if lv is None:
             continue
         if name == "table4":
-            window = float(t.runs["sim_time"].max()) if "sim_time" in t.runs.columns else math.nan
+            spec = t.spec or {}
+            window = ((spec.get("quick") or {}).get("scene") or {}).get("duration") if t.quick else None
+            window = window or (spec.get("scene") or {}).get("duration")
+            if window is None and "sim_time" in t.runs.columns:
+                window = float(t.runs["sim_time"].max())
             return t, lv, f"table4 runs at {lv:g} N: the first {window:.3g} s from rest at each peak, as Table 3"
         return t, lv, (f"Fig. 14 peak runs at {lv:g} N, run to steady state from the last run's state, not over a "
                        "fixed window (no table4 campaign stored)")

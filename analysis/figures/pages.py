@@ -765,7 +765,11 @@ def fig14_page(book, ctx) -> None:
         "act as added mass), falling to an optimum, then flat once particles no longer reach the ceiling. (c) the "
         "mode-1 peak frequency at 0.24 N against the paper's 5.66 / 5.69 / 5.75 Hz at gamma = 1, 2, 3. The paper's "
         f"own enclosure has gamma = {g0:.3f} (dotted).",
-        f"Table 4 (right): RE/WE from the {how4} (the paper states neither the level nor the window)."
+        f"Table 4 (right): RE/WE from the {how4} (the paper states neither the level nor the window). Likely reason "
+        "for the mode-1 differences: the paper's Table 4 (0.016 at gamma = 1) lies 5.6 times below its own Table 3 at "
+        "0.24 N (TMPD mode 1, 0.090, its enclosure of gamma = 0.57), although RE/WE grows about as the peak amplitude "
+        "at a given force and the peaks of panel (a) change far less between those enclosures: the paper's Table 4 is "
+        "probably at another level or over another window than its Table 3."
         + ("" if t4 is not None and t4.name == "table4" else
            " Those runs stop at steady state or the duration cap, not after a fixed time, so WE and RE/WE depend on each "
            "run's length; read the ranking across gamma, not the absolute values; tmpd campaign "
@@ -796,7 +800,7 @@ def fig14_page(book, ctx) -> None:
                 ms=8, color="k", label="paper, 0.24 N")
         ax.set_xlabel("gamma (-)")
         ax.set_ylabel("mode-1 peak frequency (Hz)")
-        ax.set_title("(c) mode-1 peak frequency vs gamma", fontsize=9)
+        ax.set_title("(c) mode-1 peak frequency", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
         draw_table(fig, (left + 0.72 * (right - left), bottom + 0.2, right, top), ["mode", "gamma", "RE/WE",

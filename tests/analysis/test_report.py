@@ -175,7 +175,7 @@ FIGURES = [
     "(a) mode 1", "(b) mode 2", "(c) peak-frequency shift with level",
     "Fig. 12: PD at 0.11 N", "Fig. 13(a): TMPD, mode 1 at 0.11 N", "Fig. 13(b): TMPD, mode 2 at 0.11 N",
     "Table 3 RE/WE: replica vs paper",
-    "(a) Fig. 14, mode 1", "(b) Fig. 14, mode 2", "(c) mode-1 peak frequency vs gamma",
+    "(a) Fig. 14, mode 1", "(b) Fig. 14, mode 2", "(c) mode-1 peak frequency",
     "(a) Fig. 15, mode 1", "(b) Fig. 15, mode 2",
     "Distribution of the relative closure residual",
     "Pareto: CPU time vs worst error",
