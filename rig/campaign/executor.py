@@ -69,8 +69,9 @@ class JobQueue:
     waiting on it) times the chain's mean cost per job so far (the ``cost`` given to
     :meth:`release`, s), or the mean over every chain where it has none yet; ties keep the order
     given. The longest chain sets a chained campaign's wall time, so it should never wait behind a
-    shorter one (:attr:`prioritised`; an executor then keeps no more jobs submitted than it has
-    workers, else the submitted ones would run in submission order).
+    shorter one (:attr:`prioritised`; the local process executor then keeps no more jobs submitted
+    than it has workers, else the submitted ones would run in submission order; Dask's keeps its
+    window, its scheduler orders what is submitted).
     """
 
     def __init__(self, jobs: Sequence[Job] = (), results: dict | None = None):
