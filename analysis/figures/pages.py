@@ -759,6 +759,8 @@ def fig14_page(book, ctx) -> None:
             rows.append([str(mode), f"{g:g}", _fmt(rv) if rv is not None else "not run", _fmt(paper), _pct(rel, 0)])
             col.append([None, None, None, None, _rel_colour(rel)])
     g0 = ctx.inputs["enclosure.inner_height"] / ctx.inputs["enclosure.inner_length"]
+    t4_gamma, t4_paper = pp["table4.gamma_mode1"].value[0], pp["table4.re_we_mode1"].value[0]
+    t3_paper = pp["table3.tmpd1_re_we"].value[list(pp["table3.force"].value).index(TABLE4_LEVEL)]
     cap = [
         "What to look at: (a, b) the TMPD's peak amplitude against gamma at the paper's three levels (its markers: "
         "triangle 0.20 N, cross 0.24 N, circle 0.30 N): high at small gamma (particles pinned between floor and ceiling "
@@ -766,10 +768,11 @@ def fig14_page(book, ctx) -> None:
         "mode-1 peak frequency at 0.24 N against the paper's 5.66 / 5.69 / 5.75 Hz at gamma = 1, 2, 3. The paper's "
         f"own enclosure has gamma = {g0:.3f} (dotted).",
         f"Table 4 (right): RE/WE from the {how4} (the paper states neither the level nor the window). Likely reason "
-        "for the mode-1 differences: the paper's Table 4 (0.016 at gamma = 1) lies 5.6 times below its own Table 3 at "
-        "0.24 N (TMPD mode 1, 0.090, its enclosure of gamma = 0.57), although RE/WE grows about as the peak amplitude "
-        "at a given force and the peaks of panel (a) change far less between those enclosures: the paper's Table 4 is "
-        "probably at another level or over another window than its Table 3."
+        f"for the mode-1 differences: the paper's Table 4 ({t4_paper:g} at gamma = {t4_gamma:g}) lies "
+        f"{t3_paper / t4_paper:.1f} times below its own Table 3 at {TABLE4_LEVEL:g} N (TMPD mode 1, {t3_paper:g}, its "
+        f"enclosure of gamma = {g0:.2f}), although RE/WE grows about as the peak amplitude at a given force and the "
+        "peaks of panel (a) change far less between those enclosures: the paper's Table 4 is probably at another level "
+        "or over another window than its Table 3."
         + ("" if t4 is not None and t4.name == "table4" else
            " Those runs stop at steady state or the duration cap, not after a fixed time, so WE and RE/WE depend on each "
            "run's length; read the ranking across gamma, not the absolute values; tmpd campaign "
