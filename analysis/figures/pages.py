@@ -738,7 +738,7 @@ def table3_pages(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- Fig. 14 / Table 4
 def fig14_page(book, ctx) -> None:
-    from analysis.report import TABLE4_LEVEL, _closest_level, peak_rows, table4_frame, table4_source
+    from analysis.report import TABLE4_LEVEL, _closest_level, peak_rows, table4_source
 
     title = "Fig. 14 and Table 4: enclosure aspect ratio gamma = height / length"
     t = ctx.rs.get("fig14")
@@ -749,12 +749,11 @@ def fig14_page(book, ctx) -> None:
     pp = ctx.paper
     lv = _closest_level(p["level"], TABLE4_LEVEL)
     t4, lv4, how4 = table4_source(ctx.rs)
-    tab = table4_frame(t4, lv4) if t4 is not None else None
     rows, col = [], []
     for mode in (1, 2):
-        for g, paper in zip(pp[f"table4.gamma_mode{mode}"].value, pp[f"table4.re_we_mode{mode}"].value):
-            c = (f"Mode {mode}", float(g))
-            rv = float(tab.loc["RE/WE", c]) if tab is not None and c in tab.columns else None
+        rep = ctx.replica.get(f"table4.re_we_mode{mode}")  # the comparison's values (analysis.report.replica_values)
+        gammas, papers = pp[f"table4.gamma_mode{mode}"].value, pp[f"table4.re_we_mode{mode}"].value
+        for g, paper, rv in zip(gammas, papers, rep.value if rep is not None else [None] * len(gammas)):
             rel = None if rv is None else rv / paper - 1
             rows.append([str(mode), f"{g:g}", _fmt(rv) if rv is not None else "not run", _fmt(paper), _pct(rel, 0)])
             col.append([None, None, None, None, _rel_colour(rel)])
@@ -765,7 +764,9 @@ def fig14_page(book, ctx) -> None:
         "What to look at: (a, b) the TMPD's peak amplitude against gamma at the paper's three levels (its markers: "
         "triangle 0.20 N, cross 0.24 N, circle 0.30 N): high at small gamma (particles pinned between floor and ceiling "
         "act as added mass), falling to an optimum, then flat once particles no longer reach the ceiling. (c) the "
-        "mode-1 peak frequency at 0.24 N against the paper's 5.66 / 5.69 / 5.75 Hz at gamma = 1, 2, 3. The paper's "
+        f"mode-1 peak frequency at {pp['fig14.force'].value:g} N against the paper's "
+        f"{' / '.join(f'{v:g}' for v in pp['fig14.peak_frequency_mode1'].value)} Hz at gamma = "
+        f"{', '.join(f'{v:g}' for v in pp['fig14.gamma'].value)}. The paper's "
         f"own enclosure has gamma = {g0:.3f} (dotted).",
         f"Table 4 (right): RE/WE from the {how4} (the paper states neither the level nor the window). Likely reason "
         f"for the mode-1 differences: the paper's Table 4 ({t4_paper:g} at gamma = {t4_gamma:g}) lies "
