@@ -826,22 +826,24 @@ def fig15_page(book, ctx) -> None:
     pp = ctx.paper
     crit = dict(zip(pp["fig15.force"].value, pp["fig15.critical_fill_mode2"].value))
     found = []
-    with_cap = []
+    with_cap = {1: [], 2: []}
     for (lvl, mode), g in p.groupby(["level", "mode"]):
         c = critical_fill(g["fill_ratio"].to_list(), g["peak_amplitude"].to_list())
         found.append((lvl, mode, c))
-        if mode == 2:
-            paper = next((v for k, v in crit.items() if math.isclose(k, lvl)), None)
-            with_cap.append(f"{lvl:g} N: replica {'%.2f' % c if c is not None else 'none in the grid'}"
-                            + (f" vs paper {paper:g}" if paper is not None else ""))
+        paper = next((v for k, v in crit.items() if math.isclose(k, lvl)), None) if mode == 2 else None
+        with_cap.setdefault(int(mode), []).append(f"{lvl:g} N: replica {'%.2f' % c if c is not None else 'none in the grid'}"
+                                                  + (f" vs paper {paper:g}" if paper is not None else ""))
+    paper_crit = f"{' / '.join(f'{v:g}' for v in crit.values())} at {' / '.join(f'{k:.2f}' for k in crit)} N"
     cap = [
         "What to look at: where each curve leaves its flat part and the peak amplitude rises (the suppression goes down). "
-        "The paper's critical ratios for mode 2 (0.55 / 0.5 / 0.4 at 0.20 / 0.24 / 0.30 N) are the dotted vertical "
+        f"The paper's critical ratios for mode 2 ({paper_crit}) are the dotted vertical "
         "lines in (b), coloured like their level; the replica's (open triangles on the axis) are the largest ratio up "
         f"to which every peak stays within {CRITICAL_RISE:.0%} of the smallest so far (the report's definition; the "
         "paper reads its own off the figure).",
-        "Mode 2 critical ratios: " + ("; ".join(with_cap) or "no mode-2 rows") + f". Grid: "
-        f"{', '.join(f'{v:g}' for v in sorted(p['fill_ratio'].unique()))}; a critical ratio can only fall on a grid point.",
+        "Mode 2 critical ratios: " + ("; ".join(with_cap[2]) or "no mode-2 rows") + ". Mode 1 (the paper gives no "
+        "numbers, only that the critical ratio falls as the level rises): " + ("; ".join(with_cap[1]) or "no mode-1 rows")
+        + f". Grid: {', '.join(f'{v:g}' for v in sorted(p['fill_ratio'].unique()))}; a critical ratio can only fall on "
+        "a grid point.",
         _quick_tag(ctx, "fig15"),
     ]
     with book.page(title, cap) as (fig, rect):
