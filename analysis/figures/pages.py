@@ -487,7 +487,7 @@ def fig10_page(book, ctx) -> None:
         ax.legend(fontsize=7, loc="upper right")
         draw_table(fig, (left + 0.53, bottom + 0.3, right, top),
                    ["config.", "grid max", "refined", "used", "at Hz", "paper", "diff", "red.", "paper red."],
-                   rows, widths=[0.8, 0.65, 0.95, 0.65, 0.55, 0.65, 0.65, 0.7, 0.7], fontsize=7, colours=col,
+                   rows, widths=[0.8, 0.65, 0.95, 0.65, 0.55, 0.6, 0.7, 0.65, 0.9], fontsize=7, colours=col,
                    row_height=0.3, title="Largest peak per configuration (amplitudes in mm)", align=["left"] + ["right"] * 8)
 
 
