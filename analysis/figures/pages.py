@@ -353,10 +353,12 @@ def sec3_pages(book, ctx) -> None:
         "paper's Figs. 7-9 (one row per base-acceleration level G): (a) the PD beside the baseline, (b) the TMPD beside "
         "the baseline and the particles-free absorber. The virtual experiment (shaker, loop, sensors: 'rig', solid with "
         "markers) is drawn beside the ideal prescribed base ('ideal', dashed), as the paper draws experiment beside "
-        "simulation; a gap between them is what the shaker and the loop change. The paper's measured curves are not "
+        "simulation, and, where stored, the shaker at a fixed drive voltage without the loop ('fixed', dotted: the drive "
+        "the loop needed at the first frequency); a gap between rig and ideal is what the shaker and the loop change. The paper's measured curves are not "
         "available as numbers, so none is drawn.", _quick_tag(ctx, "sec3")]
     with book.page("Sec. 3 frequency responses (Figs. 7-9)", cap) as (fig, rect):
         gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.055), len(levels), 2, hspace=0.55, wspace=0.2)
+        columns: dict[int, list] = {}
         for i, lv in enumerate(levels):
             for j, (cfgs, tag) in enumerate(SEC3_PANELS):
                 ax = fig.add_subplot(gs[i, j])
@@ -379,10 +381,15 @@ def sec3_pages(book, ctx) -> None:
                 ax.set_ylabel("RMS tip accel. (m/s^2)", fontsize=8)
                 ax.tick_params(labelsize=7)
                 ax.grid(alpha=0.3)
-                if i == 0:
-                    pos = ax.get_position()
-                    fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=6.8,
-                               frameon=False, bbox_to_anchor=(0.5 * (pos.x0 + pos.x1), pos.y1 + 0.025))
+                columns.setdefault(j, []).append(ax)
+        for axes in columns.values():  # one legend per column, above it, of every curve drawn in any row
+            entries = {}
+            for ax in axes:
+                for h, lab in zip(*ax.get_legend_handles_labels()):
+                    entries.setdefault(lab, h)
+            pos = axes[0].get_position()
+            fig.legend(list(entries.values()), list(entries), loc="lower center", ncol=3, fontsize=6.8,
+                       frameon=False, bbox_to_anchor=(0.5 * (pos.x0 + pos.x1), pos.y1 + 0.025))
     if "control_error" not in df.columns:
         missing_page(book, "Sec. 3 control-loop performance", f"column control_error in {t.path.name}",
                      ["tmpd campaign data/campaigns/sec3.toml --quick"], ["The rig campaign table has no control_error."])
