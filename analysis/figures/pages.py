@@ -354,8 +354,8 @@ def sec3_pages(book, ctx) -> None:
         "the baseline and the particles-free absorber. The virtual experiment (shaker, loop, sensors: 'rig', solid with "
         "markers) is drawn beside the ideal prescribed base ('ideal', dashed), as the paper draws experiment beside "
         "simulation, and, where stored, the shaker at a fixed drive voltage without the loop ('fixed', dotted: the drive "
-        "the loop needed at the first frequency); a gap between rig and ideal is what the shaker and the loop change. The paper's measured curves are not "
-        "available as numbers, so none is drawn.", _quick_tag(ctx, "sec3")]
+        "the loop needed at the first frequency); a gap between rig and ideal is what the shaker and the loop change. "
+        "The paper's measured curves are not available as numbers, so none is drawn.", _quick_tag(ctx, "sec3")]
     with book.page("Sec. 3 frequency responses (Figs. 7-9)", cap) as (fig, rect):
         gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.055), len(levels), 2, hspace=0.55, wspace=0.2)
         columns: dict[int, list] = {}
