@@ -247,6 +247,12 @@ class ResultSet:
         return self.tables.get(name)
 
 
+#: the speed-vs-error benchmarks the report's bench page reads (``tmpd bench accuracy [--campaign FILE]``):
+#: the general one, and the adaptive-step one the default DEM step was chosen by (data/fidelity.toml);
+#: the first stored wins, in this order
+BENCH_GLOBS = ("bench_accuracy*", "bench_adaptive*")
+
+
 def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False) -> ResultSet:
     """Find every replica campaign's table in ``dirs`` (the first directory that has it wins)."""
     from sim.errors import InputError
@@ -273,7 +279,7 @@ def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False) ->
                                  f"{p.parent / 'points'}); rerun the campaign")
             else:
                 tables[name] = t
-    bench = sorted({q for d in paths for q in d.glob("bench_accuracy*")})
+    bench = list(dict.fromkeys(q for pat in BENCH_GLOBS for d in paths for q in sorted(d.glob(pat))))
     return ResultSet(paths, tables, missing, bench)
 
 

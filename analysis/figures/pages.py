@@ -942,7 +942,7 @@ def _bench_summary(paths):
         per = summ[0].with_name("accuracy.csv")
         return summ[0], pd.read_csv(summ[0]), (pd.read_csv(per) if per.exists() else None)
     for f in files:
-        if f.suffix == ".parquet" and f.name.startswith("bench_accuracy"):
+        if f.suffix == ".parquet" and f.name.startswith(("bench_accuracy", "bench_adaptive")):
             try:
                 per, summary = compare(pd.read_parquet(f))
             except Exception:  # noqa: BLE001 - an unreadable table is reported on the page
@@ -958,13 +958,16 @@ def bench_page(book, ctx) -> None:
     title = "Speed vs error: fidelity settings against the full-fidelity reference"
     cmd = "tmpd bench accuracy --quick"
     if not ctx.rs.bench:
-        missing_page(book, title, "results/bench_accuracy/ (the fidelity benchmark of issue 8)", [cmd],
+        missing_page(book, title, "results/bench_accuracy/ or results/bench_adaptive/ (the fidelity benchmarks of "
+                     "issue 8)", [cmd, "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick"],
                      ["The benchmark runs fidelity settings (contact stiffness scaling, DEM step, macro step, skin, "
                       "modes, the rigid-bed shortcut) against a full-fidelity reference on typical and hard points; "
                       "this page plots CPU time against the worst error once it is stored. Searched: "
                       + ", ".join(str(d) for d in ctx.rs.dirs)])
         return
     f, summary, per = _bench_summary(ctx.rs.bench)
+    if f is not None and "bench_adaptive" in str(f):
+        cmd = "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick"
     need = {"setting", "time", "worst_err", "amplitude_err", "dissipated_err", "work_err", "speedup"}
     if summary is None or not need <= set(summary.columns):
         missing_page(book, title, f"a speed-vs-error summary in {f}", [cmd],
@@ -989,7 +992,10 @@ def bench_page(book, ctx) -> None:
            "CPU time summed over the points. Dotted: issue 8's 1 % criterion. * marks the fastest setting within 1 % "
            f"everywhere (timing ties within 5 % go to the simpler setting): {chosen or 'none'}; data/fidelity.toml's "
            f"default now has stiffness_scale = {default.stiffness_scale:g}, dem_dt_fraction = "
-           f"{default.dem_dt_fraction:g}. Errors of the dissipated energy near 1 % are at the level of the run-to-run "
+           f"{default.dem_dt_fraction:g}"
+           + ("" if chosen else " (no setting is within 1 % at every point here: data/fidelity.toml gives the reading "
+              "the default was chosen by)")
+           + ". Errors of the dissipated energy near 1 % are at the level of the run-to-run "
            "scatter of a granular bed (the paper's stiffness at a coarser step differs from the reference by as much). "
            f"Source: {f}; produced by {cmd}."]
     with book.page(title, cap) as (fig, rect):

@@ -364,3 +364,18 @@ def test_derivation_helpers():
     assert critical_fill([0.2, 0.5], [1.0, 0.9]) is None
     cr = crossings(np.array([0.05, 0.1, 0.2]), np.array([1.0, -1.0, 1.0]))
     assert [s for _, s in cr] == [-1, 1] and cr[0][0] == pytest.approx(0.075)
+
+
+def test_bench_page_reads_the_adaptive_step_benchmark(stored, tmp_path):
+    """The bench page also reads bench_adaptive (the benchmark data/fidelity.toml's DEM step was chosen by)."""
+    _, results = stored
+    only = tmp_path / "results"
+    shutil.copytree(results / "bench_accuracy", only / "bench_adaptive")
+    rep = build_report([only], tmp_path / "r.pdf")
+    page = next(p for p in rep.pages if p.title.startswith("Speed vs error"))
+    assert page.kind == "figure" and page.figures
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    rep = build_report([empty], tmp_path / "e.pdf")
+    page = next(p for p in rep.pages if p.title.startswith("Speed vs error"))
+    assert page.kind == "missing"
