@@ -241,16 +241,17 @@ class ResultSet:
     dirs: list[Path]
     tables: dict[str, CampaignTable]
     missing: dict[str, str]  # name -> why (what was seen instead)
-    bench: list[Path]  # results/bench_accuracy* files or folders
+    bench: list[Path]  # the BENCHMARKS' files or folders (results/bench_accuracy*, ...)
 
     def get(self, name: str) -> CampaignTable | None:
         return self.tables.get(name)
 
 
-#: the speed-vs-error benchmarks the report's bench page reads (``tmpd bench accuracy [--campaign FILE]``):
-#: the general one, and the adaptive-step one the default DEM step was chosen by (data/fidelity.toml);
-#: the first stored wins, in this order
-BENCH_GLOBS = ("bench_accuracy*", "bench_adaptive*")
+#: the speed-vs-error benchmarks the report's bench page reads, by result-folder name, with the command
+#: that produces each: the general one, and the adaptive-step one the default DEM step was chosen by
+#: (data/fidelity.toml); the first stored wins, in this order
+BENCHMARKS = {"bench_accuracy": "tmpd bench accuracy --quick",
+              "bench_adaptive": "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick"}
 
 
 def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False) -> ResultSet:
@@ -279,7 +280,7 @@ def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False) ->
                                  f"{p.parent / 'points'}); rerun the campaign")
             else:
                 tables[name] = t
-    bench = list(dict.fromkeys(q for pat in BENCH_GLOBS for d in paths for q in sorted(d.glob(pat))))
+    bench = list(dict.fromkeys(q for name in BENCHMARKS for d in paths for q in sorted(d.glob(f"{name}*"))))
     return ResultSet(paths, tables, missing, bench)
 
 
@@ -494,7 +495,8 @@ def table4_source(rs: "ResultSet"):
             window = window or (spec.get("scene") or {}).get("duration")
             if window is None and "sim_time" in t.runs.columns:
                 window = float(t.runs["sim_time"].max())
-            return t, lv, f"table4 runs at {lv:g} N: the first {window:.3g} s from rest at each peak, as Table 3"
+            span = f"the first {window:.3g} s" if window is not None else "a fixed window"
+            return t, lv, f"table4 runs at {lv:g} N: {span} from rest at each peak, as Table 3"
         return t, lv, (f"Fig. 14 peak runs at {lv:g} N, run to steady state from the last run's state, not over a "
                        "fixed window (no table4 campaign stored)")
     return None, None, ""

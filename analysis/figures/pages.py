@@ -756,6 +756,7 @@ def fig14_page(book, ctx) -> None:
     pp = ctx.paper
     lv = _closest_level(p["level"], TABLE4_LEVEL)
     t4, lv4, how4 = table4_source(ctx.rs)
+    from_table4 = t4 is not None and t4.name == "table4"
     rows, col = [], []
     for mode in (1, 2):
         rep = ctx.replica.get(f"table4.re_we_mode{mode}")  # the comparison's values (analysis.report.replica_values)
@@ -781,11 +782,11 @@ def fig14_page(book, ctx) -> None:
         f"enclosure of gamma = {g0:.2f}), although RE/WE grows about as the peak amplitude at a given force and the "
         "peaks of panel (a) change far less between those enclosures: the paper's Table 4 is probably at another level "
         "or over another window than its Table 3."
-        + ("" if t4 is not None and t4.name == "table4" else
+        + ("" if from_table4 else
            " Those runs stop at steady state or the duration cap, not after a fixed time, so WE and RE/WE depend on each "
            "run's length; read the ranking across gamma, not the absolute values; tmpd campaign "
            "data/campaigns/table4.toml runs Table 4 as the paper's window."),
-        _quick_tag(ctx, "fig14"), *([_quick_tag(ctx, "table4")] if t4 is not None and t4.name == "table4" else []),
+        _quick_tag(ctx, "fig14"), *([_quick_tag(ctx, "table4")] if from_table4 else []),
     ]
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
@@ -933,6 +934,7 @@ def _bench_summary(paths):
     import pandas as pd
 
     from analysis.accuracy import compare
+    from analysis.report import BENCHMARKS
 
     files = []
     for p in paths:
@@ -942,7 +944,7 @@ def _bench_summary(paths):
         per = summ[0].with_name("accuracy.csv")
         return summ[0], pd.read_csv(summ[0]), (pd.read_csv(per) if per.exists() else None)
     for f in files:
-        if f.suffix == ".parquet" and f.name.startswith(("bench_accuracy", "bench_adaptive")):
+        if f.suffix == ".parquet" and f.name.startswith(tuple(BENCHMARKS)):
             try:
                 per, summary = compare(pd.read_parquet(f))
             except Exception:  # noqa: BLE001 - an unreadable table is reported on the page
@@ -953,26 +955,25 @@ def _bench_summary(paths):
 
 def bench_page(book, ctx) -> None:
     from analysis.accuracy import choose
+    from analysis.report import BENCHMARKS
     from sim.coupled import Fidelity
 
     title = "Speed vs error: fidelity settings against the full-fidelity reference"
-    cmd = "tmpd bench accuracy --quick"
     if not ctx.rs.bench:
-        missing_page(book, title, "results/bench_accuracy/ or results/bench_adaptive/ (the fidelity benchmarks of "
-                     "issue 8)", [cmd, "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick"],
+        missing_page(book, title, " or ".join(f"results/{n}/" for n in BENCHMARKS) + " (the fidelity benchmarks of "
+                     "issue 8)", list(BENCHMARKS.values()),
                      ["The benchmark runs fidelity settings (contact stiffness scaling, DEM step, macro step, skin, "
                       "modes, the rigid-bed shortcut) against a full-fidelity reference on typical and hard points; "
                       "this page plots CPU time against the worst error once it is stored. Searched: "
                       + ", ".join(str(d) for d in ctx.rs.dirs)])
         return
     f, summary, per = _bench_summary(ctx.rs.bench)
-    if f is not None and "bench_adaptive" in str(f):
-        cmd = "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick"
+    cmd = next((c for n, c in BENCHMARKS.items() if f is not None and n in str(f)), BENCHMARKS["bench_accuracy"])
     need = {"setting", "time", "worst_err", "amplitude_err", "dissipated_err", "work_err", "speedup"}
     if summary is None or not need <= set(summary.columns):
         missing_page(book, title, f"a speed-vs-error summary in {f}", [cmd],
                      ["Found " + ", ".join(str(p) for p in ctx.rs.bench) + "; expected accuracy_summary.csv "
-                      "(columns " + ", ".join(sorted(need)) + ") or the campaign's bench_accuracy*.parquet."])
+                      "(columns " + ", ".join(sorted(need)) + ") or the campaign's stored table (.parquet)."])
         return
     chosen = choose(summary)
     default = Fidelity.load()
