@@ -1,8 +1,8 @@
-"""Speed against error: ``tmpd bench accuracy``.
+"""Speed against error of the fidelity settings, from a stored table (``tmpd bench accuracy`` runs it).
 
-Runs ``data/campaigns/bench_accuracy.toml`` through the campaign runner (so it resumes) and, for every
-fidelity setting at every scene point, compares with the campaign's ``reference`` setting run on the
-same point from the same settled bed:
+For every fidelity setting at every scene point of a ``data/campaigns/bench_accuracy.toml``-like
+table, :func:`compare` sets the run beside the campaign's ``reference`` setting on the same point
+from the same settled bed:
 
 * CPU time of each run (process time: the fair speed measure on a shared machine; wall time is
   kept too) and the speed-up over the reference (both measured by the same command);
@@ -10,9 +10,9 @@ same point from the same settled bed:
   drive's work;
 * the worst of those errors over all points, and the Pareto front (total wall time against worst
   error). The candidate default is the fastest setting whose worst error is within ``--tolerance``
-  (1 %) at every point.
+  (1 %) at every point (:func:`choose`).
 
-Outputs in the campaign's result folder: ``accuracy.csv`` (one row per setting and point),
+The bench (:mod:`rig.bench.accuracy`) writes, in the campaign's result folder: ``accuracy.csv`` (one row per setting and point),
 ``accuracy_summary.csv`` (one row per setting), ``accuracy_pareto.png``.
 """
 from __future__ import annotations
@@ -117,75 +117,3 @@ def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-def add_arguments(parser) -> None:
-    parser.add_argument("--quick", action="store_true", help="the campaign's quick version (shorter runs)")
-    from rig.campaign.cli import positive_int
-
-    parser.add_argument("--workers", type=positive_int, default=None, help="local worker processes (default all cores)")
-    parser.add_argument("--out", type=Path, default=Path("results"), help="results folder (default results/)")
-    parser.add_argument("--tolerance", type=float, default=0.01, help="error bound for the default (default 0.01)")
-    parser.add_argument("--analyse-only", action="store_true", help="do not run; analyse the stored table")
-    parser.add_argument("--campaign", type=Path, default=None, metavar="FILE",
-                        help="another campaign of the same form (settings incl. 'reference' x points; default "
-                             "data/campaigns/bench_accuracy.toml; bench_lowlevel.toml: the low levels)")
-
-
-def run(args) -> int:
-    import pandas as pd
-
-    from analysis.jsonio import dumps
-    from rig.campaign.runner import run_campaign
-    from sim.errors import InputError
-    from sim.parameters import data_dir
-
-    if not 0 < args.tolerance < 1:
-        raise InputError(f"--tolerance = {args.tolerance!r}; valid: a relative error in (0, 1)")
-    out = Path(args.out)
-    path = Path(args.campaign) if getattr(args, "campaign", None) else data_dir() / "campaigns" / f"{CAMPAIGN}.toml"
-    if not path.is_file():
-        raise InputError(f"--campaign = {str(path)!r}: no such file; valid: a campaign file like "
-                         f"data/campaigns/{CAMPAIGN}.toml")
-    from rig.campaign.spec import load_campaign
-
-    spec = load_campaign(path, quick=args.quick)  # validated before any run
-    campaign = spec.name
-    table_path = out / campaign / f"{spec.table_name}.parquet"
-    if not args.analyse_only:
-        import sys
-
-        summary = run_campaign(path, quick=args.quick, workers=args.workers, out=out / campaign, stream=sys.stderr)
-        if getattr(summary, "failed", 0):
-            print(f"tmpd bench accuracy: {summary.failed} points failed; analysing the others", file=sys.stderr)
-    points = sorted((table_path.parent / "points").glob("*.parquet"))
-    if table_path.exists():
-        table, partial = pd.read_parquet(table_path), None
-    elif points:  # an interrupted run: analyse the points stored so far
-        table = pd.concat([pd.read_parquet(f) for f in points], ignore_index=True)
-        table = table[table["fidelity_duration_cap"].notna()] if "fidelity_duration_cap" in table else table
-        partial = len(table)
-    else:
-        raise InputError(f"{table_path}: no stored table; run `tmpd bench accuracy{' --quick' if args.quick else ''}"
-                         f"{'' if path.stem == CAMPAIGN else ' --campaign ' + str(path)}` first")
-    per, summary = compare(table)
-    chosen = choose(summary, args.tolerance)
-    folder = table_path.parent
-    per.to_csv(folder / "accuracy.csv", index=False)
-    summary.to_csv(folder / "accuracy_summary.csv", index=False)
-    plot(summary, chosen, folder / "accuracy_pareto.png", args.tolerance)
-    if args.json:
-        print(dumps({"table": str(table_path), "partial_points": partial, "summary": summary.to_dict(orient="records"),
-                     "per_point": per.to_dict(orient="records"), "chosen": chosen, "tolerance": args.tolerance,
-                     "files": [str(folder / f) for f in ("accuracy.csv", "accuracy_summary.csv", "accuracy_pareto.png")]}))
-        return 0
-    print(f"{'setting':26s} {'CPU s':>9s} {'speed-up':>9s} {'amplitude':>10s} {'dissipated':>10s} {'work':>9s} {'worst':>9s}")
-    for _, r in summary.iterrows():
-        print(f"{r.setting:26s} {r.time:9.1f} {r.speedup:9.2f} {100 * r.amplitude_err:9.3f}% "
-              f"{100 * r.dissipated_err:9.3f}% {100 * r.work_err:8.3f}% {100 * r.worst_err:8.3f}%{'  pareto' if r.pareto else ''}")
-    if partial is not None:
-        print(f"partial: {partial} stored points of an interrupted run; points analysed: "
-              + ", ".join(sorted(per['point_name'].unique())))
-    print(f"fastest within {100 * args.tolerance:g} % at every point: {chosen or 'none'}")
-    print(f"written: {folder / 'accuracy.csv'}, {folder / 'accuracy_summary.csv'}, {folder / 'accuracy_pareto.png'}")
-    return 0

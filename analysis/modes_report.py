@@ -75,18 +75,3 @@ def format_table(rep: dict) -> str:
     if cal:
         lines.append("calibrated inputs (data/calibrated.toml): " + ", ".join(cal))
     return "\n".join(lines)
-
-
-def add_arguments(parser) -> None:
-    parser.add_argument("--modes", type=int, default=4, help="number of modes per configuration (default 4)")
-    parser.add_argument("--elements", type=int, default=40, help="FE elements per segment (default 40)")
-    parser.add_argument("--json", action="store_true", help="print JSON (keys documented in README)")
-
-
-def run(args) -> int:
-    rep = compute(args.modes, args.elements)
-    if args.json:
-        print(dumps(rep))
-    else:
-        print(format_table(rep))
-    return 0

@@ -2,7 +2,7 @@ r"""``tmpd report``: the PDF that sets the replica beside the paper, figure by f
 
 :func:`build_report` reads stored campaign tables only (it never simulates; the natural
 frequencies come from :func:`analysis.modes_report.compute`, the CI bounds from
-:mod:`analysis.check`, both a few seconds of modal analysis) and writes a multi-page PDF
+:mod:`analysis.bounds`, both a few seconds of modal analysis) and writes a multi-page PDF
 with matplotlib.  Pages, in order:
 
 1.  title and provenance (version, commit, date, campaigns, seeds, fidelity, compute time)
@@ -40,17 +40,17 @@ Replica values derived here (SI; the comparison table converts to the paper's un
 """
 from __future__ import annotations
 
-import argparse
 import datetime as _dt
 import json
 import math
 import re
-import sys
 import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
+
+from analysis.bounds import SIMULATED_CHECKS, check_modal, load_bounds
 
 #: campaign name -> what it replicates; the order of the report
 CAMPAIGNS: dict[str, str] = {
@@ -784,34 +784,31 @@ def calibration_info() -> dict:
     return tomllib.loads(p.read_text()).get("calibration", {})
 
 
-#: the checks of analysis.check.CHECKS the report runs itself (modal analysis, seconds); the others
+#: the checks the report runs itself (modal analysis, seconds); the others (:data:`analysis.bounds.SIMULATED_CHECKS`)
 #: simulate, so the report takes their rows from a stored ``check.json`` (``tmpd replicate`` writes it)
-REPORT_CHECKS = ("check_modal",)
+REPORT_CHECKS = {"check_modal": check_modal}
 
 
 def ci_bounds(dirs: Sequence[Path]) -> tuple[list[dict], str, list[str]]:
-    """Every CI bound row (:class:`analysis.check.Bound`), where they come from, and the checks left out.
+    """Every CI bound row (:class:`analysis.bounds.Bound`), where they come from, and the checks left out.
 
     The modal checks (:data:`REPORT_CHECKS`) are recomputed now; the rows of every other check
     come from the first ``check.json`` in ``dirs`` (``tmpd check --json`` output, or the one
     ``tmpd replicate`` writes), else that check is listed as not run.
     """
-    from analysis.check import CHECKS, load_bounds
     from sim.errors import InputError
 
-    rows, skipped, problems = [], [], []
+    rows, skipped, problems = [], list(SIMULATED_CHECKS), []
     try:
         cfg = load_bounds()
     except InputError as exc:  # a malformed bounds file: the page says so, the report goes on
         cfg, problems = None, [f"the bounds file does not load: {exc}"]
-    for c in CHECKS:
-        if cfg is not None and c.__name__ in REPORT_CHECKS:
+    for name, c in REPORT_CHECKS.items():
+        if cfg is not None:
             try:
                 rows += [b.row() for b in c(cfg)]
             except InputError as exc:
-                problems.append(f"{c.__name__} failed: {exc}")
-        elif c.__name__ not in REPORT_CHECKS:
-            skipped.append(c.__name__)
+                problems.append(f"{name} failed: {exc}")
     fresh = {r["check"] for r in rows}
     source = f"{', '.join(REPORT_CHECKS)} recomputed now" + "".join(f"; {p}" for p in problems)
     for d in dirs:
@@ -988,7 +985,7 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
     from analysis.figures import pages
     from analysis.figures.layout import Book, error_page
     from analysis.modes_report import compute
-    from rig.campaign.store import code_version
+    from sim.provenance import code_version
     from sim.parameters import load_inputs
 
     t0 = time.monotonic()
@@ -1019,38 +1016,3 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
                  for name, t in rs.tables.items()}
     missing = {name: {"why": why, "command": campaign_command(name)} for name, why in rs.missing.items()}
     return Report(Path(out_pdf), book.pages, campaigns, missing, comparison, bounds, cv, time.monotonic() - t0)
-
-
-# ----------------------------------------------------------------------------------------- CLI
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("results", nargs="*", metavar="RESULTS", default=None,
-                        help="result directories, searched in order (default: results/)")
-    parser.add_argument("-o", "--output", metavar="PDF", default="reports/tmpd-report.pdf",
-                        help="the PDF to write (default reports/tmpd-report.pdf)")
-    parser.add_argument("--quick", action="store_true",
-                        help="prefer a campaign's -quick table when the full one is also stored")
-    parser.add_argument("--json", action="store_true", help="print what was written as JSON (keys in README)")
-
-
-def run(args: argparse.Namespace) -> int:
-    from analysis.jsonio import dumps
-
-    dirs = args.results or ["results"]
-    rep = build_report(dirs, args.output, prefer_quick=args.quick)
-    if args.json:
-        print(dumps(rep.to_dict()))
-        return 1 if any(p.kind == "error" for p in rep.pages) else 0
-    print(f"tmpd report: wrote {rep.pdf} ({len(rep.pages)} pages, {rep.wall_s:.1f} s)")
-    for name, t in rep.campaigns.items():
-        print(f"  {name:7s} {t['table']} ({t['points']} points{', quick' if t['quick'] else ''})")
-    for name, m in rep.missing.items():
-        print(f"  {name:7s} missing: {m['why']}; produce it with: {m['command']}")
-    errors = [p for p in rep.pages if p.kind == "error"]
-    for p in errors:
-        print(f"tmpd report: page {p.number} not drawn: {'; '.join(p.notes)}", file=sys.stderr)
-    n_comp = sum(r["status"] == "computed" for r in rep.comparison)
-    n_num = sum(r["status"] != "coordinate" for r in rep.comparison)
-    failed = [b for b in rep.bounds if not b["passed"]]
-    print(f"  paper numbers with a replica value: {n_comp} of {n_num}; CI bounds: "
-          f"{len(rep.bounds) - len(failed)} of {len(rep.bounds)} hold")
-    return 1 if errors else 0

@@ -27,7 +27,6 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
-import subprocess
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +36,7 @@ import numpy as np
 
 from sim.errors import InputError
 from sim.parameters import Inputs, data_dir, load_inputs, load_results
+from sim.provenance import code_version
 from sim.structure import build, enclosure_geometry
 
 #: the reported results the frequency fit uses, in order
@@ -311,20 +311,12 @@ _WRITE_UNITS = {"tip_block.rotary_inertia": ("kg*m^2", 1.0), "enclosure.rotary_i
                 "beam.damping_ratio": ("1", 1.0)}
 
 
-def _git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent, timeout=5).stdout.strip() or "unknown"
-    except Exception:  # pragma: no cover
-        return "unknown"
-
-
 def write_calibrated(report: dict, directory: Path | None = None) -> Path:
     """Write ``calibrated.toml`` atomically (temp file + rename)."""
     directory = Path(directory) if directory else data_dir()
     chosen = next(r for r in report["readings"] if r["reading"] == report["chosen"])
     lines = ["# Written by `tmpd calibrate`; do not edit by hand, rerun the command.",
-             f"# {_dt.date.today().isoformat()}, commit {_git_commit()}.", ""]
+             f"# {_dt.date.today().isoformat()}, commit {(code_version()['git_commit'] or 'unknown')[:7]}.", ""]
     lines += ["[calibration]", f"chosen = {_toml_value(report['chosen'])}",
               f"data = {_toml_value(list(report['data']))}",
               f"data_hz = {_toml_value(list(report['data'].values()))}",
@@ -362,41 +354,3 @@ def write_calibrated(report: dict, directory: Path | None = None) -> Path:
     tmp.replace(path)
     load_inputs(directory)  # and what was written must validate
     return path
-
-
-# -- CLI -------------------------------------------------------------------------------------------
-def add_arguments(parser) -> None:
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
-    parser.add_argument("--dry-run", action="store_true", help="fit and print, but do not write data/calibrated.toml")
-    parser.add_argument("--data-dir", type=Path, default=None, help="data directory (default: the project's data/)")
-
-
-def run(args) -> int:
-    report = calibrate(args.data_dir)
-    path = None if args.dry_run else write_calibrated(report, args.data_dir)
-    if args.json:
-        from analysis.jsonio import dumps
-
-        print(dumps({**report, "written": str(path) if path else None}))
-        return 0
-    names = ("free f1", "free f2", "fixed f1", "fixed f2")
-    print("Target (paper, Sec. 4.1): " + ", ".join(f"{n} {v:.2f} Hz" for n, v in zip(names, report["data"].values())))
-    print(f"{'reading':36s} {'rms %':>7s} {'max %':>7s}  plausible  fitted values")
-    for r in report["readings"]:
-        vals = ", ".join(f"{k}={v:.4g}" for k, v in r["parameters"].items())
-        flag = "yes" if r["plausible"] else "no"
-        print(f"{r['reading']:36s} {100 * r['rms_error']:7.2f} {100 * r['max_error']:7.2f}  {flag:9s}  {vals}")
-        for why in r["at_bound"]:
-            print(f"{'':36s} {'':17s}  at its bound: {why}")
-        for why in r["problems"]:
-            print(f"{'':36s} {'':17s}  {why}")
-    print(f"chosen: {report['chosen']}")
-    d = report["damping"]
-    print(f"damping ratio zeta = {d['zeta']:.5f} (baseline peak {1e3 * d['model_peak_m']:.3f} mm at "
-          f"{d['peak_frequency_hz']:.3f} Hz, A = {d['data']['sec4.fig10_force']} N)")
-    v = report["validation"]
-    print(f"check, not fitted: configuration 2 first mode {v['pd_fixed_f1_hz']:.3f} Hz (particles fixed) to "
-          f"{v['pd_free_f1_hz']:.3f} Hz (free); the paper's PD peak {v['sec4.pd_peak_frequency_hz']:.2f} Hz")
-    if path:
-        print(f"written: {path}")
-    return 0

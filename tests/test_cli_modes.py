@@ -13,7 +13,7 @@ from sim.parameters import data_dir
 
 
 def tmpd(*args, env=None):
-    return subprocess.run([sys.executable, "-m", "analysis.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "rig.console", *args], capture_output=True, text=True,
                           env={**os.environ, **(env or {})}, timeout=300)
 
 

@@ -1038,7 +1038,7 @@ def bounds_page(book, ctx) -> None:
         col.append([None, None, None, None, WARN, None])
     cap = [f"What to look at: the result column. {len(b) - len(failed)} of {len(b)} bounds hold"
            + (f"; broken: {', '.join(x['name'] for x in failed)}." if failed else ".")
-           + " These are the bounds tmpd check enforces in CI (data/check_bounds.toml, analysis.check.CHECKS); values "
+           + " These are the bounds tmpd check enforces in CI (data/check_bounds.toml, rig.check.CHECKS); values "
              f"and limits are relative errors. Source: {ctx.bounds_source}."
            + (f" Not run by the report, because they simulate: {', '.join(ctx.bounds_skipped)}; store them with "
               "'tmpd check --json > results/check.json' (tmpd replicate does) and rebuild the report."

@@ -25,10 +25,12 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from sim.provenance import code_version
+
 from .executor import Job, JobQueue, make_executor
 from .progress import Progress
 from .spec import Campaign, Point, load_campaign, plan
-from .store import Store, code_version
+from .store import Store
 
 
 @dataclass

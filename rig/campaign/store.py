@@ -22,7 +22,6 @@ import hashlib
 import io
 import json
 import os
-import subprocess
 import tempfile
 from contextlib import contextmanager
 from functools import lru_cache
@@ -30,6 +29,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from sim.errors import InputError
+from sim.provenance import code_version
 
 from .spec import Point, canonical, canonical_json
 
@@ -61,30 +61,6 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 
 
 @lru_cache(maxsize=1)
-def code_version() -> dict:
-    """Package version and, when the package sits in a git work tree, commit and dirty flag."""
-    try:
-        from importlib.metadata import version
-
-        pkg = version("tmpd")
-    except Exception:
-        pkg = None
-    info: dict[str, Any] = {"package": pkg, "git_commit": None, "git_dirty": None}
-    root = Path(__file__).resolve().parents[2]
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
-                                text=True, timeout=10)
-        if commit.returncode == 0:
-            info["git_commit"] = commit.stdout.strip()
-            status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                                    capture_output=True, text=True, timeout=30)
-            if status.returncode == 0:
-                info["git_dirty"] = bool(status.stdout.strip())
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return info
-
-
 def read_parquet_bytes(data: bytes):
     """A ``pyarrow.Table`` from Parquet bytes."""
     import pyarrow as pa

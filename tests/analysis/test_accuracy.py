@@ -46,7 +46,7 @@ def test_bad_campaign_file_is_one_line(tmp_path):
     import subprocess
     import sys
 
-    p = subprocess.run([sys.executable, "-m", "analysis.cli", "bench", "accuracy", "--campaign",
+    p = subprocess.run([sys.executable, "-m", "rig.console", "bench", "accuracy", "--campaign",
                         str(tmp_path / "nosuch.toml"), "--analyse-only"], capture_output=True, text=True)
     assert p.returncode == 2 and "--campaign" in p.stderr and "no such file" in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1

@@ -211,7 +211,7 @@ def modal_once():
 @pytest.fixture(scope="module")
 def replicated(tmp_path_factory):
     """``tmpd replicate`` on the small campaigns (their files stand in for data/campaigns/)."""
-    from analysis.replicate import replicate
+    from rig.replicate import replicate
 
     root = tmp_path_factory.mktemp("report")
     files = root / "campaigns"
@@ -232,11 +232,12 @@ def replicated(tmp_path_factory):
         for p, a in (("p1", 1.0), ("p2", 2.0))]))
     per.to_csv(bench / "accuracy.csv", index=False)
     summ.to_csv(bench / "accuracy_summary.csv", index=False)
-    import analysis.check
+    import rig.check
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr("analysis.report.campaign_file", lambda name: files / f"{name}.toml")
-        mp.setattr(analysis.check, "CHECKS", (analysis.check.check_modal,))  # the modal bounds only: seconds
+        mp.setattr("rig.replicate.campaign_file", lambda name: files / f"{name}.toml")
+        mp.setattr(rig.check, "CHECKS", (rig.check.check_modal,))  # the modal bounds only: seconds
         summary, rep = replicate(out=results, workers=1, report=root / "reports" / "r.pdf", stream=io.StringIO())
     return root, results, summary, rep
 

@@ -1,10 +1,10 @@
-"""tmpd bench steady's rule replay (analysis/steady_bench.py) on synthetic records."""
+"""tmpd bench steady's rule replay (rig/bench/steady.py) on synthetic records."""
 import subprocess
 import sys
 
 import numpy as np
 
-from analysis.steady_bench import verdict
+from rig.bench.steady import verdict
 
 
 def test_replay_matches_the_rules_on_a_modulated_record():
@@ -19,6 +19,6 @@ def test_replay_matches_the_rules_on_a_modulated_record():
 
 
 def test_bad_tail_is_one_line():
-    p = subprocess.run([sys.executable, "-m", "analysis.cli", "bench", "steady", "--duration", "3", "--tail", "5"],
+    p = subprocess.run([sys.executable, "-m", "rig.console", "bench", "steady", "--duration", "3", "--tail", "5"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "--tail = 5" in p.stderr and len(p.stderr.strip().splitlines()) == 1

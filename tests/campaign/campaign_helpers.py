@@ -90,7 +90,7 @@ def sdof_campaign(path: Path, *, name: str = "t", freqs=(5.0, 5.5, 6.0, 6.5), da
 
 
 def subprocess_env() -> dict:
-    """Environment for ``python -m rig.campaign`` in a subprocess: repo and helpers importable."""
+    """Environment for ``python -m rig.console campaign`` in a subprocess: repo and helpers importable."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(HERE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     return env

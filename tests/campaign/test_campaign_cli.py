@@ -5,9 +5,9 @@ import json
 
 import pytest
 
-import analysis.cli as tmpd_cli
+import rig.console as tmpd_cli
 from campaign_helpers import sdof_campaign, write
-from rig.campaign import cli
+from rig.console import main as tmpd_main
 
 
 @pytest.fixture
@@ -18,7 +18,7 @@ def only_campaign(monkeypatch):
 
 
 def test_registered_in_tmpd():
-    assert tmpd_cli.SUBCOMMANDS["campaign"][0] == "rig.campaign.cli"
+    assert "campaign" in tmpd_cli.SUBCOMMANDS and tmpd_cli.module("campaign").__name__ == "rig.console.campaign"
 
 
 BAD = {
@@ -46,7 +46,7 @@ def test_bad_file_prints_one_line_naming_the_key(tmp_path, capsys, only_campaign
 
 def test_bad_workers_is_a_usage_error(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
-        cli.main([str(tmp_path / "c.toml"), "--workers", "0"])
+        tmpd_main(["campaign", str(tmp_path / "c.toml"), "--workers", "0"])
     assert exc.value.code == 2 and "--workers: '0': valid: an integer >= 1" in capsys.readouterr().err
 
 
@@ -71,7 +71,7 @@ def test_failures_give_exit_code_1_and_text_summary(tmp_path, capsys):
         [sweep]
         x = [1, 2, 3]
         """)
-    assert cli.main([str(f), "--workers", "1", "--out", str(tmp_path / "o")]) == 1
+    assert tmpd_main(["campaign", str(f), "--workers", "1", "--out", str(tmp_path / "o")]) == 1
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("tmpd campaign: fl: 3 points: run 3, skipped 0, failed 1, wall ")
     assert out[2].startswith("tmpd campaign: failed point 1 ") and "ValueError: x = 2" in out[2]
@@ -79,6 +79,6 @@ def test_failures_give_exit_code_1_and_text_summary(tmp_path, capsys):
 
 def test_dry_run_runs_nothing(tmp_path, capsys):
     f = sdof_campaign(tmp_path / "c.toml", name="dr")
-    assert cli.main([str(f), "--out", str(tmp_path / "o"), "--dry-run"]) == 0
+    assert tmpd_main(["campaign", str(f), "--out", str(tmp_path / "o"), "--dry-run"]) == 0
     assert "8 points valid; 0 stored, 8 to run" in capsys.readouterr().out
     assert not list((tmp_path / "o" / "points").iterdir())

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from analysis.cli import main
+from rig.console import main
 from sim.dem.initial import random_positions, settle
 from sim.dem.shake import Drive, shake
 from sim.errors import InputError

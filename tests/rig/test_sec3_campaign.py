@@ -110,7 +110,7 @@ def test_task_rows_and_columns():
 
 # ------------------------------------------------------------------ the loop holds, a fixed drive does not
 def _bounds() -> dict:
-    from analysis.check import load_bounds
+    from analysis.bounds import load_bounds
 
     return load_bounds()["sec3_rig_peaks"]
 
@@ -297,7 +297,7 @@ def test_figures():
 @pytest.mark.slow
 def test_check_sec3_rig_passes():
     """The `tmpd check` bound (about a minute): peaks of 1 and 3 on a 0.05 Hz grid vs modal."""
-    from analysis.check import check_sec3_rig, load_bounds
+    from rig.check import check_sec3_rig, load_bounds
 
     rows = check_sec3_rig(load_bounds())
     assert len(rows) == 4 and all(r.passed for r in rows), [(r.name, r.value, r.limit) for r in rows]

@@ -7,17 +7,10 @@ Ctrl-C (finished points are kept; rerun the same command to resume).
 from __future__ import annotations
 
 import argparse
+import json
 
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1 (e.g. ``--workers``)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: valid: an integer >= 1") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: valid: an integer >= 1")
-    return n
+from rig.campaign.runner import run_campaign
+from rig.console.common import positive_int
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,10 +29,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
-    from .runner import run_campaign
-
     summary = run_campaign(args.file, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
                            out=args.out, dry_run=args.dry_run)
     if args.json:
@@ -50,27 +39,3 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(summary.text())
     return 0 if summary.ok else 1
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m rig.campaign``: the same command without the rest of ``tmpd``.
-
-    Mirrors the ``tmpd`` dispatcher: bad input prints one line and returns 2,
-    Ctrl-C returns 130.
-    """
-    import sys
-
-    from sim.errors import InputError
-
-    parser = argparse.ArgumentParser(prog="tmpd campaign",
-                                     description="Run or resume a campaign file on local cores or a Dask cluster.")
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return int(run(args) or 0)
-    except InputError as exc:
-        print(f"tmpd campaign: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("tmpd campaign: interrupted", file=sys.stderr)
-        return 130

@@ -1,4 +1,4 @@
-"""``tmpd bench``: timing benchmarks (they print figures; they are not pass/fail tests).
+"""The DEM kernel benchmark (``tmpd bench dem``; it prints figures, it is not a pass/fail test).
 
 ``tmpd bench dem [--json] [--steps N]``: the paper's bed (Table 2: 210 spheres
 of 3.2 mm in the 34.04 x 24.64 x 19.30 mm enclosure, from ``data/``), settled
@@ -20,10 +20,10 @@ side walls stay still, the one difference), one MPI task and one thread. Its loo
 cycle (wall clock) is set beside this engine's wall figure from the same command.
 
 ``tmpd bench accuracy [--quick] [--json] [--workers N] [--out DIR] [--tolerance T]
-[--analyse-only]``: speed against error of the fidelity settings (:mod:`analysis.accuracy`).
+[--analyse-only]``: speed against error of the fidelity settings (:mod:`rig.bench.accuracy`).
 
 ``tmpd bench steady [--duration S] [--tail S] [--seed N] [--workers N] [--json]``: the steady-state
-rules against long records (:mod:`analysis.steady_bench`).
+rules against long records (:mod:`rig.bench.steady`).
 """
 from __future__ import annotations
 
@@ -32,27 +32,6 @@ import json
 import math
 
 BENCHES = ("dem", "accuracy", "steady")
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from analysis import accuracy, steady_bench
-
-    parser.add_argument("which", choices=BENCHES,
-                        help="what to benchmark: dem (the DEM engine), accuracy (fidelity settings: speed against error), "
-                             "steady (the steady-state rules against long records)")
-    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
-    parser.add_argument("--steps", type=int, default=None,
-                        help="timed steps per level (default: one whole drive cycle)")
-    parser.add_argument("--repeat", type=int, default=2, help="timed repeats per level, best taken (default 2)")
-    parser.add_argument("--freq", type=float, default=10.0, help="drive frequency (Hz, default 10)")
-    parser.add_argument("--levels", type=float, nargs="+", default=[0.5, 3.0], metavar="G",
-                        help="acceleration amplitudes in g (default 0.5 3)")
-    parser.add_argument("--lammps", action="store_true",
-                        help="bench dem: also run the same scene in LAMMPS and print its time per step beside ours")
-    parser.add_argument("--lmp", default="lmp", metavar="PATH", help="the LAMMPS executable (default lmp)")
-    group = parser.add_argument_group("bench accuracy")
-    accuracy.add_arguments(group)
-    steady_bench.add_arguments(parser.add_argument_group("bench steady"))
 
 
 def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0),
@@ -125,7 +104,7 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
     return out
 
 
-_LAMMPS_IN = """# tmpd bench dem --lammps: the paper's bed shaken at {freq:g} Hz, {level:g} g (written by analysis.bench)
+_LAMMPS_IN = """# tmpd bench dem --lammps: the paper's bed shaken at {freq:g} Hz, {level:g} g (written by rig.bench.dem)
 units si
 atom_style sphere
 dimension 3
@@ -199,42 +178,3 @@ def lammps_level(exe: str, cfg, positions, dt: float, drive, level: float, warm:
     version = re.search(r"LAMMPS \((.*?)\)", log)
     return {"accel_g": level, "steps": int(nst), "atoms_at_end": int(atoms),
             "us_per_step_wall": 1e6 * float(t) / int(nst), "version": version.group(1) if version else None}
-
-
-def run(args: argparse.Namespace) -> int:
-    if args.which == "steady":
-        from analysis import steady_bench
-
-        return steady_bench.run(args)
-    if args.which == "accuracy":
-        from analysis import accuracy
-
-        return accuracy.run(args)
-    if args.which == "dem":
-        exe = lammps_executable(args.lmp) if args.lammps else None  # before the long part
-        res = bench_dem(args.steps, args.repeat, args.freq, tuple(args.levels), exe)
-        if args.json:
-            print(json.dumps(res, indent=2))
-            return 0
-        sc = res["scene"]
-        print(f"DEM benchmark: {sc['particles']} spheres of {sc['diameter_m'] * 1e3:g} mm in "
-              + " x ".join(f"{v * 1e3:g}" for v in sc["enclosure_m"]) + f" mm, {sc['frequency_hz']:g} Hz, "
-              f"{sc['friction_model']}")
-        print(f"  compile / cache load {res['compile_or_cache_load_s']:.2f} s; settling "
-              f"{res['settle']['simulated_s']:.3f} s simulated in {res['settle']['wall_s']:.1f} s")
-        print(f"  {'level':>6} {'dt (us)':>8} {'us/step':>8} {'(wall)':>8} {'particle-steps/s':>17} "
-              f"{'contacts/step':>14} {'rebuilds/1000':>14} {'sim s / s':>10}")
-        for lv in res["levels"]:
-            print(f"  {lv['accel_g']:5.2g}g {lv['dt_s'] * 1e6:8.4f} {lv['us_per_step']:8.2f} "
-                  f"{lv['us_per_step_wall']:8.2f} {lv['particle_steps_per_s']:17.3e} {lv['contacts_per_step']:14.1f} "
-                  f"{lv['rebuilds_per_1000_steps']:14.2f} {lv['simulated_s_per_wall_s']:10.4f}")
-        for lv in res["levels"]:
-            print(f"  {lv['accel_g']:5.2g}g: {lv['pp_contacts_per_step']:.1f} particle-particle + "
-                  f"{lv['wall_contacts_per_step']:.1f} wall contacts per step, {lv['listed_pairs_at_end']} listed pairs")
-        for lm in res.get("lammps", []):
-            ours = next(lv for lv in res["levels"] if lv["accel_g"] == lm["accel_g"])
-            print(f"  LAMMPS ({lm['version']}) {lm['accel_g']:g}g: {lm['us_per_step_wall']:.2f} us/step (wall, "
-                  f"{lm['steps']} steps, {lm['atoms_at_end']} atoms at the end) vs {ours['us_per_step_wall']:.2f} here: "
-                  f"{lm['us_per_step_wall'] / ours['us_per_step_wall']:.1f}x")
-        return 0
-    return 2  # pragma: no cover - argparse restricts the choice

@@ -1,0 +1,76 @@
+"""The acceptance check of ``tmpd check``: every CI bound of ``data/check_bounds.toml``.
+
+:data:`CHECKS` lists the checks in the order printed: the modal ones
+(:func:`analysis.bounds.check_modal`) and the rig's stepped sine through the linear
+configurations' resonances (:func:`check_sec3_rig`, which simulates).  Each returns
+:class:`analysis.bounds.Bound` rows.
+"""
+from __future__ import annotations
+
+from analysis.bounds import Bound, check_modal, load_bounds
+from rig.sec3 import campaign_controller, modal_peak_frequencies, peak_grid, run_sec3, sec3_peaks
+from sim.errors import InputError
+
+__all__ = ["CHECKS", "Bound", "check_modal", "check_sec3_rig", "load_bounds", "run_checks"]
+
+
+def check_sec3_rig(bounds: dict) -> list[Bound]:
+    """Sec. 3 on the virtual rig (issue 6): the peak frequencies of the linear configurations from
+    the rig's stepped sine against the modal analysis, and the loop's control error there.
+
+    For each configuration of ``sec3_rig_peaks.configs`` (the ones without particles: no DEM),
+    a stepped sine through the shaker at ``level`` on a grid of multiples of ``step_hz``, the
+    ``half_points`` grid points either side of each natural frequency in 4–12 Hz, with
+    ``min_dwell_s`` at each point.  Each peak of the RMS absolute tip acceleration is refined by
+    the SDOF fit (:func:`analysis.frf.find_peak`) and compared with the mode's natural frequency
+    (value: relative difference).  ``sec3_rig_control``: the largest |control error| over the
+    same points.  The controller settings are the Sec. 3 campaign's (``data/campaigns/sec3.toml``,
+    its rig case of the configuration).
+    """
+    b = bounds["sec3_rig_peaks"]
+    step, n = float(b["step_hz"]), int(b["half_points"])
+    out, errors = [], []
+    for config in b["configs"]:
+        modes = modal_peak_frequencies(config)
+        grid = peak_grid(config, step, n)
+        table = run_sec3(config, float(b["level"]), grid, "rig", min_dwell_s=float(b["min_dwell_s"]), seed=0,
+                         controller=campaign_controller(config))
+        if table["failure"].iloc[0]:
+            raise InputError(f"check_bounds.toml: sec3_rig_peaks: the rig run of {config} stopped: "
+                             f"{table['failure'].iloc[0]}")
+        errors.append((config, table))
+        peaks = sec3_peaks(table, keys=("config",))
+        for _, p in peaks.iterrows():
+            f_modal = modes[int(p["mode"])][1]
+            out.append(Bound("sec3_rig_peaks", f"{config} mode {int(p['mode'])}",
+                             abs(p["frequency"] / f_modal - 1.0), b["limit"],
+                             f"rig {p['frequency']:.4f} Hz (grid {p['grid_frequency']:.2f} Hz, step {step:g} Hz, "
+                             f"sub-grid resolution {p['resolution']:.4f} Hz) vs modal {f_modal:.4f} Hz"))
+    worst = max(((c, t.loc[t["control_error"].abs().idxmax()]) for c, t in errors),
+                key=lambda ct: abs(ct[1]["control_error"]))
+    n_pts = sum(len(t) for _, t in errors)
+    out.append(Bound("sec3_rig_control", "loop through the resonances", abs(float(worst[1]["control_error"])),
+                     bounds["sec3_rig_control"]["limit"],
+                     f"largest |control error| of {n_pts} points at G = {float(b['level']):g} m/s^2: "
+                     f"{worst[0]} at {worst[1]['frequency']:.2f} Hz"))
+    return out
+
+
+#: every check, in the order printed
+CHECKS = (check_modal, check_sec3_rig)
+
+
+def run_checks(bounds: dict | None = None) -> tuple[list[Bound], list[dict]]:
+    """Every check of :data:`CHECKS`: ``(rows, errors)``; a check that cannot run (bad bounds file,
+    a rig stop) is one ``{"check", "error"}`` entry of ``errors`` and the others still run."""
+    rows, errors = [], []
+    try:
+        cfg = load_bounds() if bounds is None else bounds
+    except InputError as exc:
+        return rows, [{"check": "load_bounds", "error": str(exc)}]
+    for check in CHECKS:
+        try:
+            rows += check(cfg)
+        except InputError as exc:
+            errors.append({"check": check.__name__, "error": str(exc)})
+    return rows, errors

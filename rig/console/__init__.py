@@ -1,0 +1,83 @@
+"""The ``tmpd`` command: one console on top of the lab, one module per subcommand.
+
+Each subcommand is a module of this package (``rig.console.<name>``) with two functions::
+
+    add_arguments(parser: argparse.ArgumentParser) -> None
+    run(args: argparse.Namespace) -> int      # the process exit code
+
+This package owns every parser and all printing; the lab (:mod:`rig`), the analysis
+(:mod:`analysis`) and the physics (:mod:`sim`) below it return results and raise errors.
+Only the module of the chosen subcommand is imported, so ``tmpd --help`` and ``tmpd X --help``
+stay fast.  Errors a user can fix (bad input, a malformed data file) are
+:class:`sim.errors.InputError` and print as one line without a traceback (exit 2); the
+project's own run-time stops (``sim.dem.DemError``, the rig's ``RigStop``) print one line too
+(exit 3); Ctrl-C exits 130.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+from sim.errors import InputError
+
+#: subcommand -> one-line help; the module is ``rig.console.<subcommand>``
+SUBCOMMANDS: dict[str, str] = {
+    "modes": "natural frequencies per configuration: analytic, FE, the paper",
+    "check": "CI error bounds against the paper; exits non-zero on a broken bound",
+    "run": "one scene point: a configuration under a force or base excitation",
+    "calibrate": "fit the inputs the paper does not state to its reported frequencies",
+    "shake": "shaken-box DEM scene: dissipated power, ledger, effective mass, loss factor",
+    "bench": "timing benchmarks (bench dem: the DEM engine on the paper's bed)",
+    "campaign": "run or resume a campaign file on local cores or a Dask cluster",
+    "report": "PDF comparison of stored results with the paper, figure by figure (never simulates)",
+    "replicate": "run every replica campaign (resumes), then write reports/tmpd-replica[-quick].pdf",
+}
+
+
+def module(name: str):
+    """The console module of subcommand ``name``."""
+    return importlib.import_module(f"{__name__}.{name}")
+
+
+def build_parser(commands=tuple(SUBCOMMANDS)) -> argparse.ArgumentParser:
+    """The ``tmpd`` parser, with the arguments of the subcommands in ``commands`` (default all)."""
+    parser = argparse.ArgumentParser(prog="tmpd", description="A virtual vibration lab for the tuned mass particle damper.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, help_ in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        if name in commands:
+            module(name).add_arguments(p)
+    return parser
+
+
+def _command(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first word that is one), or None."""
+    return next((a for a in argv if a in SUBCOMMANDS), None)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = _command(argv)
+    parser = build_parser((command,) if command else ())
+    args = parser.parse_args(argv)
+    try:
+        return int(module(args.command).run(args) or 0)
+    except InputError as exc:
+        print(f"tmpd {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:
+        # the project's own run-time stops (a DEM run gone invalid, a rig limit) name what happened
+        # in their message: one line, exit 3; anything else keeps its traceback
+        if type(exc).__module__.split(".")[0] not in ("sim", "rig", "analysis"):
+            raise
+        print(f"tmpd {args.command}: stopped: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print(f"tmpd {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # the reader of stdout went away (``tmpd modes | head``): stop quietly
+        sys.stdout = open(os.devnull, "w")
+        return 141

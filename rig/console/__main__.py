@@ -1,0 +1,6 @@
+"""``python -m rig.console COMMAND ...``: the ``tmpd`` command."""
+import sys
+
+from rig.console import main
+
+sys.exit(main())

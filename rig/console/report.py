@@ -1,0 +1,41 @@
+"""``tmpd report``: the PDF comparison of stored results with the paper
+(:func:`analysis.report.build_report`; never simulates)."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from analysis.jsonio import dumps
+from analysis.report import build_report
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("results", nargs="*", metavar="RESULTS", default=None,
+                        help="result directories, searched in order (default: results/)")
+    parser.add_argument("-o", "--output", metavar="PDF", default="reports/tmpd-report.pdf",
+                        help="the PDF to write (default reports/tmpd-report.pdf)")
+    parser.add_argument("--quick", action="store_true",
+                        help="prefer a campaign's -quick table when the full one is also stored")
+    parser.add_argument("--json", action="store_true", help="print what was written as JSON (keys in README)")
+
+
+def run(args: argparse.Namespace) -> int:
+    dirs = args.results or ["results"]
+    rep = build_report(dirs, args.output, prefer_quick=args.quick)
+    if args.json:
+        print(dumps(rep.to_dict()))
+        return 1 if any(p.kind == "error" for p in rep.pages) else 0
+    print(f"tmpd report: wrote {rep.pdf} ({len(rep.pages)} pages, {rep.wall_s:.1f} s)")
+    for name, t in rep.campaigns.items():
+        print(f"  {name:7s} {t['table']} ({t['points']} points{', quick' if t['quick'] else ''})")
+    for name, m in rep.missing.items():
+        print(f"  {name:7s} missing: {m['why']}; produce it with: {m['command']}")
+    errors = [p for p in rep.pages if p.kind == "error"]
+    for p in errors:
+        print(f"tmpd report: page {p.number} not drawn: {'; '.join(p.notes)}", file=sys.stderr)
+    n_comp = sum(r["status"] == "computed" for r in rep.comparison)
+    n_num = sum(r["status"] != "coordinate" for r in rep.comparison)
+    failed = [b for b in rep.bounds if not b["passed"]]
+    print(f"  paper numbers with a replica value: {n_comp} of {n_num}; CI bounds: "
+          f"{len(rep.bounds) - len(failed)} of {len(rep.bounds)} hold")
+    return 1 if errors else 0

@@ -1,0 +1,58 @@
+"""``tmpd shake``: the shaken-box DEM scene (:func:`sim.dem.shake.shake`): dissipated power,
+the energy ledger, effective mass and loss factor."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from sim.dem.bodies import DemConfig
+from sim.dem.shake import Drive, shake
+from sim.errors import InputError
+from sim.parameters import load_inputs
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--freq", type=float, required=True, metavar="HZ", help="drive frequency (Hz)")
+    amp = parser.add_mutually_exclusive_group(required=True)
+    amp.add_argument("--accel", type=float, metavar="G", help="acceleration amplitude, in units of the scene's gravity (data/: gravity)")
+    amp.add_argument("--disp", type=float, metavar="MM", help="displacement amplitude (mm)")
+    parser.add_argument("--duration", type=float, required=True, metavar="S", help="simulated time after settling (s)")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the initial positions (default: data/dem_numerics.toml)")
+    parser.add_argument("--friction-model", default="coulomb", choices=("coulomb", "mindlin"),
+                        help="tangential contact model (default coulomb)")
+    parser.add_argument("--transient-cycles", type=int, default=2, metavar="N",
+                        help="drive cycles left out of the steady window (default 2)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.transient_cycles < 0:
+        raise InputError(f"--transient-cycles = {args.transient_cycles}; valid: an integer >= 0")
+    cfg = DemConfig.from_inputs(load_inputs(), friction_model=args.friction_model)
+    g = math.hypot(*cfg.gravity)
+    drive = (Drive.from_acceleration(args.freq, args.accel, g) if args.accel is not None
+             else Drive(args.freq, args.disp * 1e-3))
+    res = shake(cfg, drive, args.duration, seed=args.seed, transient_cycles=args.transient_cycles)
+    if args.json:
+        print(json.dumps(res.as_dict(), indent=2))
+        return 0
+    led = res.ledger_window
+    print(f"shaken box: {res.n_particles} particles ({res.bed_mass * 1e3:.3f} g), {res.frequency:g} Hz, "
+          f"{res.accel_amplitude / res.gravity:.3g} g ({res.displacement_amplitude * 1e3:.4g} mm), "
+          f"{res.duration:g} s, dt = {res.dt * 1e6:.4g} us, seed {res.seed}, {res.friction_model}")
+    print(f"  steady window {res.window[0]:.4g}-{res.window[1]:.4g} s")
+    print(f"  mean dissipated power   {res.mean_power * 1e3:10.4f} mW   (fundamental: {res.fundamental_power * 1e3:.4f} mW)")
+    print(f"  off the floor           {100 * res.off_floor_fraction:10.2f} %")
+    print(f"  effective mass          {res.effective_mass.real * 1e3:10.4f} g   "
+          f"({res.effective_mass.real / res.bed_mass:.3f} x bed), loss factor {res.loss_factor:.4f}")
+    print("  ledger over the window (mJ):")
+    print(f"    work of the enclosure  {led.work_enclosure * 1e3:12.5f}")
+    print(f"    stored change          {led.stored_change * 1e3:12.5f}")
+    for c in led.damping:
+        print(f"    damping  {c:14s}{led.damping[c] * 1e3:12.5f}    friction {led.friction[c] * 1e3:12.5f}")
+    print(f"    residual               {led.residual * 1e3:12.5f}   ({100 * led.relative_residual:.4f} % of "
+          f"{led.gross * 1e3:.4g} exchanged)")
+    print(f"  contacts/step {res.contacts_per_step:.1f}, list rebuilds per 1000 steps {res.rebuilds_per_1000:.2f}, "
+          f"wall time {res.wall_time:.1f} s")
+    return 0
