@@ -27,8 +27,6 @@ rules against long records (:mod:`rig.bench.steady`).
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 
 BENCHES = ("dem", "accuracy", "steady")

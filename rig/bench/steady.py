@@ -15,8 +15,6 @@ the rule never passes), ``steady`` (whether it passed), ``amplitude_err`` (relat
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 
 import numpy as np
