@@ -1,4 +1,4 @@
-"""`tmpd run` as a user runs it: its JSON keys (README) and the per-cycle amplitudes."""
+"""`tmpd run` as a user runs it: its JSON keys (docs/json.md) and the per-cycle amplitudes."""
 import json
 import os
 import subprocess

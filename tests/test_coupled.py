@@ -318,7 +318,7 @@ def test_adaptive_dem_step_grows_for_a_resting_bed_and_the_ledger_still_closes(t
     assert ad.dem_steps["dt_max"] > 1.5 * fixed.dem_steps["dt_max"]
     assert ad.dem_steps["steps"] < 0.8 * fixed.dem_steps["steps"]
     assert ad.ledger["closure_relative"] < 1e-3
-    # within 1 %: short transients of a resting bed differ by 0.3-0.6 % between DEM steps (README)
+    # within 1 %: short transients of a resting bed differ by 0.3-0.6 % between DEM steps (docs/benchmarks.md)
     assert ad.amplitude == pytest.approx(fixed.amplitude, rel=1e-2)
     assert runs[1].amplitude == ad.amplitude and runs[1].ledger == ad.ledger
 

@@ -16,7 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the PDF to write (default reports/tmpd-report.pdf)")
     parser.add_argument("--quick", action="store_true",
                         help="prefer a campaign's -quick table when the full one is also stored")
-    parser.add_argument("--json", action="store_true", help="print what was written as JSON (keys in README)")
+    parser.add_argument("--json", action="store_true", help="print what was written as JSON (keys: docs/json.md)")
 
 
 def run(args: argparse.Namespace) -> int:

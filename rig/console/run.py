@@ -28,7 +28,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=None, help="seed of the particles' initial positions")
     parser.add_argument("--fidelity", action="append", default=[], metavar="KEY=VALUE",
                         help="override a data/fidelity.toml entry (repeatable)")
-    parser.add_argument("--json", action="store_true", help="print JSON (keys documented in README)")
+    parser.add_argument("--json", action="store_true", help="print JSON (keys: docs/json.md)")
 
 
 def run(args) -> int:

@@ -161,7 +161,7 @@ def test_peak_search_settings_are_checked_before_anything_runs(tmp_path, key, va
         plan(load_campaign(write(tmp_path / "b.toml", body)))
 
 
-@pytest.mark.slow  # about 60 s of DEM; the Sec. 4 files no longer sweep in steps (README, bench_sweep)
+@pytest.mark.slow  # about 60 s of DEM; the Sec. 4 files no longer sweep in steps (docs/campaigns.md, bench_sweep)
 def test_stepped_sweep_starts_each_frequency_from_the_last(tmp_path, monkeypatch):
     """scene_point chained along the frequency (a stepped sine sweep, PD at 0.01 N where the bed cannot
     lift off): the first point starts from the rigid-bed model, each next one from the point before's
