@@ -106,10 +106,9 @@ def test_bad_scene_inputs():
         Scene(INPUTS, "tmpd", Excitation("force", 0.1, 6.0)).steady_state()
 
 
-def test_coupled_dem_ledger_closes_and_rest_is_weight(tmp_path, monkeypatch):
+def test_coupled_dem_ledger_closes_and_rest_is_weight():
     """A short TMPD run with softened contacts: the global ledger (drive = beam + damping + particles)
     closes within 0.5 % of the drive's work, and the static weight never shows as work."""
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     fid = fast(stiffness_scale=1e-2, steps_per_cycle=200)
     scene = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 5.7), fid, seed=3)
     r = scene.run(duration=0.5, steady_stop=False)
@@ -121,10 +120,9 @@ def test_coupled_dem_ledger_closes_and_rest_is_weight(tmp_path, monkeypatch):
     assert abs(led["work_external"]) > 10 * abs(led["particles_stored_change"])
 
 
-def test_compiled_march_equals_single_steps(tmp_path, monkeypatch):
+def test_compiled_march_equals_single_steps():
     """CoupledStepper.march (the compiled macro loop) gives the numbers of as many step() calls, bit for
     bit, with the DEM running: the stepper's state goes in and out of the loop intact."""
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     scene = Scene(INPUTS, "tmpd", Excitation("force", 0.3, 5.7), fast(stiffness_scale=1e-3), seed=2)
     H = 1.0 / 5.7 / 100
     n = 60
@@ -142,11 +140,10 @@ def test_compiled_march_equals_single_steps(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("kind,level", [("force", 0.11), ("base", 2.0)])
-def test_warm_start_closes_its_ledger_and_keeps_the_bed_in_the_enclosure(kind, level, tmp_path, monkeypatch):
+def test_warm_start_closes_its_ledger_and_keeps_the_bed_in_the_enclosure(kind, level):
     """A run started from another frequency's final state (a peak search's warm start): the bed keeps its
     place relative to the enclosure (the base's displacement carries over), and the new run's ledger
     closes like a cold run's (its stored-energy snapshot sees the enclosure where it is)."""
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     fid = fast(stiffness_scale=1e-2, steps_per_cycle=200)
     a = Scene(INPUTS, "tmpd", Excitation(kind, level, 5.7), fid, seed=3).run(duration=0.5, steady_stop=False)
     (eta, etad, gb, gv), dem = a.final_state
@@ -178,14 +175,13 @@ def test_stop_below_cuts_short_only_a_run_that_cannot_reach_it():
         scene.run(stop_below=-1.0)
 
 
-def test_rigid_bed_phasor_is_the_dem_low_level_limit(tmp_path, monkeypatch):
+def test_rigid_bed_phasor_is_the_dem_low_level_limit():
     """Without particles the rigid-bed phasor is the modal closed form; with a bed that cannot lift off
     (PD, 0.01 N) the coupled DEM run started from it stays there: steady within a few blocks, its
     amplitude within 1 % of the model's (the DEM couples the bed vertically at the enclosure node, as
     this model does; the glued structure also carries the bed's rotary inertia and differs by ~3 %)."""
     from rig.scenes import _rigid_bed_start
 
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     base = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0))
     np.testing.assert_allclose(base.rigid_bed_phasor(), base._modal_phasor(), rtol=1e-12)
     scene = Scene(INPUTS, "pd", Excitation("force", 0.01, 7.1), seed=1)
@@ -217,7 +213,7 @@ def test_rigid_bed_peak_is_the_models_largest_response_and_none_where_the_bed_li
     assert rigid_bed_peak(Scene(INPUTS, "tmpd", Excitation("force", 0.30, 1.0)), lo, hi) is None
 
 
-def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_linear(tmp_path, monkeypatch):
+def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_linear():
     """A chained search's first run (rig.scenes._continued_start): from the steady state at 0.01 N (PD,
     a bed that cannot lift off, so the response is linear in the force) the final state, stored as JSON
     and read back bit for bit, scaled by the level ratio, is the steady state at 0.02 N: the run from it
@@ -226,7 +222,6 @@ def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_l
     from rig.scenes import _continued_start, _rigid_bed_start
     from sim.coupled import CoupledStepper, state_from_json, state_to_json
 
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     low = Scene(INPUTS, "pd", Excitation("force", 0.01, 7.1), seed=1)
     a = low.run(duration=6.0, **_rigid_bed_start(low))
     text = state_to_json(a.final_state)
@@ -303,11 +298,10 @@ def test_rotating_enclosure_starts_with_the_bed_turned_with_it():
     assert st.Nm == 0.0 and st.Mp == pytest.approx(-st.m_p * st.grav * ax)
 
 
-def test_adaptive_dem_step_grows_for_a_resting_bed_and_the_ledger_still_closes(tmp_path, monkeypatch):
+def test_adaptive_dem_step_grows_for_a_resting_bed_and_the_ledger_still_closes():
     """The TMPD at 0.01 N (the bed rests on the floor): the adaptive step grows well past the fixed
     one (sized for a fall from the ceiling), the ledger closes, the tip amplitude stays with the fixed
     step's, and the same inputs give the same numbers."""
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     ex = Excitation("force", 0.01, 5.7)
     fixed = Scene(INPUTS, "tmpd", ex, fast(dem_dt_adaptive=False), seed=1).run(duration=1.2, steady_stop=False)
     runs = [Scene(INPUTS, "tmpd", ex, fast(dem_dt_adaptive=True), seed=1).run(duration=1.2, steady_stop=False)
@@ -323,10 +317,9 @@ def test_adaptive_dem_step_grows_for_a_resting_bed_and_the_ledger_still_closes(t
     assert runs[1].amplitude == ad.amplitude and runs[1].ledger == ad.ledger
 
 
-def test_adaptive_dem_step_shrinks_for_fast_particles_and_keeps_the_clocks_together(tmp_path, monkeypatch):
+def test_adaptive_dem_step_shrinks_for_fast_particles_and_keeps_the_clocks_together():
     """The step grows for a bed at rest, goes back to the fixed step at once when a particle moves
     fast, never below it, and the DEM's clock stays the beam's through the changes."""
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
     scene = Scene(INPUTS, "pd", Excitation("force", 0.11, 7.1), fast(), seed=2)
     H = 1.0 / 7.1 / 100
     st = scene.stepper(H)

@@ -30,8 +30,7 @@ def from_steady_beam(fid: Fidelity):
     return scene.run(duration=DURATION, steady_stop=False, beam_state=(q.imag.copy(), w * q.real))
 
 
-def test_default_fidelity_reproduces_the_reference_amplitude(tmp_path, monkeypatch):
-    monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path))
+def test_default_fidelity_reproduces_the_reference_amplitude():
     default = Fidelity.load()
     ref = from_steady_beam(Fidelity.load(**reference_overrides()))
     run = from_steady_beam(default)
