@@ -2,7 +2,7 @@
 
 A campaign yields one result per point (configuration, excitation level,
 drive frequency, ...), each with the response amplitude of
-:func:`analysis.signal.harmonic_fit` (and its RMS, phase ...).  This module
+:func:`sim.signal.harmonic_fit` (and its RMS, phase ...).  This module
 
 * collects such points into a long **FRF table** (:func:`frf_table`);
 * finds the **resonance peak** of each mode inside a frequency band and refines

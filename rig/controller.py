@@ -13,7 +13,7 @@ whole cycles this is the Fourier coefficient at the drive frequency (harmonics a
 offset are rejected); the least-squares form stays exact for a pure tone when the cycle
 does not end on a sample and when the frequency sweeps.  Amplitude
 :math:`A = \\sqrt{a^2+b^2}`, phase :math:`\\varphi = \\operatorname{atan2}(a, b)` such that
-:math:`y \\approx A\\sin(\\theta + \\varphi)` (the convention of :mod:`analysis.signal`: phase
+:math:`y \\approx A\\sin(\\theta + \\varphi)` (the convention of :mod:`sim.signal`: phase
 lead over the drive).  The window is a rectangular one of length :math:`T_w = n/f`, so
 the filter's noise bandwidth is :math:`1/T_w = f/n` Hz and a tone :math:`\\Delta f`
 away is rejected by :math:`|\\operatorname{sinc}(\\Delta f\\,T_w)|`.

@@ -27,8 +27,8 @@ from analysis.frf import (
     shift_trend,
     suppression_ratio,
 )
-from analysis.signal import harmonic_fit
 from sim.errors import InputError
+from sim.signal import harmonic_fit
 
 ZETAS = (0.005, 0.01, 0.02, 0.05)
 H_VALUES = (0.25, 0.5, 1.0, 2.0)

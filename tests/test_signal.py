@@ -1,4 +1,4 @@
-"""analysis.signal on synthetic signals of known amplitude, frequency and phase."""
+"""sim.signal on synthetic signals of known amplitude, frequency and phase."""
 from __future__ import annotations
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.signal import (
+from sim.signal import (
     UNIFORM_RTOL,
     cycle_amplitudes,
     cycle_window,
