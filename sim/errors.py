@@ -1,6 +1,8 @@
 """Errors a user can fix by changing an input."""
 from __future__ import annotations
 
+import numpy as np
+
 
 class InputError(ValueError):
     """Bad input: the message names the field, its value and what is valid.
@@ -18,3 +20,10 @@ def require_positive(field: str, value: float, unit: str = "") -> float:
     if not (v > 0.0 and v < float("inf")):
         raise InputError(f"{field} = {value!r} {unit}".rstrip() + f"; valid: a finite number > 0 {unit}".rstrip())
     return v
+
+
+def require_integer(field: str, value: object, minimum: int) -> int:
+    """Return ``value`` as int if it is an integer (not a bool) >= ``minimum``, else raise :class:`InputError`."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InputError(f"{field} = {value!r}; valid: an integer >= {minimum}")
+    return int(value)

@@ -36,18 +36,17 @@ from typing import Sequence
 
 import numpy as np
 
-from sim.errors import InputError
+from sim.errors import InputError, require_integer
+from sim.steady import SteadyState, steady_state_start
 
 __all__ = [
     "UNIFORM_RTOL",
     "CycleWindow",
     "HarmonicFit",
-    "SteadyState",
     "cycle_window",
     "harmonic_fit",
     "whole_cycle_rms",
     "cycle_amplitudes",
-    "steady_state_start",
     "detect_steady_state",
 ]
 
@@ -121,24 +120,6 @@ def _as_frequency(frequency: object) -> float:
     if not (np.isfinite(f) and f > 0.0):
         raise InputError(f"frequency = {frequency!r} Hz; valid: a finite number > 0 Hz")
     return f
-
-
-def _as_count(name: str, value: object, minimum: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InputError(f"{name} = {value!r}; valid: an integer >= {minimum}")
-    if value < minimum:
-        raise InputError(f"{name} = {value!r}; valid: an integer >= {minimum}")
-    return int(value)
-
-
-def _as_tolerance(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} is not a number; valid: a finite number >= 0") from None
-    if not (np.isfinite(v) and v >= 0.0):
-        raise InputError(f"{name} = {value!r}; valid: a finite number >= 0")
-    return v
 
 
 # --------------------------------------------------------------------------- integrals
@@ -313,7 +294,7 @@ def cycle_window(
     if n_cycles is None:
         n = available
     else:
-        n = _as_count("n_cycles", n_cycles, 1)
+        n = require_integer("n_cycles", n_cycles, 1)
         if n > available:
             raise InputError(
                 f"n_cycles = {n_cycles!r} but only {available} whole cycles of {period!r} s fit after the "
@@ -463,7 +444,7 @@ def harmonic_fit(
     """
     tt, xx = _as_series(t, x)
     f = _as_frequency(frequency)
-    H = _as_count("harmonics", harmonics, 1)
+    H = require_integer("harmonics", harmonics, 1)
     if method not in _METHODS:
         raise InputError(f"method = {method!r}; valid: one of {', '.join(_METHODS)}")
     step = float(np.median(np.diff(tt)))
@@ -643,109 +624,6 @@ def cycle_amplitudes(
 
 
 # --------------------------------------------------------------------------- steady state
-@dataclass(frozen=True)
-class SteadyState:
-    """Result of the steady-state test on per-cycle amplitudes.
-
-    Attributes
-    ----------
-    converged : bool
-        The last ``n_consecutive`` cycles all lie within the tolerance of their mean.
-    start_cycle : int or None
-        First cycle (0 = oldest) from which *every* later cycle lies within the
-        tolerance of the reference; None if not converged.
-    t_start : float
-        Start of ``start_cycle`` (s); NaN if not converged or if times were not given.
-    reference : float
-        Mean amplitude of the last ``n_consecutive`` cycles (unit of the signal).
-    tolerance : float
-        ``rtol * reference + atol`` (unit of the signal).
-    max_deviation : float
-        Largest ``|A_j - reference|`` over the last ``n_consecutive`` cycles.
-    n_cycles : int
-        Cycles examined.
-    """
-
-    converged: bool
-    start_cycle: int | None
-    t_start: float
-    reference: float
-    tolerance: float
-    max_deviation: float
-    n_cycles: int
-
-    def to_row(self) -> dict:
-        """As a flat dict (one pandas row)."""
-        return asdict(self)
-
-
-def steady_state_start(
-    amplitudes: Sequence[float] | np.ndarray,
-    *,
-    rtol: float = 0.01,
-    atol: float = 0.0,
-    n_consecutive: int = 5,
-) -> SteadyState:
-    """Steady-state test on a sequence of per-cycle amplitudes.
-
-    Rule: with :math:`\\bar A` the mean of the last ``n_consecutive`` amplitudes and
-    :math:`\\epsilon = r_\\mathrm{tol}\\bar A + a_\\mathrm{tol}`, the record is
-    *converged* if those ``n_consecutive`` amplitudes all satisfy
-    :math:`|A_j - \\bar A| \\le \\epsilon`; steady state *starts* at the earliest
-    cycle ``k`` with :math:`|A_j - \\bar A| \\le \\epsilon` for every ``j >= k``.
-    Usable online (a simulator stops when ``converged``) and offline (the start
-    cycle bounds the transient of a stored record).
-
-    Parameters
-    ----------
-    amplitudes : array_like, shape (m,)
-        Per-cycle amplitudes, oldest first (e.g. ``cycle_amplitudes(...)["amplitude"]``).
-    rtol : float, default 0.01
-        Relative tolerance, >= 0.
-    atol : float, default 0.0
-        Absolute tolerance (unit of the amplitudes), >= 0; needed when the
-        amplitude may be near zero.
-    n_consecutive : int, default 5
-        Number of consecutive cycles that must agree, >= 2.
-
-    Returns
-    -------
-    SteadyState
-        ``t_start`` is NaN here; :func:`detect_steady_state` fills it in.
-
-    Raises
-    ------
-    sim.errors.InputError
-        Empty or non-finite amplitudes, negative tolerances, ``n_consecutive < 2``,
-        or both tolerances zero.
-    """
-    try:
-        amp = np.asarray(amplitudes, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"amplitudes = {amplitudes!r} is not numeric; valid: a 1-D array of amplitudes") from None
-    if amp.ndim != 1 or amp.size == 0:
-        raise InputError(f"amplitudes has shape {amp.shape}; valid: a non-empty 1-D array")
-    if not np.isfinite(amp).all():
-        i = int(np.argmax(~np.isfinite(amp)))
-        raise InputError(f"amplitudes[{i}] = {float(amp[i])!r}; valid: finite numbers only")
-    r = _as_tolerance("rtol", rtol)
-    a = _as_tolerance("atol", atol)
-    if r == 0.0 and a == 0.0:
-        raise InputError("rtol = 0 and atol = 0; valid: at least one tolerance > 0")
-    n = _as_count("n_consecutive", n_consecutive, 2)
-    if amp.size < n:
-        return SteadyState(False, None, float("nan"), float("nan"), float("nan"), float("nan"), int(amp.size))
-    ref = float(np.mean(amp[-n:]))
-    tol = r * abs(ref) + a
-    dev = np.abs(amp - ref)
-    max_dev = float(np.max(dev[-n:]))
-    if max_dev > tol:
-        return SteadyState(False, None, float("nan"), ref, tol, max_dev, int(amp.size))
-    outside = np.flatnonzero(dev > tol)
-    start = int(outside[-1] + 1) if outside.size else 0
-    return SteadyState(True, start, float("nan"), ref, tol, max_dev, int(amp.size))
-
-
 def detect_steady_state(
     t: Sequence[float] | np.ndarray,
     x: Sequence[float] | np.ndarray,
@@ -757,7 +635,7 @@ def detect_steady_state(
 ) -> SteadyState:
     """Where a driven response reaches steady state.
 
-    :func:`cycle_amplitudes` followed by :func:`steady_state_start`; the returned
+    :func:`cycle_amplitudes` followed by the ``flat`` rule, :func:`sim.steady.steady_state_start`; the returned
     ``t_start`` (s) is the start of the first steady cycle, usable as
     ``transient=state.t_start - t[0]`` in :func:`harmonic_fit`.
 
@@ -770,7 +648,7 @@ def detect_steady_state(
     frequency : float
         Drive frequency ``f`` (Hz).
     rtol, atol, n_consecutive
-        See :func:`steady_state_start`.
+        Tolerances (1; unit of ``x``) and cycles (count) of :func:`sim.steady.steady_state_start`.
 
     Returns
     -------

@@ -12,9 +12,9 @@ from sim.signal import (
     cycle_window,
     detect_steady_state,
     harmonic_fit,
-    steady_state_start,
     whole_cycle_rms,
 )
+from sim.steady import steady_state_start
 from sim.errors import InputError
 
 TWO_PI = 2.0 * np.pi
