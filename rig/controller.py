@@ -4,7 +4,9 @@ Tracking filter
 ---------------
 The amplitude and phase of the drive-frequency component of a channel are found by
 quadrature demodulation over the last ``n`` **whole cycles** of the drive phase
-:math:`\\theta(t)`: the least-squares fit
+:math:`\\theta(t)` (:func:`sim.signal.track`, re-exported here with :func:`~sim.signal.demodulate`,
+:func:`~sim.signal.last_cycles` and :class:`~sim.signal.TrackingEstimate`; the same fit as the
+analysis's :func:`sim.signal.harmonic_fit`): the least-squares fit
 
 .. math::  y_k \\approx a\\cos\\theta_k + b\\sin\\theta_k + c
 
@@ -69,6 +71,7 @@ import numpy as np
 
 from rig.shaker import RigStop
 from sim.errors import InputError
+from sim.signal import TrackingEstimate, demodulate, last_cycles, track  # the tracking filter
 
 __all__ = [
     "COMPRESSION_SETTINGS",
@@ -99,53 +102,6 @@ def db(ratio: float) -> float:
 
 class ControlAbort(RigStop):
     """The control amplitude left the abort band (a :class:`RuntimeError`)."""
-
-
-@dataclass(frozen=True)
-class TrackingEstimate:
-    """Drive-frequency component over a whole-cycle window.
-
-    amplitude : float  (unit of the signal); phase : float (rad, lead over the drive);
-    offset : float  DC part; cycles : float  window length in drive cycles; n : int samples.
-    """
-
-    amplitude: float
-    phase: float
-    offset: float
-    cycles: float
-    n: int
-
-
-def demodulate(y: np.ndarray, theta: np.ndarray, with_offset: bool = True) -> TrackingEstimate:
-    """Least-squares quadrature demodulation of ``y`` at the drive phase ``theta`` (rad)."""
-    y = np.asarray(y, dtype=float)
-    th = np.asarray(theta, dtype=float)
-    if y.shape != th.shape or y.ndim != 1 or y.size < 3:
-        raise InputError(f"demodulate: y and theta of shapes {y.shape}, {th.shape}; valid: equal 1-D, >= 3 samples")
-    cols = [np.cos(th), np.sin(th)]
-    if with_offset:
-        cols.append(np.ones_like(th))
-    X = np.column_stack(cols)
-    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
-    a, b = coef[0], coef[1]
-    c = coef[2] if with_offset else 0.0
-    cyc = (th[-1] - th[0]) / (2 * np.pi)
-    return TrackingEstimate(float(math.hypot(a, b)), float(math.atan2(a, b)), float(c), float(cyc), y.size)
-
-
-def last_cycles(theta: np.ndarray, n_cycles: float) -> int:
-    """Index of the first sample of the last ``n_cycles`` cycles of ``theta`` (0 if fewer)."""
-    th = np.asarray(theta)
-    return int(np.searchsorted(th, th[-1] - 2 * np.pi * n_cycles - 1e-9, side="left"))
-
-
-def track(y: np.ndarray, theta: np.ndarray, n_cycles: float) -> TrackingEstimate | None:
-    """:func:`demodulate` over the last ``n_cycles`` whole cycles; ``None`` if not yet that long."""
-    th = np.asarray(theta)
-    if th.size < 3 or th[-1] - th[0] < 2 * np.pi * n_cycles * (1 - 1e-9):
-        return None
-    i = last_cycles(th, n_cycles)
-    return demodulate(np.asarray(y)[i:], th[i:])
 
 
 @dataclass(frozen=True)

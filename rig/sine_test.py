@@ -54,12 +54,12 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from rig.controller import (AmplitudeLoop, ControlAbort, ControllerSettings, db, demodulate,
-                            last_cycles, track)
+from rig.controller import AmplitudeLoop, ControlAbort, ControllerSettings, db
 from rig.sensors import SensorSet
 from rig.shaker import DiscreteShaker, DriveFilter, RigStop, Shaker, ShakerLimitError
 from rig.specimen import Specimen
 from sim.errors import InputError
+from sim.signal import demodulate, last_cycles, sample_rms, track
 
 __all__ = [
     "PrescribedBase",
@@ -330,10 +330,6 @@ class _CoSim:
         return (tk[1:][idx], th_all[1:][idx], self.c_to(vc), self.r_to(vr), u[idx], f_all[1:][idx])
 
 
-def _whole_cycle_rms(y: np.ndarray, th: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.asarray(y) ** 2))) if y.size else math.nan
-
-
 def _measure(buf: _Buffers, n_cycles: float, target: float, stepper: Any, gain: float,
              t_start: float | None, ttc: float, converged: bool, alarm_db: float,
              overshoot: float = math.nan) -> PointLog:
@@ -354,7 +350,7 @@ def _measure(buf: _Buffers, n_cycles: float, target: float, stepper: Any, gain: 
         amplifier_voltage=gain * eu.amplitude, current_peak=float(stepper.i_peak),
         displacement_pp=float(dpp), response_amplitude=er.amplitude,
         response_phase=float(np.angle(np.exp(1j * (er.phase - ec.phase)))),
-        response_rms=_whole_cycle_rms(r, th), control_rms=_whole_cycle_rms(c, th),
+        response_rms=sample_rms(r), control_rms=sample_rms(c),
         time_to_converge=ttc, converged=converged, alarm=alarm, overshoot=float(overshoot),
         t_start=t_start, t_end=float(t[-1]), cycles=ec.cycles)
 

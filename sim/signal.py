@@ -1,49 +1,99 @@
-"""Whole-cycle analysis of a response sampled under a harmonic drive.
+"""Whole-cycle analysis of a response sampled under a harmonic drive: the one implementation.
 
-A run of the campaign is driven at one known frequency ``f`` (the force
-``A sin(2 pi f t)`` of Sec. 4 or the base acceleration ``G sin(2 pi f t)`` of
-Sec. 3).  This module turns a sampled response ``x(t)`` into the numbers the
-paper plots: the amplitude and phase of its drive-frequency component and its
-RMS, both over **whole drive cycles**, and the time at which the response has
-reached steady state.
+A run is driven at one known frequency ``f`` (the force ``A sin(2 pi f t)`` of Sec. 4 or the base
+acceleration ``G sin(2 pi f t)`` of Sec. 3; the rig's drive phase ``theta(t)``, which may sweep).
+This module turns a sampled response into the numbers the paper plots and the simulator and the
+rig act on: the amplitude and phase of its drive-frequency component and its RMS, both over
+**whole drive cycles**, per cycle or over a window of cycles, and the time at which the response
+has reached steady state. The controller's tracking filter (:mod:`rig.controller`), the stepped and
+swept sine (:mod:`rig.sine_test`), the simulator's per-cycle phasors and its steady-state stop
+(:mod:`sim.coupled`) and the analysis of a stored record all call it; the steady-state rules
+themselves live in :mod:`sim.steady`.
 
 Conventions
 -----------
-* Time ``t`` in seconds, frequency ``f`` in Hz; ``x`` in any unit (m, m/s^2, ...),
-  amplitudes and RMS come back in the unit of ``x``.
+* Time ``t`` in seconds, frequency ``f`` in Hz, drive phase ``theta`` in rad; ``x`` in any unit
+  (m, m/s^2, V, ...), amplitudes and RMS come back in the unit of ``x``.
 * The drive-frequency component is written
-  :math:`x(t) \\approx c + \\sum_k A_k \\sin(2\\pi k f t + \\varphi_k)` with ``t``
-  the absolute time of the record (the drive's own time origin), so ``phase``
-  is the phase lead of the response over the drive ``sin(2 pi f t)`` in
-  radians, in :math:`(-\\pi, \\pi]`.
-* **Window.** The analysis window is ``[t_end - n T, t_end]`` with ``T = 1/f``,
-  ``t_end`` the last sample and ``n`` a whole number of cycles.  The transient is
-  excluded by one of the rules of :func:`cycle_window` (default: the first half
-  of the record is discarded, the window is every whole cycle of the second half).
-* Sampling must be uniform (relative spread of the steps below ``UNIFORM_RTOL``):
-  an unweighted least-squares fit over non-uniform samples weights densely
-  sampled parts of the cycle more and is no longer the whole-cycle Fourier
-  coefficient.
+  :math:`x(t) \\approx c + \\sum_k A_k \\sin(k\\theta + \\varphi_k)`, ``theta = 2 pi f t`` with ``t``
+  the absolute time of the record (the drive's own time origin), so ``phase`` is the phase lead of
+  the response over the drive ``sin(theta)`` in radians, in :math:`(-\\pi, \\pi]`. From the sine
+  part ``s`` and the cosine part ``c`` of a component, ``A = hypot(s, c)`` and
+  ``phase = atan2(c, s)`` (:func:`phasor`, the one conversion every fit uses).
 
-Integrals over a window use the trapezoidal rule with the integrand linearly
-interpolated at window edges that fall between samples, so a window is exactly
-``n`` periods long whatever the ratio of sampling rate to drive frequency.
+Windows (whole cycles)
+----------------------
+* The window is the last ``n`` whole cycles ending at the last sample: in drive phase, the samples
+  with ``theta > theta_end - 2 pi n`` (:func:`last_cycles`, less a slack of 1e-9 rad); in time,
+  ``[t_end - n T, t_end]`` with ``T = 1/f`` (:func:`cycle_window`, whose rules also exclude the
+  start-up transient: default the first half of the record is discarded, the window is every
+  whole cycle of the second half).
+* Sampling must be uniform for the time-based functions (relative spread of the steps below
+  ``UNIFORM_RTOL``): an unweighted least-squares fit over non-uniform samples weights densely
+  sampled parts of the cycle more and is no longer the whole-cycle Fourier coefficient.
+
+Fits
+----
+* **Least squares** (:func:`demodulate`; :func:`track` over the last whole cycles: the rig's
+  tracking filter; :func:`harmonic_fit` ``method="lstsq"``): ``x ~ c + sum_k a_k cos k theta +
+  b_k sin k theta`` over the window's samples, exact for a tone of the model's form whether or not
+  the cycle ends on a sample, and when the frequency sweeps; the offset ``c`` is optional.
+* **Fourier sums over whole cycles**, two quadrature rules of the same coefficient
+  ``(2/(nT)) int x sin theta dt``:
+
+  - *samples* (:class:`CycleSums`: the simulator): the samples tile each cycle at the same phases
+    every cycle (``n`` per cycle), and the integral is their sum, ``(2/n) sum x sin theta`` (the
+    rectangle rule, exact for the DFT bin of a periodic record); the per-cycle complex phasor is
+    ``z = (2/n) (sum x sin theta + i sum x cos theta)`` (:func:`cycle_phasor`), a window's is the
+    sum of its cycles' sums;
+  - *trapezoid* (:func:`harmonic_fit` ``method="quadrature"``, :func:`cycle_amplitudes`): any
+    uniform sampling, the integrand linearly interpolated at window edges that fall between
+    samples, so a window is exactly ``n`` periods long whatever the ratio of sampling rate to
+    drive frequency; error O((2 pi f dt)^2).
+
+RMS (whole cycles)
+------------------
+The same two rules: *samples*, ``sqrt(sum x^2 / n)`` over the samples of whole cycles
+(:func:`rms_from_sums`, :func:`sample_rms`; the rig and the simulator), and *trapezoid*,
+``sqrt((1/(nT)) int x^2 dt)`` (:func:`whole_cycle_rms`, the default there).
+
+Steady state
+------------
+The rules are :mod:`sim.steady`'s: the ``flat`` rule (the last ``n`` per-cycle amplitudes within
+``rtol |mean| + atol`` of their mean; a stored record's default 5 cycles at 1 %) and the
+``phasor`` rule (the mean phasors of the last two blocks of ``B`` cycles bound the remaining
+transient by ``|z1 - z0| / expm1(B / tau_c)``, or by the decay measured over three blocks; steady
+when that is within ``steady_rtol`` of ``|z1|`` at ``ceil(B/2)`` consecutive cycles; blocks of
+``steady_block_tau = 0.3`` decay times, at least ``steady_cycles = 5`` cycles, ``steady_rtol =
+0.01``: ``data/fidelity.toml``). :func:`detect_steady_state` applies the flat rule to a stored
+record's per-cycle amplitudes (:func:`cycle_amplitudes`).
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import math
+from dataclasses import asdict, dataclass, field
 from typing import Sequence
 
 import numpy as np
+import pandas as pd
 
 from sim.errors import InputError, require_integer
 from sim.steady import SteadyState, steady_state_start
 
 __all__ = [
     "UNIFORM_RTOL",
+    "phasor",
+    "cycle_phasor",
+    "last_cycles",
     "CycleWindow",
-    "HarmonicFit",
     "cycle_window",
+    "TrackingEstimate",
+    "demodulate",
+    "track",
+    "CycleSums",
+    "rms_from_sums",
+    "sample_rms",
+    "HarmonicFit",
     "harmonic_fit",
     "whole_cycle_rms",
     "cycle_amplitudes",
@@ -145,7 +195,57 @@ def _window_means(t: np.ndarray, y: np.ndarray, edges: np.ndarray) -> np.ndarray
     return np.diff(cum, axis=0) / width
 
 
+# --------------------------------------------------------------------------- phasor convention
+def phasor(sin_part: float, cos_part: float, scale: float = 1.0) -> tuple[float, float]:
+    """Amplitude and phase of ``x ~ s sin(theta) + c cos(theta)`` from its sine and cosine parts.
+
+    Parameters
+    ----------
+    sin_part, cos_part : float
+        ``s`` and ``c`` (unit of ``x``; or that unit times a sample count, for Fourier sums).
+    scale : float, default 1.0
+        Factor on the amplitude (1, or 1 per sample): ``2/n`` turns Fourier sums over ``n``
+        samples into an amplitude.
+
+    Returns
+    -------
+    (float, float)
+        ``scale * hypot(s, c)`` (unit of ``x``) and ``atan2(c, s)`` (rad, the lead over
+        ``sin(theta)``, in (-pi, pi]).
+    """
+    phase = math.atan2(cos_part, sin_part)
+    if phase <= -math.pi:  # atan2(-0.0, s < 0): the same angle as pi
+        phase += 2.0 * math.pi
+    return scale * math.hypot(sin_part, cos_part), phase
+
+
+def cycle_phasor(sum_sin: float, sum_cos: float, n: int) -> complex:
+    """Complex drive-frequency phasor ``(2/n)(sum x sin theta + i sum x cos theta)`` of ``n`` samples
+    (count) of whole cycles, from their Fourier sums (unit of ``x`` times a count): its ``abs`` is
+    the amplitude (unit of ``x``) and its angle the phase lead (rad) of :func:`phasor`."""
+    return 2.0 / n * complex(sum_sin, sum_cos)
+
+
 # --------------------------------------------------------------------------- window
+def last_cycles(theta: Sequence[float] | np.ndarray, n_cycles: float) -> int:
+    """Index of the first sample of the last ``n_cycles`` whole cycles of the drive phase.
+
+    Parameters
+    ----------
+    theta : array_like, shape (n,)
+        Drive phase of each sample (rad), increasing.
+    n_cycles : float
+        Window length (drive cycles).
+
+    Returns
+    -------
+    int
+        The first index with ``theta >= theta[-1] - 2 pi n_cycles - 1e-9`` (0 if the record is shorter).
+    """
+    th = np.asarray(theta)
+    return int(np.searchsorted(th, th[-1] - 2 * np.pi * n_cycles - 1e-9, side="left"))
+
+
 @dataclass(frozen=True)
 class CycleWindow:
     """A whole number of drive cycles ending at the last sample.
@@ -161,7 +261,7 @@ class CycleWindow:
     t_end : float
         End of the window, the last sample's time (s).
     start_index : int
-        Index of the first sample with ``t >= t_start``.
+        Index of the first sample of the window (:func:`last_cycles` on ``theta = 2 pi f t``).
     rule : str
         How the transient was excluded: ``"half"``, ``"steady"``, ``"none"`` or
         ``"seconds"`` (an explicit duration), and ``"+n_cycles"`` when the count
@@ -224,7 +324,7 @@ def cycle_window(
     x : array_like, shape (n,), optional
         The signal, needed only for ``transient="steady"``.
     steady_rtol, steady_atol, steady_n_consecutive
-        ``rtol``, ``atol`` (unit of ``x``) and ``n_consecutive`` of
+        ``rtol`` (1), ``atol`` (unit of ``x``) and ``n_consecutive`` (cycles) of
         :func:`detect_steady_state`, used only with ``transient="steady"``.
 
     Returns
@@ -304,9 +404,174 @@ def cycle_window(
     t_start = t_end - n * period
     if t_start < tt[0]:  # rounding of an exact fit
         t_start = float(tt[0])
-    start_index = int(np.searchsorted(tt, t_start - 1e-9 * (tt[1] - tt[0]), side="left"))
+    start_index = last_cycles(2.0 * np.pi * f * tt, n)
     return CycleWindow(frequency=f, n_cycles=n, t_start=float(t_start), t_end=t_end,
                        start_index=start_index, rule=rule)
+
+
+# --------------------------------------------------------------------------- least squares
+@dataclass(frozen=True)
+class TrackingEstimate:
+    """Drive-frequency component of samples, fitted by :func:`demodulate`.
+
+    Attributes
+    ----------
+    amplitude : float
+        :math:`A_1` (unit of the signal).
+    phase : float
+        :math:`\\varphi_1`, lead over the drive ``sin(theta)`` (rad), in (-pi, pi].
+    offset : float
+        DC part :math:`c` (unit of the signal); 0 if fitted without offset.
+    cycles : float
+        Window length ``(theta[-1] - theta[0]) / 2 pi`` (drive cycles).
+    n : int
+        Samples fitted.
+    harmonic_amplitudes, harmonic_phases : tuple of float
+        :math:`A_1 .. A_H` (unit of the signal) and :math:`\\varphi_1 .. \\varphi_H` (rad).
+    residual_rms : float
+        RMS of the samples minus the fitted model (unit of the signal).
+    """
+
+    amplitude: float
+    phase: float
+    offset: float
+    cycles: float
+    n: int
+    harmonic_amplitudes: tuple[float, ...] = field(default=())
+    harmonic_phases: tuple[float, ...] = field(default=())
+    residual_rms: float = math.nan
+
+
+def demodulate(y: Sequence[float] | np.ndarray, theta: Sequence[float] | np.ndarray, with_offset: bool = True,
+               harmonics: int = 1) -> TrackingEstimate:
+    """Least-squares fit of the drive-frequency component (and harmonics) at the drive phase.
+
+    Fits :math:`y_j \\approx c + \\sum_{k=1}^{H} a_k \\cos k\\theta_j + b_k \\sin k\\theta_j` by
+    :func:`numpy.linalg.lstsq` (columns in that order, the offset last); the amplitude and phase of
+    harmonic ``k`` are :func:`phasor` ``(b_k, a_k)``, so :math:`y \\approx A_k \\sin(k\\theta + \\varphi_k)`.
+    Over whole cycles of uniform samples this is the Fourier coefficient (other harmonics and the
+    offset are rejected); it stays exact for a pure tone when the cycle does not end on a sample
+    and when the frequency sweeps (``theta`` is the drive's own phase).
+
+    Parameters
+    ----------
+    y : array_like, shape (n,)
+        Samples (any unit), n >= 3.
+    theta : array_like, shape (n,)
+        Drive phase of each sample (rad).
+    with_offset : bool, default True
+        Fit the constant ``c`` (a static sag, a sensor bias).
+    harmonics : int, default 1
+        Number ``H`` of harmonics ``k theta`` fitted together (count), >= 1.
+
+    Returns
+    -------
+    TrackingEstimate
+    """
+    y = np.asarray(y, dtype=float)
+    th = np.asarray(theta, dtype=float)
+    if y.shape != th.shape or y.ndim != 1 or y.size < 3:
+        raise InputError(f"demodulate: y and theta of shapes {y.shape}, {th.shape}; valid: equal 1-D, >= 3 samples")
+    H = require_integer("harmonics", harmonics, 1)
+    cols = []
+    for k in range(1, H + 1):
+        ph = th if k == 1 else k * th
+        cols += [np.cos(ph), np.sin(ph)]
+    if with_offset:
+        cols.append(np.ones_like(th))
+    X = np.column_stack(cols)
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    c = coef[-1] if with_offset else 0.0
+    amps, phases = zip(*(phasor(coef[2 * j + 1], coef[2 * j]) for j in range(H)))
+    cyc = (th[-1] - th[0]) / (2 * np.pi)
+    return TrackingEstimate(float(amps[0]), float(phases[0]), float(c), float(cyc), y.size,
+                            tuple(float(a) for a in amps), tuple(float(p) for p in phases),
+                            sample_rms(y - X @ coef))
+
+
+def track(y: Sequence[float] | np.ndarray, theta: Sequence[float] | np.ndarray,
+          n_cycles: float) -> TrackingEstimate | None:
+    """The tracking filter: :func:`demodulate` over the last ``n_cycles`` whole cycles
+    (:func:`last_cycles`) of samples ``y`` (any unit) at drive phases ``theta`` (rad, increasing);
+    ``None`` while the record is shorter than ``n_cycles`` (drive cycles)."""
+    th = np.asarray(theta)
+    if th.size < 3 or th[-1] - th[0] < 2 * np.pi * n_cycles * (1 - 1e-9):
+        return None
+    i = last_cycles(th, n_cycles)
+    return demodulate(np.asarray(y)[i:], th[i:])
+
+
+# --------------------------------------------------------------------------- Fourier sums, RMS
+class CycleSums:
+    """Fourier sums of sampled channels over whole drive cycles, one cycle at a time (*samples* rule).
+
+    Every cycle is sampled at the same drive phases ``theta`` (rad; ``n`` samples tiling one cycle,
+    e.g. the ends of the simulator's macro steps, ``2 pi f H k`` for k = 1..n), so the sine and
+    cosine of the phase are computed once. :meth:`add` keeps, per cycle, ``sum x sin theta`` and
+    ``sum x cos theta`` of each phasor channel and ``sum x^2`` of each power channel; a window of
+    the last ``k`` cycles adds its cycles' sums (:meth:`totals`), so its phasor (:meth:`phasor`) and
+    RMS (:meth:`rms`) are the whole window's.
+
+    Parameters
+    ----------
+    theta : array_like, shape (n,)
+        Drive phases of one cycle's samples (rad).
+    """
+
+    def __init__(self, theta: Sequence[float] | np.ndarray):
+        th = np.asarray(theta, dtype=float)
+        self.sin, self.cos = np.sin(th), np.cos(th)
+        self.n = int(th.size)
+        self.n_phasor = 0
+        self.rows: list[tuple] = []
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def add(self, phasor: Sequence[np.ndarray], power: Sequence[np.ndarray] = ()) -> list[complex]:
+        """One cycle: ``n`` samples of each phasor channel and each power channel (any units); returns
+        the cycle's :func:`cycle_phasor` of each phasor channel (unit of the channel)."""
+        row = []
+        for x in phasor:
+            row += [x @ self.sin, x @ self.cos]
+        row += [x @ x for x in power]
+        self.n_phasor = len(phasor)
+        self.rows.append(tuple(row))
+        return [cycle_phasor(row[2 * i], row[2 * i + 1], self.n) for i in range(len(phasor))]
+
+    def totals(self, k: int) -> tuple[np.ndarray, int]:
+        """The sums over the last ``k`` cycles (count, at most those added) and their sample count."""
+        return np.sum(np.array(self.rows[-k:]), axis=0), k * self.n
+
+    def phasor(self, k: int, channel: int = 0) -> tuple[float, float]:
+        """Amplitude (unit of the channel) and phase lead (rad) of phasor channel ``channel`` over the
+        last ``k`` cycles (count): :func:`phasor` of the window's sums with scale ``2/n``."""
+        tot, n = self.totals(k)
+        return phasor(tot[2 * channel], tot[2 * channel + 1], 2.0 / n)
+
+    def rms(self, k: int, channel: int = 0) -> float:
+        """RMS (unit of the channel) of power channel ``channel`` over the last ``k`` cycles (count)."""
+        tot, n = self.totals(k)
+        return rms_from_sums(tot[2 * self.n_phasor + channel], n)
+
+
+def rms_from_sums(sum_sq: float, n: int) -> float:
+    """Whole-cycle RMS by the *samples* rule, ``sqrt(sum_sq / n)``, from the sum of the squared
+    samples ``sum_sq`` (unit of ``x`` squared) of ``n`` samples (count) spanning whole cycles
+    (unit of ``x``)."""
+    return math.sqrt(sum_sq / n)
+
+
+def sample_rms(y: Sequence[float] | np.ndarray, remove_mean: bool = False) -> float:
+    """RMS of the samples ``y`` (any unit) of a whole-cycle window by the *samples* rule
+    (:func:`rms_from_sums`; NaN if empty), in the unit of ``y``; ``remove_mean`` subtracts
+    their mean first."""
+    y = np.asarray(y, dtype=float)
+    if not y.size:
+        return math.nan
+    if not remove_mean:
+        return rms_from_sums(np.sum(y**2), y.size)
+    return math.sqrt(max(float(np.mean(y**2)) - float(np.mean(y)) ** 2, 0.0))
 
 
 # --------------------------------------------------------------------------- harmonic fit
@@ -380,13 +645,8 @@ class HarmonicFit:
         return row
 
 
-def _wrap_phase(phi: np.ndarray | float) -> np.ndarray | float:
-    """Map to (-pi, pi]."""
-    out = np.pi - np.mod(np.pi - np.asarray(phi, dtype=float), 2.0 * np.pi)
-    return float(out) if np.ndim(out) == 0 else out
-
-
 _METHODS = ("lstsq", "quadrature")
+_RMS_RULES = ("trapezoid", "samples")
 
 
 def harmonic_fit(
@@ -407,7 +667,9 @@ def harmonic_fit(
 
     Fits :math:`x(t) = c + \\sum_{k=1}^{H} [a_k \\sin(2\\pi k f t) + b_k \\cos(2\\pi k f t)]`
     over the window of :func:`cycle_window`; :math:`A_k = \\sqrt{a_k^2 + b_k^2}`,
-    :math:`\\varphi_k = \\operatorname{atan2}(b_k, a_k)`.
+    :math:`\\varphi_k = \\operatorname{atan2}(b_k, a_k)` (:func:`phasor`). ``method="lstsq"`` is
+    :func:`demodulate` at ``theta = 2 pi f t``, the controller's tracking filter: on the same
+    samples and window, :func:`track` gives the same numbers.
 
     Parameters
     ----------
@@ -418,9 +680,9 @@ def harmonic_fit(
     frequency : float
         Known drive frequency ``f`` (Hz).
     transient, n_cycles, steady_rtol, steady_atol, steady_n_consecutive
-        Window rule, see :func:`cycle_window`.
+        Window rule (s or a rule name; cycles; 1; unit of ``x``; cycles), see :func:`cycle_window`.
     harmonics : int, default 1
-        Number ``H`` of harmonics ``k f`` fitted together, >= 1.  Fitting the
+        Number ``H`` of harmonics ``k f`` fitted together (count), >= 1.  Fitting the
         harmonics a nonlinear response carries keeps them out of the residual.
     offset : bool, default True
         Fit the constant ``c`` (a static sag, a sensor bias).
@@ -463,16 +725,11 @@ def harmonic_fit(
             f"valid: a sampling rate that puts more than {n_par} samples in {win.duration!r} s"
         )
     omega = 2.0 * np.pi * f
-    k = np.arange(1, H + 1)
     if method == "lstsq":
-        ph = omega * np.outer(tw, k)
-        cols = [np.sin(ph), np.cos(ph)]
-        if offset:
-            cols.append(np.ones((tw.size, 1)))
-        design = np.hstack(cols)
-        coef, *_ = np.linalg.lstsq(design, xw, rcond=None)
-        model = design @ coef
+        est = demodulate(xw, (omega * tt)[win.start_index:], with_offset=offset, harmonics=H)
+        amps, phases, c, residual_rms = est.harmonic_amplitudes, est.harmonic_phases, est.offset, est.residual_rms
     else:
+        k = np.arange(1, H + 1)
         edges = np.array([win.t_start, win.t_end])
         ph = omega * np.outer(tt, k)
         parts = [xx[:, None] * np.sin(ph), xx[:, None] * np.cos(ph)]
@@ -482,13 +739,9 @@ def harmonic_fit(
         coef = np.concatenate([2.0 * means[: 2 * H], means[2 * H:]])
         phw = omega * np.outer(tw, k)
         model = np.sin(phw) @ coef[:H] + np.cos(phw) @ coef[H: 2 * H] + (coef[-1] if offset else 0.0)
-    a, b = coef[:H], coef[H: 2 * H]
-    c = float(coef[-1]) if offset else 0.0
-    amps = np.hypot(a, b)
-    phases = _wrap_phase(np.arctan2(b, a))
-    phases = np.atleast_1d(phases)
-    resid = xw - model
-    residual_rms = float(np.sqrt(np.mean(resid**2)))
+        amps, phases = zip(*(phasor(coef[j], coef[H + j]) for j in range(H)))
+        c = float(coef[-1]) if offset else 0.0
+        residual_rms = sample_rms(xw - model)
     rms = float(np.sqrt(_window_means(tt, xx**2, np.array([win.t_start, win.t_end]))[0]))
     return HarmonicFit(
         frequency=f,
@@ -516,6 +769,7 @@ def whole_cycle_rms(
     transient: float | str = "half",
     n_cycles: int | None = None,
     remove_mean: bool = False,
+    rule: str = "trapezoid",
     steady_rtol: float = 0.01,
     steady_atol: float = 0.0,
     steady_n_consecutive: int = 5,
@@ -523,7 +777,8 @@ def whole_cycle_rms(
     """RMS of a signal over whole drive cycles.
 
     :math:`x_\\mathrm{rms} = \\sqrt{\\frac{1}{nT}\\int_{t_\\mathrm{end}-nT}^{t_\\mathrm{end}} x^2\\,dt}`
-    by the trapezoidal rule, the window of :func:`cycle_window`.
+    over the window of :func:`cycle_window`, by the trapezoidal rule (edges interpolated) or by
+    the samples in the window (:func:`sample_rms`, the rig's and the simulator's rule).
 
     Parameters
     ----------
@@ -534,10 +789,12 @@ def whole_cycle_rms(
     frequency : float
         Drive frequency ``f`` (Hz).
     transient, n_cycles, steady_rtol, steady_atol, steady_n_consecutive
-        Window rule, see :func:`cycle_window`.
+        Window rule (s or a rule name; cycles; 1; unit of ``x``; cycles), see :func:`cycle_window`.
     remove_mean : bool, default False
         Subtract the window mean first (the RMS of the fluctuation; removes a
         static offset such as the sag under the particles' weight).
+    rule : {"trapezoid", "samples"}, default "trapezoid"
+        Quadrature of the mean square (module docstring).
 
     Returns
     -------
@@ -546,8 +803,12 @@ def whole_cycle_rms(
     """
     tt, xx = _as_series(t, x)
     f = _as_frequency(frequency)
+    if rule not in _RMS_RULES:
+        raise InputError(f"rule = {rule!r}; valid: one of {', '.join(_RMS_RULES)}")
     win = cycle_window(tt, f, transient=transient, n_cycles=n_cycles, x=xx, steady_rtol=steady_rtol,
                        steady_atol=steady_atol, steady_n_consecutive=steady_n_consecutive)
+    if rule == "samples":
+        return sample_rms(xx[win.start_index:], remove_mean=remove_mean)
     edges = np.array([win.t_start, win.t_end])
     mean_sq = float(_window_means(tt, xx**2, edges)[0])
     if remove_mean:
@@ -609,14 +870,15 @@ def cycle_amplitudes(
     omega = 2.0 * np.pi * f
     y = np.column_stack([xx * np.sin(omega * tt), xx * np.cos(omega * tt), xx, xx**2])
     means = _window_means(tt, y, edges)
-    a, b = 2.0 * means[:, 0], 2.0 * means[:, 1]
+    amp, phase = (np.array(v, dtype=float).reshape(m) for v in
+                  zip(*(phasor(2.0 * ms, 2.0 * mc) for ms, mc in means[:, :2])))
     return pd.DataFrame(
         {
             "cycle": np.arange(m),
             "t_start": edges[:-1],
             "t_end": edges[1:],
-            "amplitude": np.hypot(a, b),
-            "phase": _wrap_phase(np.arctan2(b, a)),
+            "amplitude": amp,
+            "phase": phase,
             "offset": means[:, 2],
             "rms": np.sqrt(np.maximum(means[:, 3], 0.0)),
         }

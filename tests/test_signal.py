@@ -1,4 +1,5 @@
-"""sim.signal on synthetic signals of known amplitude, frequency and phase."""
+"""sim.signal (and the flat rule of sim.steady it applies) on synthetic signals of known amplitude,
+frequency and phase; the controller's tracking filter and the analysis's fit on the same samples."""
 from __future__ import annotations
 
 import numpy as np
@@ -6,16 +7,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rig.controller import track
+from sim.errors import InputError
 from sim.signal import (
     UNIFORM_RTOL,
+    CycleSums,
     cycle_amplitudes,
     cycle_window,
     detect_steady_state,
     harmonic_fit,
+    sample_rms,
     whole_cycle_rms,
 )
 from sim.steady import steady_state_start
-from sim.errors import InputError
 
 TWO_PI = 2.0 * np.pi
 
@@ -331,3 +335,50 @@ def test_delay_is_a_phase_lag_and_rms_is_amplitude_over_root_two(f, fs_per_f, am
     assert np.angle(np.exp(1j * (fit.phase - phase + TWO_PI * f * delay))) == pytest.approx(0.0, abs=1e-9)
     # trapezoid over exactly whole cycles; edges interpolated: error O((2 pi f dt)^2 / n)
     assert whole_cycle_rms(t, x, f) == pytest.approx(amp / np.sqrt(2), rel=2e-4)
+
+
+# ------------------------------------------------------------------ one fit for the rig and the analysis
+@pytest.mark.parametrize("cycles", [1, 2, 5])
+def test_controller_tracking_and_analysis_fit_give_the_same_numbers(cycles):
+    """The rig's tracking filter (rig.controller.track, at the drive phase) and the analysis's fit
+    (harmonic_fit over the same last whole cycles) are one function: the same numbers, exactly."""
+    rng = np.random.default_rng(11)
+    t, x = _record(duration=3.0)
+    x = x + 1e-4 * np.sin(TWO_PI * 2 * 7.15 * t) + 2e-5 * rng.standard_normal(t.size)
+    est = track(x, 2.0 * np.pi * 7.15 * t, cycles)
+    fit = harmonic_fit(t, x, 7.15, transient="none", n_cycles=cycles)
+    assert (est.amplitude, est.phase, est.offset, est.n) == (fit.amplitude, fit.phase, fit.offset, fit.n_samples)
+    assert est.residual_rms == fit.residual_rms
+    assert abs(est.amplitude - 2.0e-3) < 1e-5 and abs(est.phase - 0.7) < 1e-2
+
+
+def test_cycle_sums_of_a_record_tiling_whole_cycles():
+    """The simulator's per-cycle sums (samples rule): exact for a tone on samples tiling the cycles,
+    their window's RMS is the samples rule's, and the fit agrees with the least-squares one."""
+    f, n_per, m = 5.7, 64, 12
+    H = 1.0 / (f * n_per)
+    sums = CycleSums(TWO_PI * f * H * np.arange(1, n_per + 1))
+    t = H * np.arange(1, m * n_per + 1)
+    x = 0.4 * np.sin(TWO_PI * f * t - 2.2) + 0.05 * np.sin(TWO_PI * 3 * f * t)
+    zs = [sums.add((x[j * n_per:(j + 1) * n_per],), (x[j * n_per:(j + 1) * n_per],))[0] for j in range(m)]
+    np.testing.assert_allclose(np.abs(zs), 0.4, rtol=1e-12)
+    np.testing.assert_allclose(np.angle(zs), -2.2, atol=1e-12)
+    amp, phase = sums.phasor(5)
+    assert amp == pytest.approx(0.4, rel=1e-12) and phase == pytest.approx(-2.2, abs=1e-12)
+    assert sums.rms(5) == pytest.approx(sample_rms(x[-5 * n_per:]), rel=1e-13)
+    assert sums.rms(5) == pytest.approx(np.sqrt(0.4**2 / 2 + 0.05**2 / 2), rel=1e-12)
+    tt = np.r_[0.0, t]
+    xx = np.r_[0.4 * np.sin(-2.2), x]
+    fit = harmonic_fit(tt, xx, f, transient="none", n_cycles=5)
+    assert fit.amplitude == pytest.approx(amp, rel=1e-4) and fit.phase == pytest.approx(phase, abs=1e-4)
+
+
+def test_rms_samples_rule():
+    t, x = _record(amp=1.0, offset=0.5, phase=0.123)
+    w = cycle_window(t, 7.15)
+    assert whole_cycle_rms(t, x, 7.15, rule="samples") == sample_rms(x[w.start_index:])
+    assert whole_cycle_rms(t, x, 7.15, rule="samples") == pytest.approx(np.sqrt(0.25 + 0.5), rel=1e-3)
+    assert whole_cycle_rms(t, x, 7.15, rule="samples", remove_mean=True) == pytest.approx(1 / np.sqrt(2), rel=1e-3)
+    assert np.isnan(sample_rms([]))
+    with pytest.raises(InputError, match="rule = 'simpson'"):
+        whole_cycle_rms(t, x, 7.15, rule="simpson")
