@@ -20,7 +20,8 @@ Loop order of one macro step ``t -> t + H`` (``H = T / steps_per_cycle``)::
     beam       exact first-order-hold step of the modal equations with
                N = N_ext (linear over the step) + φ_e (F_p + m_p g) (held)
     ledger     trapezoidal work of the drive, damping dissipation; F_p Δz_e exactly (held force)
-    cycle      at the end of each drive period: Fourier sums of the response over the period,
+    cycle      at the end of each drive period: Fourier sums of the response over the period
+               (:class:`sim.signal.CycleSums`),
                the steady-state test; with ``fidelity.dem_dt_adaptive`` (the default) the DEM
                step for the next period from the bed's contacts
                (:meth:`CoupledStepper.adapt_dem_step`; the first period runs at the fixed step,
@@ -60,6 +61,7 @@ from sim.errors import InputError
 from sim.steady import PhasorRule, block_cycles, flat_steady, flat_window
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
+from sim.signal import CycleSums
 from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
 
 PARTICLE_MODES = ("free", "glued", "auto")
@@ -697,10 +699,12 @@ class _Marcher:
         w = ex.omega
         n_cycles_cap = max(1, int(math.floor(cap / self.T + 1e-9)))
         k_idx = np.arange(1, n_per + 1)
-        sin_t, cos_t = np.sin(w * H * k_idx), np.cos(w * H * k_idx)
+        # per-cycle Fourier sums (sim/signal.py) at the step ends' drive phases, the same every cycle:
+        # the tip's and the enclosure's phasors, the tip's displacement and acceleration squares
+        sums = CycleSums(w * H * k_idx)
         drive = ex.value(H * np.arange(n_per + 1))  # one period of the drive, exact at every step end
         d0, d1, zero = drive[:-1], drive[1:], np.zeros(n_per)
-        amps, hist, per_cycle, zs = [], [], [], []
+        amps, hist, zs = [], [], []
         phasor = fid.steady_rule == "phasor"
         steady = below = False
         rule = PhasorRule(self.block, self.tau_cycles, fid.steady_rtol, fid.min_cycles) if phasor else None
@@ -710,9 +714,7 @@ class _Marcher:
             if adaptive and cycle > 1:  # the DEM step for this cycle, from the motion of the last
                 st.adapt_dem_step()
             out = st.march(d0, d1, zero, zero) if ex.kind == "force" else st.march(zero, zero, d0, d1)
-            xs, xe, aa = out.tip, out.enclosure, out.tip_accel_abs
-            per_cycle.append((xs @ sin_t, xs @ cos_t, xe @ sin_t, xe @ cos_t, xs @ xs, aa @ aa))
-            zs.append(2.0 / n_per * complex(per_cycle[-1][0], per_cycle[-1][1]))
+            zs.append(sums.add((out.tip, out.enclosure), (out.tip, out.tip_accel_abs))[0])
             amps.append(abs(zs[-1]))
             if record:
                 hist.append(st.ledger())
@@ -728,18 +730,15 @@ class _Marcher:
                     break
         # amplitude and RMS over the last whole cycles: the phasor rule's block, the flat rule's
         # steady_cycles
-        k = min(self.block if phasor else fid.steady_cycles, len(per_cycle))
-        tot = np.sum(np.array(per_cycle[-k:]), axis=0)
-        n = k * n_per
-        amp = 2.0 / n * math.hypot(tot[0], tot[1])
-        phase = math.atan2(tot[1], tot[0])  # x = a sin(wt + p): Σ x sin = a n/2 cos p, Σ x cos = a n/2 sin p
-        amp_e = 2.0 / n * math.hypot(tot[2], tot[3])
+        k = min(self.block if phasor else fid.steady_cycles, len(sums))
+        amp, phase = sums.phasor(k, 0)  # x = a sin(wt + p): Σ x sin = a n/2 cos p, Σ x cos = a n/2 sin p
+        amp_e, _ = sums.phasor(k, 1)
         history = None
         if record and hist:
             history = {"time": [h["time"] for h in hist], "amplitude": amps,
                        **{key: [h[key] for h in hist] for key in hist[0] if key != "time"}}
         return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if st.dem is not None else "modal_march",
-                         amp, phase, math.sqrt(tot[4] / n), math.sqrt(tot[5] / n), amp_e, steady, cycle,
+                         amp, phase, sums.rms(k, 0), sums.rms(k, 1), amp_e, steady, cycle,
                          st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state(),
                          time.process_time() - t_cpu, below, st.dem_steps())
 
