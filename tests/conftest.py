@@ -25,7 +25,6 @@ TIERS: dict[str, str] = {
     "analysis/test_energy_tables.py": "invariant",
     "analysis/test_frf_peaks.py": "invariant",
     "analysis/test_report.py": "reference",
-    "analysis/test_signal_analysis.py": "invariant",
     "analysis/test_steady_bench.py": "invariant",
     "campaign/test_campaign_chain.py": "invariant",
     "campaign/test_campaign_cli.py": "invariant",
@@ -62,6 +61,7 @@ TIERS: dict[str, str] = {
     "test_parameters.py": "invariant",
     "test_peaks.py": "invariant",
     "test_readme.py": "invariant",
+    "test_signal.py": "invariant",
     "test_steady.py": "invariant",
 }
 
