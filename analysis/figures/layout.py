@@ -6,15 +6,23 @@ left for the content, in figure fractions) and records a :class:`PageInfo`: its 
 title, kind and the titles of its axes, so a caller (and the test suite) can check what
 the PDF holds without a PDF reader.
 
-Only the Agg-based PDF backend is used; nothing here opens a window.
+Only the Agg-based PDF backend is used; nothing here opens a window: importing this module
+selects the Agg backend before pyplot is imported.
 """
 from __future__ import annotations
 
 import contextlib
 import textwrap
+import traceback
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Iterator, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")  # before pyplot: the pages are written to a PDF, never shown
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
 
 #: A4 landscape (inches)
 PAGE_SIZE = (11.69, 8.27)
@@ -57,12 +65,8 @@ class Book:
     """
 
     def __init__(self, path: str | Path, footer: str = "", metadata: dict | None = None):
-        import matplotlib
-
-        matplotlib.use("Agg", force=True)
+        matplotlib.use("Agg", force=True)  # another module may have switched the backend since the import
         matplotlib.rcParams["axes.formatter.useoffset"] = False
-        from matplotlib.backends.backend_pdf import PdfPages
-
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.footer = footer
@@ -87,8 +91,6 @@ class Book:
         at the bottom; the content area ends above it.  On exit the page is saved and the
         titles of every visible axes are recorded in :attr:`pages`.
         """
-        import matplotlib.pyplot as plt
-
         fig = plt.figure(figsize=PAGE_SIZE)
         number = len(self.pages) + 1
         fig.text(LEFT, 0.955, title, fontsize=15, fontweight="bold", va="top", ha="left")
@@ -236,8 +238,6 @@ def missing_page(book: Book, title: str, what: str, commands: Sequence[str], why
 
 def error_page(book: Book, title: str, exc: BaseException) -> None:
     """A page saying that a page could not be drawn, and why (the report goes on)."""
-    import traceback
-
     tb = traceback.format_exception(type(exc), exc, exc.__traceback__)
     with book.page(title, "This page could not be drawn from the stored results; the rest of the report is "
                    "unaffected. Please report the error with the results it was built from.", kind="error") as (fig, rect):

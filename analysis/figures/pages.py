@@ -1,10 +1,13 @@
 """Every page of the comparison report, in order (:data:`PAGES`).
 
-Each page function takes the :class:`~analysis.figures.layout.Book` and the report's
-:class:`~analysis.report.Context` (stored tables, modal results, the paper's numbers, the
-replica's derived values) and writes one or more pages.  A page whose campaign is not
-stored is the missing-campaign page instead: it names the campaign and the command that
-produces it, and draws nothing.
+Each page function takes the :class:`~analysis.figures.layout.Book` and the context the
+report hands it (:class:`analysis.derived.Context`: the loaded tables, modal results, the
+paper's numbers from ``data/paper_results.toml``, the replica's derived values and each
+page's own, such as ``ctx.fig10``) and writes one or more pages.  It draws what it is
+handed: it imports nothing from the report's modules, reads no file and derives nothing
+beyond unit conversion and layout.  A page whose campaign is not stored is the
+missing-campaign page instead: it names the campaign and the command that produces it,
+and draws nothing.
 
 Units on the pages: displacement in mm, frequency in Hz, force in N, energy in J (or mJ
 where marked), ratios dimensionless.
@@ -14,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
 from analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block
 
@@ -26,8 +29,8 @@ STYLE = {
     "tmpd": dict(color="#d62728", ls="-.", marker="D", label="4 TMPD"),
 }
 SHORT = {"baseline": "1 baseline", "pd": "2 PD", "absorber": "3 absorber", "tmpd": "4 TMPD"}
-#: Figs. 14-15 markers per force level (the paper's: triangle 0.20 N, cross 0.24 N, circle 0.30 N)
-LEVEL_MARK = {0.20: ("^", "#1f77b4"), 0.24: ("x", "#d62728"), 0.30: ("o", "#2ca02c")}
+#: Figs. 14-15 markers of the paper's three force levels (``fig15.force``), lowest first: (marker, colour, name)
+LEVEL_MARKERS = (("^", "#1f77b4", "triangle"), ("x", "#d62728", "cross"), ("o", "#2ca02c", "circle"))
 KIND_COLOUR = {"stated": None, "assumed": WARN, "calibrated": "#dbe9f7", "override": BAD}
 
 
@@ -73,8 +76,6 @@ def _grid(fig, rect, nrows, ncols, **kw):
 
 def _plain_log(ax, axis: str = "y") -> None:
     """Log axis with plain numbers (0.01, 0.1, 1) and no minor labels."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
-
     a = ax.yaxis if axis == "y" else ax.xaxis
     a.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
     a.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
@@ -88,10 +89,15 @@ def _vmark(ax, x, text, colour, y=0.98) -> None:
             transform=ax.get_xaxis_transform())
 
 
-def _level_style(level: float):
-    for k, v in LEVEL_MARK.items():
+def _level_marks(paper) -> dict:
+    """``level N -> (marker, colour, name)`` of the paper's Figs. 14-15 levels."""
+    return dict(zip(sorted(paper["fig15.force"].value), LEVEL_MARKERS))
+
+
+def _level_style(level: float, paper):
+    for k, v in _level_marks(paper).items():
         if math.isclose(k, level, rel_tol=1e-6):
-            return v
+            return v[:2]
     return ("s", "#7f7f7f")
 
 
@@ -105,18 +111,14 @@ def _quick_tag(ctx, name: str) -> str:
 
 
 def _missing(book, ctx, name: str, title: str, extra=()) -> None:
-    from analysis.report import CAMPAIGNS, campaign_command
-
     why = [ctx.rs.missing.get(name, "not stored"), *extra,
            "Searched: " + ", ".join(str(d) for d in ctx.rs.dirs)]
-    missing_page(book, title, f"campaign {name}: {CAMPAIGNS[name]}",
-                 [campaign_command(name), f"or the full campaign: {campaign_command(name, quick=False)}"], why)
+    missing_page(book, title, f"campaign {name}: {ctx.campaigns[name]}",
+                 [ctx.command(name), f"or the full campaign: {ctx.command(name, quick=False)}"], why)
 
 
 # ----------------------------------------------------------------------------------------- title, inputs
 def title_page(book, ctx) -> None:
-    from analysis.report import CAMPAIGNS, campaign_command
-
     cv = ctx.code_version
     commit = (cv.get("git_commit") or "unknown") + (" (working tree modified)" if cv.get("git_dirty") else "")
     total = sum(t.compute_s for t in ctx.rs.tables.values() if not math.isnan(t.compute_s))
@@ -142,7 +144,7 @@ def title_page(book, ctx) -> None:
             f"tmpd version {cv.get('package') or '?'}; git commit {commit}",
             f"report date {ctx.date}; results from {', '.join(str(p) for p in ctx.rs.dirs)}"
             + ("; -quick tables preferred" if ctx.prefer_quick else "; full tables preferred over -quick"),
-            f"campaigns stored: {len(ctx.rs.tables)} of {len(CAMPAIGNS)}; summed compute time {total:.0f} s "
+            f"campaigns stored: {len(ctx.rs.tables)} of {len(ctx.campaigns)}; summed compute time {total:.0f} s "
             f"({total / 3600:.2f} h)",
             "inputs: data/inputs.toml (stated), data/assumed.toml (assumed), data/calibrated.toml (calibrated; "
             "the next pages list every value)",
@@ -151,10 +153,10 @@ def title_page(book, ctx) -> None:
         header = ["campaign", "what it replicates", "table", "points", "seed", "compute (s)", "span (min)",
                   "fidelity (non-default)", "results from commit"]
         rows, col = [], []
-        for name, what in CAMPAIGNS.items():
+        for name, what in ctx.campaigns.items():
             t = ctx.rs.get(name)
             if t is None:
-                rows.append([name, what, "missing", "-", "-", "-", "-", f"produce: {campaign_command(name)}", "-"])
+                rows.append([name, what, "missing", "-", "-", "-", "-", f"produce: {ctx.command(name)}", "-"])
                 col.append([None, None, BAD, None, None, None, None, None, None])
                 continue
             commits = ", ".join(f"{c['commit']} ({c['points']})" for c in t.commits) or "-"
@@ -204,9 +206,9 @@ def inputs_pages(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- modal
 def modal_page(book, ctx) -> None:
-    from sim.structure import build
-
     m = ctx.modal
+    pp = ctx.paper
+    pa = (pp["modal.absorber_analytic_f1"].value, pp["modal.absorber_analytic_f2"].value)
     rows, col = [], []
     worst_fe = 0.0
     for r in m["configurations"]:
@@ -227,8 +229,9 @@ def modal_page(book, ctx) -> None:
         "cannot fit (next page), not a numerical error: the replica's exact analytic modes and its FE model agree "
         f"within {worst_fe:.1e} on every mode shown.",
         f"The paper's own FE (Fig. 2b) gives {fe1:.2f} / {fe2:.2f} Hz for the absorber, {100 * (fe1 / a1 - 1):+.1f} % / "
-        f"{100 * (fe2 / a2 - 1):+.1f} % from the replica's {a1:.3f} / {a2:.3f} Hz and 1.0 % / 1.7 % from its own "
-        "analytic result; the paper does not describe that FE model, so the replica cannot say which choice "
+        f"{100 * (fe2 / a2 - 1):+.1f} % from the replica's {a1:.3f} / {a2:.3f} Hz and {100 * (fe1 / pa[0] - 1):.1f} % / "
+        f"{100 * (fe2 / pa[1] - 1):.1f} % from its own analytic result; the paper does not describe that FE model, "
+        "so the replica cannot say which choice "
         "(mesh, block, clamp) moves it. The particles-fixed rows hold the particles as a rigid mass on the floor.",
     ]
     with book.page("Modal results vs the paper (Sec. 2.1, Fig. 2, Sec. 4.1)", cap, kind="figure") as (fig, rect):
@@ -240,19 +243,17 @@ def modal_page(book, ctx) -> None:
                         row_height=0.25, title="Natural frequencies (analytic, FE, paper)",
                         align=["left"] + ["right"] * 6)
         ax2 = fig.add_axes((mid + 0.07, bottom + 0.08, right - mid - 0.08, top - bottom - 0.14))
-        s = build(ctx.inputs, "absorber", "absent")
-        modes = s.beam.modes(2)
-        x = np.linspace(0.0, float(s.beam.node_x[-1]), 600)
-        w = modes.shape(x)
+        ms = ctx.mode_shapes
+        x, w = ms.x, ms.shapes
         for r, ls in zip(range(2), ("-", "--")):
             wr = w[r] / np.max(np.abs(w[r]))
             if wr[-1] < 0:
                 wr = -wr
-            ax2.plot(1e3 * x, wr, ls=ls, lw=1.6, label=f"mode {r + 1}: {modes.frequency[r]:.3f} Hz "
-                                                        f"(paper {(5.93, 10.30)[r]:.2f} Hz)")
-        L1 = s.primary_tip
+            ax2.plot(1e3 * x, wr, ls=ls, lw=1.6, label=f"mode {r + 1}: {ms.frequency[r]:.3f} Hz "
+                                                        f"(paper {pa[r]:.2f} Hz)")
+        L1 = ms.primary_tip
         ax2.axvline(1e3 * L1, color="grey", lw=0.8, ls=":")
-        ax2.axvline(1e3 * float(s.beam.segment_start[1]), color="grey", lw=0.8, ls=":")
+        ax2.axvline(1e3 * ms.segment_start, color="grey", lw=0.8, ls=":")
         ax2.text(1e3 * L1, -1.05, " x = L1 (block)", fontsize=7, color="grey", va="bottom")
         ax2.axhline(0, color="k", lw=0.5)
         ax2.set_xlabel("x along the beam (mm)")
@@ -333,9 +334,10 @@ def sec3_pages(book, ctx) -> None:
     title = "Sec. 3 frequency responses (Figs. 7-9) and the control loop"
     if t is None:
         _missing(book, ctx, "sec3", title,
-                 ["The Sec. 3 rig campaign (shaker + sine controller, configurations 1-4 at G = 0.15, 0.25, "
-                  "0.30 m/s^2, 4-12 Hz) is built under issue 6; its figures (the RMS absolute tip acceleration vs "
-                  "frequency, rig beside ideal base) and the control-loop performance page need its table."])
+                 ["The Sec. 3 rig campaign (shaker + sine controller, configurations 1-4 at the paper's three "
+                  "base-acceleration levels G over its frequency band) is not stored; its figures (the RMS absolute "
+                  "tip acceleration vs frequency, rig beside ideal base) and the control-loop performance page need "
+                  "its table."])
         return
     df = t.frame
     if "measured" in df.columns:
@@ -343,7 +345,7 @@ def sec3_pages(book, ctx) -> None:
     need = ("config", "level", "frequency", "rms_accel_abs")
     if any(c not in df.columns for c in need):
         missing_page(book, title, f"columns {', '.join(c for c in need if c not in df.columns)} of {t.path.name}",
-                     ["tmpd campaign data/campaigns/sec3.toml --quick"],
+                     [ctx.command("sec3")],
                      [f"The table has: {', '.join(map(str, df.columns[:40]))}"])
         return
     bases = list(dict.fromkeys(df["base"])) if "base" in df.columns else [None]
@@ -392,14 +394,14 @@ def sec3_pages(book, ctx) -> None:
                        frameon=False, bbox_to_anchor=(0.5 * (pos.x0 + pos.x1), pos.y1 + 0.025))
     if "control_error" not in df.columns:
         missing_page(book, "Sec. 3 control-loop performance", f"column control_error in {t.path.name}",
-                     ["tmpd campaign data/campaigns/sec3.toml --quick"], ["The rig campaign table has no control_error."])
+                     [ctx.command("sec3")], ["The rig campaign table has no control_error."])
         return
     err = df["control_error"].astype(float)
     rig = df[df["base"] == "rig"] if "base" in df.columns else df
     worst = float(np.nanmax(np.abs(rig["control_error"].astype(float)))) if len(rig) else float("nan")
     cap = [f"What to look at: the relative deviation of the achieved base acceleration from its target at every measured "
            f"point, for the closed loop ('rig', filled markers) and, where stored, the shaker at a fixed drive ('fixed', "
-           f"open markers); issue 6's bound for the loop is +/-2 % (green band). Worst |error| with the loop: "
+           f"open markers); the loop's bound is +/-2 % (green band). Worst |error| with the loop: "
            f"{100 * worst:.2f} % over {len(rig)} points; all bases: {int(err.notna().sum())} points.",
            _quick_tag(ctx, "sec3")]
     with book.page("Sec. 3 control-loop performance", cap) as (fig, rect):
@@ -409,7 +411,7 @@ def sec3_pages(book, ctx) -> None:
             ax.plot(g["frequency"], 100 * g["control_error"].astype(float), ls="none", marker=st.get("marker", "o"),
                     ms=3.5, color=st.get("color"), mfc="none" if base == "fixed" else st.get("color"),
                     label=st.get("label", cfg).split(" (")[0] + ("" if base == cfg else f", {base}"))
-        ax.axhspan(-2, 2, color="#d9f2d9", alpha=0.6, label="+/-2 % (issue 6)")
+        ax.axhspan(-2, 2, color="#d9f2d9", alpha=0.6, label="+/-2 %")
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("control error (%)")
         ax.set_title("Achieved base acceleration / target - 1", fontsize=9)
@@ -419,26 +421,24 @@ def sec3_pages(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- Fig. 10
 def fig10_page(book, ctx) -> None:
-    from analysis.report import REFINE_LIMIT, fig10_curves, fig10_peaks, peak_value
-
     title = "Fig. 10: frequency responses of the four configurations, A = 0.11 N"
     t = ctx.rs.get("fig10")
     if t is None:
         _missing(book, ctx, "fig10", title)
         return
-    curves = fig10_curves(t)
-    peaks = fig10_peaks(curves)
+    d = ctx.fig10
+    curves, peaks, used = d.curves, d.peaks, d.used
     paper = ctx.paper
     pv = {"baseline": paper["sec4.fig10_baseline_peak"].value, "pd": paper["sec4.fig10_pd_peak"].value,
           "tmpd": paper["sec4.fig10_tmpd_peak"].value}
     pred = {"pd": paper["sec4.fig10_pd_reduction"].value, "tmpd": paper["sec4.fig10_tmpd_reduction"].value}
     rows, col, diffs = [], [], []
-    base = peak_value(peaks["baseline"])[0] if "baseline" in peaks else None
+    base = used["baseline"][0] if "baseline" in used else None
     for cfg in ("baseline", "pd", "absorber", "tmpd"):
         p = peaks.get(cfg)
         if p is None:
             continue
-        amp, f, how = peak_value(p)
+        amp, f, how = used[cfg]
         paper_mm = pv.get(cfg)
         rel = None if paper_mm is None else amp / paper_mm - 1
         red = None if base is None or cfg == "baseline" else 1 - amp / base
@@ -456,12 +456,12 @@ def fig10_page(book, ctx) -> None:
         "What to look at: the height of each configuration's largest peak against the paper's (short horizontal bars, "
         "labelled): the TMPD's should be far below the PD's, and both below the baseline's. Markers: the replica's grid "
         "points; stars: the peak the table uses, refined between grid points (SDOF fit, analysis.frf.find_peak) when its "
-        f"estimated amplitude error is within {REFINE_LIMIT:.0%} (green), else the grid maximum, a lower bound (yellow). "
+        f"estimated amplitude error is within {d.refine_limit:.0%} (green), else the grid maximum, a lower bound (yellow). "
         f"Grid points per curve: {', '.join(f'{k} {v}' for k, v in nf.items())}."
         + (f" Not in the stored table: {', '.join(absent)} (points failed or not run; rerun the campaign to resume)."
            if absent else ""),
         "Differences: " + ("; ".join(diffs) or "none computed") + ". The baseline is matched by construction (zeta is "
-        "calibrated to 11.25 mm). For the PD and TMPD the likely reasons are, first, reduced fidelity where marked below "
+        f"calibrated to {1e3 * pv['baseline']:.2f} mm). For the PD and TMPD the likely reasons are, first, reduced fidelity where marked below "
         "(softened contacts change the bed's impact dynamics; a duration cap short of steady state changes the amplitude; "
         "a coarse grid misses the peak), then the unstated particle inputs (density, Poisson's ratio, the damping mass of "
         "Eq. 16) and the modelling choices of the DEM.",
@@ -478,7 +478,7 @@ def fig10_page(book, ctx) -> None:
             ax.plot(f, 1e3 * a, color=st["color"], ls=st["ls"], marker=st["marker"], ms=3.5, lw=1.3, label=st["label"])
             p = peaks.get(cfg)
             if p is not None:
-                amp, fp, _ = peak_value(p)
+                amp, fp, _ = used[cfg]
                 ax.plot([fp], [1e3 * amp], marker="*", ms=10, color=st["color"], ls="none")
             if cfg in pv:
                 fc = paper["sec4.pd_peak_frequency"].value if cfg == "pd" else (p.frequency if p else 7.0)
@@ -500,15 +500,13 @@ def fig10_page(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- Fig. 11
 def fig11_page(book, ctx) -> None:
-    from analysis.frf import frequency_shift, shift_trend
-    from analysis.report import fig11_ratios, peak_rows
-
     title = "Fig. 11: suppression ratio sigma_r0/sigma_r per force level"
     t = ctx.rs.get("fig11")
     if t is None:
         _missing(book, ctx, "fig11", title)
         return
-    r = fig11_ratios(t)
+    d = ctx.fig11
+    r = d.ratios
     rep = ctx.replica
     pp = ctx.paper
 
@@ -519,8 +517,9 @@ def fig11_page(book, ctx) -> None:
 
     cap = [
         "What to look at: the ratio of the baseline's peak to each configuration's peak (1: no suppression). The "
-        "paper's TMPD curve lies above the PD's at every level, and the PD's is largest at 0.11 N; the dotted lines mark the "
-        "levels the paper names. Both TMPD modes are compared with the baseline's only resonance (baseline_mode = 1; "
+        "paper's TMPD curve lies above the PD's at every level, and the PD's is largest at "
+        f"{pp['sec4.pd_optimum_force'].value:g} N; the dotted lines mark the levels the paper names. Both TMPD modes "
+        "are compared with the baseline's only resonance (baseline_mode = 1; "
         "the paper does not say). Open markers: the peak search ended on its band's edge.",
         f"Replica vs paper: PD optimum {said('sec4.pd_optimum_force')}; TMPD optimum mode 1 "
         f"{said('sec4.tmpd_optimum_force_mode1')}, mode 2 {said('sec4.tmpd_optimum_force_mode2')}; largest TMPD(mode 2)/PD "
@@ -551,8 +550,9 @@ def fig11_page(book, ctx) -> None:
             for x, lab, c in marks[mode]:
                 _vmark(ax, x, lab, c)
             if mode == 1:
-                ax.axvspan(0, pp["sec4.pd_ineffective_below"].value, color="#eeeeee", zorder=0)
-                ax.text(0.025, 0.5, "paper: PD has little effect below 0.05 N", fontsize=6.5, rotation=90,
+                below = pp["sec4.pd_ineffective_below"].value
+                ax.axvspan(0, below, color="#eeeeee", zorder=0)
+                ax.text(0.5 * below, 0.5, f"paper: PD has little effect below {below:g} N", fontsize=6.5, rotation=90,
                         ha="center", va="center", transform=ax.get_xaxis_transform())
             ax.set_ylim(bottom=0)
             ax.set_xlabel("force amplitude A (N)")
@@ -564,13 +564,9 @@ def fig11_page(book, ctx) -> None:
                 fig.legend(*ax.get_legend_handles_labels(), loc="upper left", ncol=4, fontsize=7.5, frameon=False,
                            bbox_to_anchor=(rect[0], rect[3] + 0.01))
         ax = fig.add_subplot(gs[0, 2])
-        p = peak_rows(t)
-        p = p[p["config"].isin(["pd", "tmpd"])]
         text = []
-        if not p.empty:
-            sh = frequency_shift(p.rename(columns={"peak_frequency": "frequency", "peak_resolution": "resolution"}),
-                                 keys=("config", "mode"))
-            tr = shift_trend(sh, keys=("config", "mode"))
+        if d.shift is not None:
+            sh, tr = d.shift, d.trend
             for (cfg, mode), g in sh.groupby(["config", "mode"]):
                 st = STYLE[cfg]
                 ax.plot(g["level"], g["shift"], color=st["color"], ls="-" if mode == 1 else "--",
@@ -600,37 +596,37 @@ ENERGY_CURVES = (
 
 
 def energy_history_page(book, ctx) -> None:
-    from analysis.report import dissipation_onset, histories
-
     title = "Figs. 12-13: cumulative energies at A = 0.11 N (PD; TMPD modes 1 and 2)"
     t = ctx.rs.get("table3")
     if t is None:
         _missing(book, ctx, "table3", title)
         return
-    hs = histories(t)
+    d = ctx.histories
+    hs = d.runs
     if not hs:
-        missing_page(book, title, f"per-cycle history rows in {t.path.name}", ["tmpd campaign data/campaigns/table3.toml --quick"],
+        missing_page(book, title, f"per-cycle history rows in {t.path.name}", [ctx.command("table3")],
                      ["The table3 campaign must run with history = true."])
         return
-    lv = 0.11 if any(math.isclose(k[2], 0.11) for k in hs) else sorted({k[2] for k in hs})[0]
+    lv = d.level
     panels = [("pd", 1, "Fig. 12: PD"), ("tmpd", 1, "Fig. 13(a): TMPD, mode 1"), ("tmpd", 2, "Fig. 13(b): TMPD, mode 2")]
     pp = ctx.paper
     onset_txt = []
     for cfg, mode, lab in panels:
         h = hs.get((cfg, mode, lv))
         if h is not None:
-            o = dissipation_onset(h)
+            o = d.onsets[(cfg, mode, lv)]
             onset_txt.append(f"{lab.split(': ')[1]} {'%.2f s' % o if o is not None else 'not within the run'}")
     dur = max(float(h["cycle_time"].iloc[-1]) for h in hs.values())
     cap = [
         "What to look at: how fast the particles' dissipation (B-D) grows against the structural damping (E), and how "
-        "much energy stays in the primary structure (F). The paper: PD particles dissipate noticeably only after 3 s and "
-        "structural damping dominates; TMPD particles start before 2 s, interparticle interaction (B) contributes "
+        "much energy stays in the primary structure (F). The paper: PD particles dissipate noticeably only after "
+        f"{pp['sec4.pd_dissipation_starts_after'].value:g} s and structural damping dominates; TMPD particles start "
+        f"before {pp['sec4.tmpd_dissipation_starts_before'].value:g} s, interparticle interaction (B) contributes "
         "significantly, and F is much lower. Logarithmic energy axis (the particle terms span decades).",
         f"Onset of noticeable particle dissipation (report's definition: from then to the end of the run the particles' "
-        f"per-cycle dissipation stays above 10 % of the structural damping's): {'; '.join(onset_txt)} (paper: PD after {pp['sec4.pd_dissipation_starts_after'].value:g} s, TMPD "
+        f"per-cycle dissipation stays above {100 * d.noticeable:.0f} % of the structural damping's): {'; '.join(onset_txt)} (paper: PD after {pp['sec4.pd_dissipation_starts_after'].value:g} s, TMPD "
         f"before {pp['sec4.tmpd_dissipation_starts_before'].value:g} s). Runs last {dur:.3g} s (paper: 10 s)"
-        + (f"; level {lv:g} N." if not math.isclose(lv, 0.11) else "."),
+        + (f"; level {lv:g} N." if not math.isclose(lv, d.nominal) else "."),
         _quick_tag(ctx, "table3"),
     ]
     with book.page(title, cap) as (fig, rect):
@@ -651,7 +647,7 @@ def energy_history_page(book, ctx) -> None:
                 if c in h.columns:
                     y = h[c].to_numpy(float)
                     ax.plot(tt, np.where(y > 0, y, np.nan), color=colr, ls=ls, lw=1.3, label=name)
-            onset = dissipation_onset(h)
+            onset = d.onsets[(cfg, mode, lv)]
             if onset is not None:
                 ax.axvline(onset, color="#1f77b4", lw=0.8)
                 ax.text(onset, 0.02, " replica onset", rotation=90, fontsize=6.5, color="#1f77b4", va="bottom",
@@ -675,18 +671,14 @@ QUANTS = (("WE (J)", "we"), ("RE (J)", "re"), ("RE/WE", "re_we"))
 
 
 def table3_pages(book, ctx) -> None:
-    from analysis.report import table3_frame
-
     title = "Table 3: work of the force (WE) and remaining energy (RE) at the peaks"
     t = ctx.rs.get("table3")
     if t is None:
         _missing(book, ctx, "table3", title)
         return
     pp = ctx.paper
-    levels = list(pp["table3.force"].value)
-    tab = table3_frame(t, levels=levels)
-    runs = t.runs
-    dur = float(runs["sim_time"].max()) if "sim_time" in runs else float("nan")
+    d = ctx.table3
+    levels, tab, dur = d.levels, d.frame, d.duration_s
     rel_all = []
     rows, col = [], []
     for i, A in enumerate(levels):
@@ -745,21 +737,19 @@ def table3_pages(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- Fig. 14 / Table 4
 def fig14_page(book, ctx) -> None:
-    from analysis.report import TABLE4_LEVEL, _closest_level, peak_rows, table4_source
-
     title = "Fig. 14 and Table 4: enclosure aspect ratio gamma = height / length"
     t = ctx.rs.get("fig14")
     if t is None:
         _missing(book, ctx, "fig14", title)
         return
-    p = peak_rows(t)
+    d = ctx.fig14
+    p, lv, lv4, how4 = d.peaks, d.level, d.table4_level, d.table4_how
     pp = ctx.paper
-    lv = _closest_level(p["level"], TABLE4_LEVEL)
-    t4, lv4, how4 = table4_source(ctx.rs)
-    from_table4 = t4 is not None and t4.name == "table4"
+    level4 = pp["fig14.force"].value
+    from_table4 = d.table4_name == "table4"
     rows, col = [], []
     for mode in (1, 2):
-        rep = ctx.replica.get(f"table4.re_we_mode{mode}")  # the comparison's values (analysis.report.replica_values)
+        rep = ctx.replica.get(f"table4.re_we_mode{mode}")  # the comparison's values
         gammas, papers = pp[f"table4.gamma_mode{mode}"].value, pp[f"table4.re_we_mode{mode}"].value
         for g, paper, rv in zip(gammas, papers, rep.value if rep is not None else [None] * len(gammas)):
             rel = None if rv is None else rv / paper - 1
@@ -767,10 +757,11 @@ def fig14_page(book, ctx) -> None:
             col.append([None, None, None, None, _rel_colour(rel)])
     g0 = ctx.inputs["enclosure.inner_height"] / ctx.inputs["enclosure.inner_length"]
     t4_gamma, t4_paper = pp["table4.gamma_mode1"].value[0], pp["table4.re_we_mode1"].value[0]
-    t3_paper = pp["table3.tmpd1_re_we"].value[list(pp["table3.force"].value).index(TABLE4_LEVEL)]
+    t3_paper = pp["table3.tmpd1_re_we"].value[list(pp["table3.force"].value).index(level4)]
+    marks = ", ".join(f"{name} {k:.2f} N" for k, (_, _, name) in _level_marks(pp).items())
     cap = [
         "What to look at: (a, b) the TMPD's peak amplitude against gamma at the paper's three levels (its markers: "
-        "triangle 0.20 N, cross 0.24 N, circle 0.30 N): high at small gamma (particles pinned between floor and ceiling "
+        f"{marks}): high at small gamma (particles pinned between floor and ceiling "
         "act as added mass), falling to an optimum, then flat once particles no longer reach the ceiling. (c) the "
         f"mode-1 peak frequency at {pp['fig14.force'].value:g} N against the paper's "
         f"{' / '.join(f'{v:g}' for v in pp['fig14.peak_frequency_mode1'].value)} Hz at gamma = "
@@ -778,7 +769,7 @@ def fig14_page(book, ctx) -> None:
         f"own enclosure has gamma = {g0:.3f} (dotted).",
         f"Table 4 (right): RE/WE from the {how4} (the paper states neither the level nor the window). Likely reason "
         f"for the mode-1 differences: the paper's Table 4 ({t4_paper:g} at gamma = {t4_gamma:g}) lies "
-        f"{t3_paper / t4_paper:.1f} times below its own Table 3 at {TABLE4_LEVEL:g} N (TMPD mode 1, {t3_paper:g}, its "
+        f"{t3_paper / t4_paper:.1f} times below its own Table 3 at {level4:g} N (TMPD mode 1, {t3_paper:g}, its "
         f"enclosure of gamma = {g0:.2f}), although RE/WE grows about as the peak amplitude at a given force and the "
         "peaks of panel (a) change far less between those enclosures: the paper's Table 4 is probably at another level "
         "or over another window than its Table 3."
@@ -795,7 +786,7 @@ def fig14_page(book, ctx) -> None:
         for k, mode in enumerate((1, 2)):
             ax = fig.add_subplot(gs[0, k])
             for lvl, g in p[p["mode"] == mode].groupby("level"):
-                mk, colr = _level_style(lvl)
+                mk, colr = _level_style(lvl, pp)
                 g = g.sort_values("gamma")
                 ax.plot(g["gamma"], 1e3 * g["peak_amplitude"], marker=mk, color=colr, ls="-", lw=1, label=f"{lvl:g} N")
             ax.axvline(g0, color="grey", ls=":", lw=1)
@@ -809,7 +800,7 @@ def fig14_page(book, ctx) -> None:
         sel = p[(p["mode"] == 1) & np.isclose(p["level"], lv)].sort_values("gamma")
         ax.plot(sel["gamma"], sel["peak_frequency"], marker="x", color="#d62728", label=f"replica, {lv:g} N")
         ax.plot(pp["fig14.gamma"].value, pp["fig14.peak_frequency_mode1"].value, ls="none", marker="o", mfc="none",
-                ms=8, color="k", label="paper, 0.24 N")
+                ms=8, color="k", label=f"paper, {pp['fig14.force'].value:g} N")
         ax.set_xlabel("gamma (-)")
         ax.set_ylabel("mode-1 peak frequency (Hz)")
         ax.set_title("(c) mode-1 peak frequency", fontsize=9)
@@ -823,21 +814,17 @@ def fig14_page(book, ctx) -> None:
 
 # ----------------------------------------------------------------------------------------- Fig. 15
 def fig15_page(book, ctx) -> None:
-    from analysis.report import CRITICAL_RISE, critical_fill, peak_rows
-
     title = "Fig. 15: peak response vs volumetric filling ratio v_g / v_gmax"
     t = ctx.rs.get("fig15")
     if t is None:
         _missing(book, ctx, "fig15", title)
         return
-    p = peak_rows(t)
+    d = ctx.fig15
+    p, found = d.peaks, d.critical
     pp = ctx.paper
     crit = dict(zip(pp["fig15.force"].value, pp["fig15.critical_fill_mode2"].value))
-    found = []
     with_cap = {1: [], 2: []}
-    for (lvl, mode), g in p.groupby(["level", "mode"]):
-        c = critical_fill(g["fill_ratio"].to_list(), g["peak_amplitude"].to_list())
-        found.append((lvl, mode, c))
+    for lvl, mode, c in found:
         paper = next((v for k, v in crit.items() if math.isclose(k, lvl)), None) if mode == 2 else None
         with_cap.setdefault(int(mode), []).append(f"{lvl:g} N: replica {'%.2f' % c if c is not None else 'none in the grid'}"
                                                   + (f" vs paper {paper:g}" if paper is not None else ""))
@@ -846,7 +833,7 @@ def fig15_page(book, ctx) -> None:
         "What to look at: where each curve leaves its flat part and the peak amplitude rises (the suppression goes down). "
         f"The paper's critical ratios for mode 2 ({paper_crit}) are the dotted vertical "
         "lines in (b), coloured like their level; the replica's (open triangles on the axis) are the largest ratio up "
-        f"to which every peak stays within {CRITICAL_RISE:.0%} of the smallest so far (the report's definition; the "
+        f"to which every peak stays within {d.rise:.0%} of the smallest so far (the report's definition; the "
         "paper reads its own off the figure).",
         "Mode 2 critical ratios: " + ("; ".join(with_cap[2]) or "no mode-2 rows") + ". Mode 1 (the paper gives no "
         "numbers, only that the critical ratio falls as the level rises): " + ("; ".join(with_cap[1]) or "no mode-1 rows")
@@ -859,7 +846,7 @@ def fig15_page(book, ctx) -> None:
         for k, mode in enumerate((1, 2)):
             ax = fig.add_subplot(gs[0, k])
             for lvl, g in p[p["mode"] == mode].groupby("level"):
-                mk, colr = _level_style(lvl)
+                mk, colr = _level_style(lvl, pp)
                 g = g.sort_values("fill_ratio")
                 ax.plot(g["fill_ratio"], 1e3 * g["peak_amplitude"], marker=mk, color=colr, lw=1, label=f"{lvl:g} N")
                 c = next((c for l_, m_, c in found if math.isclose(l_, lvl) and m_ == mode), None)
@@ -868,7 +855,7 @@ def fig15_page(book, ctx) -> None:
                             transform=ax.get_xaxis_transform(), clip_on=False)
             if mode == 2:
                 for lvl, v in crit.items():
-                    _vmark(ax, v, f"paper critical, {lvl:g} N", _level_style(lvl)[1])
+                    _vmark(ax, v, f"paper critical, {lvl:g} N", _level_style(lvl, pp)[1])
             ax.yaxis.set_major_locator(MaxNLocator(6))
             ax.set_xlabel("v_g / v_gmax (-)")
             ax.set_ylabel("peak tip amplitude (mm)")
@@ -883,10 +870,8 @@ CLOSURE_BOUND = 0.005
 
 
 def closure_page(book, ctx) -> None:
-    from analysis.report import closure_summary
-
     title = "Energy-ledger closure of every time-marched run"
-    rows = closure_summary(ctx.rs)
+    rows = ctx.closure
     if not rows:
         missing_page(book, title, "runs with an energy ledger (closure_relative)",
                      ["tmpd replicate --quick"], ["No stored campaign holds a time-marched run."])
@@ -927,56 +912,25 @@ def closure_page(book, ctx) -> None:
         ax.grid(alpha=0.3)
 
 
-def _bench_summary(paths):
-    """(source file, per-setting summary, per-point table) of the speed-vs-error benchmark: its
-    ``accuracy_summary.csv`` / ``accuracy.csv`` (written by ``tmpd bench accuracy``), or the campaign's
-    stored table analysed here (:func:`analysis.accuracy.compare`)."""
-    import pandas as pd
-
-    from analysis.accuracy import compare
-    from analysis.report import BENCHMARKS
-
-    files = []
-    for p in paths:
-        files += sorted(p.rglob("*")) if p.is_dir() else [p]
-    summ = [f for f in files if f.name == "accuracy_summary.csv"]
-    if summ:
-        per = summ[0].with_name("accuracy.csv")
-        return summ[0], pd.read_csv(summ[0]), (pd.read_csv(per) if per.exists() else None)
-    for f in files:
-        if f.suffix == ".parquet" and f.name.startswith(tuple(BENCHMARKS)):
-            try:
-                per, summary = compare(pd.read_parquet(f))
-            except Exception:  # noqa: BLE001 - an unreadable table is reported on the page
-                continue
-            return f, summary, per
-    return (files[0] if files else None), None, None
-
-
 def bench_page(book, ctx) -> None:
-    from analysis.accuracy import choose
-    from analysis.report import BENCHMARKS
-    from sim.coupled import Fidelity
-
     title = "Speed vs error: fidelity settings against the full-fidelity reference"
     if not ctx.rs.bench:
-        missing_page(book, title, " or ".join(f"results/{n}/" for n in BENCHMARKS) + " (the fidelity benchmarks of "
-                     "issue 8)", list(BENCHMARKS.values()),
+        missing_page(book, title, " or ".join(f"results/{n}/" for n in ctx.benchmarks) + " (the fidelity "
+                     "benchmarks)", list(ctx.benchmarks.values()),
                      ["The benchmark runs fidelity settings (contact stiffness scaling, DEM step, macro step, skin, "
                       "modes, the rigid-bed shortcut) against a full-fidelity reference on typical and hard points; "
                       "this page plots CPU time against the worst error once it is stored. Searched: "
                       + ", ".join(str(d) for d in ctx.rs.dirs)])
         return
-    f, summary, per = _bench_summary(ctx.rs.bench)
-    cmd = next((c for n, c in BENCHMARKS.items() if f is not None and n in str(f)), BENCHMARKS["bench_accuracy"])
-    need = {"setting", "time", "worst_err", "amplitude_err", "dissipated_err", "work_err", "speedup"}
+    d = ctx.bench
+    f, summary, per, cmd, need = d.source, d.summary, d.per, d.command, d.need
     if summary is None or not need <= set(summary.columns):
         missing_page(book, title, f"a speed-vs-error summary in {f}", [cmd],
                      ["Found " + ", ".join(str(p) for p in ctx.rs.bench) + "; expected accuracy_summary.csv "
                       "(columns " + ", ".join(sorted(need)) + ") or the campaign's stored table (.parquet)."])
         return
-    chosen = choose(summary)
-    default = Fidelity.load()
+    chosen = d.chosen
+    default = ctx.defaults
     summary = summary.sort_values("time")
     t = summary["time"].to_numpy(float)
     worst = summary["worst_err"].to_numpy(float)
@@ -990,10 +944,10 @@ def bench_page(book, ctx) -> None:
     cap = [f"What to look at: the lower-left edge (fast and accurate). Each numbered point is one fidelity setting of "
            f"the table, its worst relative error over tip amplitude, dissipated energy and drive work at every scene "
            f"point ({', '.join(points) or 'see ' + f.name}), against the reference setting run in the same benchmark; "
-           "CPU time summed over the points. Dotted: issue 8's 1 % criterion. * marks the fastest setting within 1 % "
+           "CPU time summed over the points. Dotted: the 1 % criterion. * marks the fastest setting within 1 % "
            f"everywhere (timing ties within 5 % go to the simpler setting): {chosen or 'none'}; data/fidelity.toml's "
-           f"default now has stiffness_scale = {default.stiffness_scale:g}, dem_dt_fraction = "
-           f"{default.dem_dt_fraction:g}"
+           f"default now has stiffness_scale = {default['stiffness_scale']:g}, dem_dt_fraction = "
+           f"{default['dem_dt_fraction']:g}"
            + ("" if chosen else " (no setting is within 1 % at every point here: data/fidelity.toml gives the reading "
               "the default was chosen by)")
            + ". Errors of the dissipated energy near 1 % are at the level of the run-to-run "
@@ -1017,12 +971,6 @@ def bench_page(book, ctx) -> None:
                    widths=[0.3, 1.7, 0.6, 0.6, 0.7, 0.7, 0.6, 0.6], fontsize=7, colours=col, row_height=0.24,
                    title="Settings (errors: worst over the points)",
                    align=["right", "left", "right", "right", "right", "right", "right", "right"])
-
-
-def pd_numeric(series) -> bool:
-    import pandas as pd
-
-    return pd.api.types.is_numeric_dtype(series) and not pd.api.types.is_bool_dtype(series)
 
 
 # ----------------------------------------------------------------------------------------- bounds, comparison

@@ -21,7 +21,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.report import CAMPAIGNS, build_report, critical_fill, crossings, load_results_dirs, mode_column
+from analysis.derived import critical_fill, crossings
+from analysis.report import CAMPAIGNS, build_report
+from analysis.results import load_results_dirs, mode_column
 
 GLUED = 'particles = "glued"\nexcitation = "force"\n'
 

@@ -1,0 +1,355 @@
+r"""The stored results the report reads: campaign tables, their manifests, ``check.json``, the benchmarks.
+
+Everything here reads files and nothing else: no derivation beyond putting a table in shape
+(the ``mode`` column of a peak search), no simulation.  The report
+(:mod:`analysis.report`) loads with these functions, :mod:`analysis.derived` derives from
+what they return, and the pages (:mod:`analysis.figures`) draw.
+
+A campaign is found in any of the result directories as ``DIR/<name>/<name>.parquet`` (or
+``<name>-quick.parquet``), or ``DIR/<name>.parquet`` when ``DIR`` is the campaign's own folder.
+The project's own files read here: ``data/campaigns/<name>.toml`` (the campaign specs),
+``data/fidelity.toml`` (the full-fidelity defaults), ``data/calibrated.toml`` (the calibration
+readings), ``data/paper_results.toml`` (the paper's numbers) and the CI bounds file.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import pandas as pd
+
+from analysis.bounds import load_bounds
+from sim.coupled import Fidelity
+from sim.errors import InputError
+from sim.parameters import data_dir, load_results
+
+#: campaign name -> what it replicates; the order of the report
+CAMPAIGNS: dict[str, str] = {
+    "sec3": "Sec. 3 rig campaign (Figs. 7-9): shaker, sine controller, base excitation",
+    "fig10": "Fig. 10: frequency responses of the four configurations, A = 0.11 N",
+    "fig11": "Fig. 11: suppression ratio per force level, modes 1 and 2",
+    "table3": "Table 3, Figs. 12-13: energies over the first 10 s at the response peaks",
+    "fig14": "Fig. 14, Table 4: enclosure aspect ratio at constant volume and width",
+    "table4": "Table 4: energies over the first 10 s at the TMPD's peaks per aspect ratio, 0.24 N",
+    "fig15": "Fig. 15: volumetric filling ratio through the enclosure height",
+}
+
+#: the speed-vs-error benchmarks the report's bench page reads, by result-folder name, with the command
+#: that produces each: the general one, and the adaptive-step one the default DEM step was chosen by
+#: (data/fidelity.toml); the first stored wins, in this order
+BENCHMARKS = {"bench_accuracy": "tmpd bench accuracy --quick",
+              "bench_adaptive": "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick"}
+
+
+def _project_root() -> Path:
+    return Path(__file__).resolve().parent.parent
+
+
+def campaign_file(name: str) -> Path:
+    """``data/campaigns/<name>.toml`` of the project."""
+    return _project_root() / "data" / "campaigns" / f"{name}.toml"
+
+
+def campaign_command(name: str, quick: bool = True) -> str:
+    """The command that produces a campaign's table."""
+    return f"tmpd campaign data/campaigns/{name}.toml{' --quick' if quick else ''}"
+
+
+# ----------------------------------------------------------------------------------------- campaign tables
+@dataclass
+class CampaignTable:
+    """One stored campaign table and what the report needs to know about it."""
+
+    name: str
+    path: Path
+    quick: bool
+    frame: Any  # pandas.DataFrame, every row of the table
+    spec: dict | None = None  # the campaign TOML, if the project has it
+    commits: list = field(default_factory=list)  # code versions that produced the points
+    span_s: float = math.nan  # s, first point's start to last point's finish (the manifests)
+
+    @property
+    def runs(self):
+        """One row per point: the last cycle of a history table, else the rows themselves."""
+        df = self.frame
+        if "cycle" in df.columns and "key" in df.columns:
+            df = df.sort_values(["key", "cycle"], kind="mergesort").groupby("key", sort=False).tail(1)
+            df = df.sort_values("point" if "point" in df.columns else "key", kind="mergesort")
+        return df.reset_index(drop=True)
+
+    @property
+    def n_points(self) -> int:
+        return int(self.frame["key"].nunique()) if "key" in self.frame.columns else len(self.frame)
+
+    @property
+    def compute_s(self) -> float:
+        """Summed wall time of every stored point (s): the peak search's (``wall_time_search``) or the
+        Sec. 3 run's (``run_wall_s``) whole time where there is one, else the run's ``wall_time``."""
+        df = self.frame
+        col = next((c for c in ("wall_time_search", "run_wall_s", "wall_time") if c in df.columns), None)
+        if col is None:
+            return float("nan")
+        if "key" in df.columns:  # one value per point, whatever its number of rows
+            return float(df.groupby("key", sort=False)[col].first().fillna(0.0).sum())
+        return float(df[col].fillna(0.0).sum())
+
+    @property
+    def seed(self):
+        return (self.spec or {}).get("campaign", {}).get("seed")
+
+    def fidelity(self) -> dict:
+        """``{setting: sorted distinct values}`` from the ``fidelity_*`` columns."""
+        out = {}
+        for c in self.frame.columns:
+            if c.startswith("fidelity_"):
+                vals = sorted({_plain(v) for v in self.frame[c].dropna()})
+                out[c[len("fidelity_"):]] = vals
+        return out
+
+    def dem_runs(self):
+        r = self.runs
+        if "method" in r.columns:
+            return r[r["method"] == "coupled_dem"]
+        return r.iloc[0:0]
+
+
+def _plain(v):
+    return v.item() if hasattr(v, "item") else v
+
+
+def find_table(dirs: Sequence[Path], name: str, prefer_quick: bool = False) -> tuple[Path | None, list[str]]:
+    """The stored table of campaign ``name`` in ``dirs``; also where point files were seen."""
+    stems = [f"{name}-quick", name] if prefer_quick else [name, f"{name}-quick"]
+    seen = []
+    for stem in stems:
+        for d in dirs:
+            for p in (d / name / f"{stem}.parquet", d / f"{stem}.parquet"):
+                if p.is_file():
+                    return p, seen
+    for d in dirs:
+        for pts in (d / name / "points", d / "points" if d.name == name else None):
+            if pts is not None and pts.is_dir():
+                n = len(list(pts.glob("*.parquet")))
+                if n:
+                    seen.append(f"{n} point files in {pts}")
+    return None, seen
+
+
+def _manifests(path: Path, keys) -> tuple[list, float]:
+    """From the point manifests (``points/<key>.json``): the distinct code versions that produced the
+    points, and the span (s) from the first point's start (its finish less its wall time) to the
+    last one's finish, the campaign's elapsed time if it ran in one go (a resumed one's includes
+    its pauses); nan without manifests."""
+    out, starts, ends = {}, [], []
+    pts = path.parent / "points"
+    for k in dict.fromkeys(keys):
+        try:
+            doc = json.loads((pts / f"{k}.json").read_text())
+        except (OSError, ValueError):
+            continue
+        cv = doc.get("code_version") or {}
+        tag = (cv.get("git_commit") or "unknown")[:10] + ("+dirty" if cv.get("git_dirty") else "")
+        out[tag] = out.get(tag, 0) + 1
+        try:
+            end = _dt.datetime.fromisoformat(doc["finished_utc"]).timestamp()
+            starts.append(end - float(doc.get("wall_s") or 0.0))
+            ends.append(end)
+        except (KeyError, TypeError, ValueError):
+            pass
+    span = max(ends) - min(starts) if ends else math.nan
+    return [{"commit": k, "points": v} for k, v in out.items()], span
+
+
+def load_campaign_table(path: Path, name: str, spec_file: Callable[[str], Path] = campaign_file) -> CampaignTable:
+    """The table at ``path`` with its campaign spec (``spec_file(name)``, if it exists) and manifests."""
+    frame = pd.read_parquet(path)
+    spec = None
+    f = spec_file(name)
+    if f.is_file():
+        try:
+            spec = tomllib.loads(f.read_text())
+        except tomllib.TOMLDecodeError:
+            spec = None
+    quick = path.stem.endswith("-quick")
+    commits, span = _manifests(path, frame["key"]) if "key" in frame.columns else ([], math.nan)
+    t = CampaignTable(name, path, quick, frame, spec, commits, span)
+    if "band" in frame.columns or "band_low" in frame.columns:
+        t.frame = frame.assign(mode=mode_column(frame))
+    return t
+
+
+def mode_column(df) -> list:
+    """The mode a peak-search row sits on: its band's ``mode``, else from the band's centre.
+
+    The campaign table keeps the swept ``band`` (a dict, or its text where kinds were mixed);
+    a band without a mode (explicit ``low``/``high``, in Hz) is mode 1 below 8 Hz, else mode 2
+    (the integrated system's first two modes lie near 5.7–7.2 Hz and 10 Hz).
+    """
+    out = []
+    for i in range(len(df)):
+        m = None
+        if "band" in df.columns:
+            b = df["band"].iloc[i]
+            if isinstance(b, dict) and b.get("mode") is not None:
+                m = int(b["mode"])
+            elif isinstance(b, str):
+                hit = re.search(r"mode\W+(\d+)", b)
+                m = int(hit.group(1)) if hit else None
+        if m is None and "band_low" in df.columns:
+            mid = 0.5 * (float(df["band_low"].iloc[i]) + float(df["band_high"].iloc[i]))
+            m = 1 if mid < 8.0 else 2
+        out.append(m if m is not None else 1)
+    return out
+
+
+@dataclass
+class ResultSet:
+    """The campaign tables found in the result directories, and what is missing."""
+
+    dirs: list[Path]
+    tables: dict[str, CampaignTable]
+    missing: dict[str, str]  # name -> why (what was seen instead)
+    bench: list[Path]  # the BENCHMARKS' files or folders (results/bench_accuracy*, ...)
+
+    def get(self, name: str) -> CampaignTable | None:
+        return self.tables.get(name)
+
+
+def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False,
+                      spec_file: Callable[[str], Path] = campaign_file) -> ResultSet:
+    """Find every replica campaign's table in ``dirs`` (the first directory that has it wins).
+
+    ``spec_file`` maps a campaign name to its TOML (default: the project's ``data/campaigns/``).
+    """
+    paths = [Path(d) for d in dirs]
+    bad = [str(p) for p in paths if not p.is_dir()]
+    if bad:
+        raise InputError(f"results directory {bad[0]!r} does not exist; valid: a folder holding "
+                         f"campaign results (tmpd campaign ... --out DIR, or results/)")
+    tables, missing = {}, {}
+    for name in CAMPAIGNS:
+        p, seen = find_table(paths, name, prefer_quick)
+        if p is None:
+            why = "no table " + " or ".join(f"{name}{s}.parquet" for s in ("", "-quick"))
+            if seen:
+                why += "; " + "; ".join(seen) + " (campaign unfinished or still running)"
+            if not spec_file(name).is_file():
+                why += f"; data/campaigns/{name}.toml does not exist yet"
+            missing[name] = why
+        else:
+            t = load_campaign_table(p, name, spec_file)
+            if len(t.frame) == 0 or "config" not in t.frame.columns:
+                missing[name] = (f"{p} holds no result rows (every point failed: see the manifests in "
+                                 f"{p.parent / 'points'}); rerun the campaign")
+            else:
+                tables[name] = t
+    bench = list(dict.fromkeys(q for name in BENCHMARKS for d in paths for q in sorted(d.glob(f"{name}*"))))
+    return ResultSet(paths, tables, missing, bench)
+
+
+# ----------------------------------------------------------------------------------------- benchmarks
+@dataclass
+class BenchFiles:
+    """What the benchmark folders hold: the first ``accuracy_summary.csv`` (with its ``accuracy.csv``)
+    or else every readable campaign table of a :data:`BENCHMARKS` name, in order."""
+
+    first: Path | None  # the first file found (the page names it when nothing is usable)
+    summary_csv: Path | None = None
+    summary: Any = None  # pandas.DataFrame of accuracy_summary.csv
+    per: Any = None  # pandas.DataFrame of accuracy.csv, if stored
+    tables: list = field(default_factory=list)  # [(path, pandas.DataFrame)] of the stored parquet tables
+
+
+def load_bench(paths: Sequence[Path]) -> BenchFiles:
+    """Read the speed-vs-error benchmark files under ``paths`` (files or folders)."""
+    files = []
+    for p in paths:
+        files += sorted(p.rglob("*")) if p.is_dir() else [p]
+    out = BenchFiles(files[0] if files else None)
+    summ = [f for f in files if f.name == "accuracy_summary.csv"]
+    if summ:
+        per = summ[0].with_name("accuracy.csv")
+        out.summary_csv, out.summary = summ[0], pd.read_csv(summ[0])
+        out.per = pd.read_csv(per) if per.exists() else None
+        return out
+    for f in files:
+        if f.suffix == ".parquet" and f.name.startswith(tuple(BENCHMARKS)):
+            try:
+                out.tables.append((f, pd.read_parquet(f)))
+            except Exception:  # noqa: BLE001 - an unreadable table is skipped, as one that does not analyse
+                continue
+    return out
+
+
+# ----------------------------------------------------------------------------------------- check.json, bounds
+@dataclass
+class StoredCheck:
+    """The first ``check.json`` in the result directories (``tmpd check --json``, or ``tmpd replicate``'s)."""
+
+    path: Path
+    doc: Any = None  # the parsed document; None if unreadable
+    mtime: str = ""  # the file's modification time, UTC, for a document without a date
+
+
+def load_check(dirs: Sequence[Path]) -> StoredCheck | None:
+    """The first ``check.json`` in ``dirs``, parsed (``doc`` None if it does not parse); None without one."""
+    for d in dirs:
+        p = Path(d) / "check.json"
+        if not p.is_file():
+            continue
+        try:
+            doc = json.loads(p.read_text())
+        except (OSError, ValueError):
+            return StoredCheck(p)
+        when = _dt.datetime.fromtimestamp(p.stat().st_mtime, _dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        return StoredCheck(p, doc, when)
+    return None
+
+
+def load_bounds_config() -> tuple[dict | None, list[str]]:
+    """The CI bounds file (:func:`analysis.bounds.load_bounds`), or None and why it does not load."""
+    try:
+        return load_bounds(), []
+    except InputError as exc:  # a malformed bounds file: the page says so, the report goes on
+        return None, [f"the bounds file does not load: {exc}"]
+
+
+# ----------------------------------------------------------------------------------------- project data
+def fidelity_defaults() -> dict:
+    """The full-fidelity settings of ``data/fidelity.toml`` (:class:`sim.coupled.Fidelity`)."""
+    return Fidelity.load().as_dict()
+
+
+def calibration_info() -> dict:
+    """The ``[calibration]`` table of ``data/calibrated.toml`` (empty if there is none)."""
+    p = data_dir() / "calibrated.toml"
+    if not p.is_file():
+        return {}
+    return tomllib.loads(p.read_text()).get("calibration", {})
+
+
+def paper_results() -> dict:
+    """The paper's numbers, ``key -> sim.parameters.Entry`` in SI (``data/paper_results.toml``)."""
+    return load_results()
+
+
+def paper_units() -> dict:
+    """``key -> unit`` as ``data/paper_results.toml`` states it (the paper's units)."""
+    raw = tomllib.loads((data_dir() / "paper_results.toml").read_text())
+    out = {}
+
+    def walk(d, pre=""):
+        for k, v in d.items():
+            if isinstance(v, dict) and "value" in v:
+                out[pre + k] = v["unit"]
+            elif isinstance(v, dict):
+                walk(v, pre + k + ".")
+
+    walk(raw)
+    return out
