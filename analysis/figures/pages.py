@@ -333,11 +333,12 @@ def sec3_pages(book, ctx) -> None:
     t = ctx.rs.get("sec3")
     title = "Sec. 3 frequency responses (Figs. 7-9) and the control loop"
     if t is None:
+        levels = ", ".join(f"{v:.2f}" for v in ctx.inputs["sec3.base_accel_levels"])
+        band = f"{ctx.inputs['sec3.sweep_start']:g}-{ctx.inputs['sec3.sweep_stop']:g} Hz"
         _missing(book, ctx, "sec3", title,
-                 ["The Sec. 3 rig campaign (shaker + sine controller, configurations 1-4 at the paper's three "
-                  "base-acceleration levels G over its frequency band) is not stored; its figures (the RMS absolute "
-                  "tip acceleration vs frequency, rig beside ideal base) and the control-loop performance page need "
-                  "its table."])
+                 [f"The Sec. 3 rig campaign (shaker + sine controller, configurations 1-4 at G = {levels} m/s^2, "
+                  f"{band}) is not stored; its figures (the RMS absolute tip acceleration vs frequency, rig beside "
+                  "ideal base) and the control-loop performance page need its table."])
         return
     df = t.frame
     if "measured" in df.columns:
