@@ -23,6 +23,7 @@ import pytest
 TIERS: dict[str, str] = {
     "analysis/test_accuracy.py": "reference",
     "analysis/test_energy_tables.py": "invariant",
+    "analysis/test_figures_layering.py": "invariant",
     "analysis/test_frf_peaks.py": "invariant",
     "analysis/test_report.py": "reference",
     "analysis/test_steady_bench.py": "invariant",
