@@ -20,7 +20,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
+
+from sim.errors import InputError
 
 CAMPAIGN = "bench_accuracy"
 METRICS = ("amplitude", "dissipated", "work_external")
@@ -28,9 +33,7 @@ METRICS = ("amplitude", "dissipated", "work_external")
 
 def compare(table, reference: str = "reference"):
     """Per (setting, point) errors and speed-up against ``reference`` (pandas DataFrame in, two out)."""
-    import pandas as pd
 
-    from sim.errors import InputError
 
     df = table.copy()
     for col in ("dissipation_particles", "dissipation_structural", "work_external"):
@@ -95,10 +98,8 @@ def choose(summary, tolerance: float = 0.01, reference: str = "reference", tie: 
 
 
 def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     err = np.maximum(summary["worst_err"].to_numpy(), 1e-6)

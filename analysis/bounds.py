@@ -11,8 +11,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from analysis.modes_report import compute
 from sim.errors import InputError
-
+from sim.parameters import data_dir, load_inputs, load_results, read_toml
+from sim.structure import build
 
 #: the checks of ``data/check_bounds.toml`` that simulate (:mod:`rig.check`): the report reads their
 #: rows from a stored ``check.json`` instead of running them
@@ -45,7 +47,6 @@ _KNOWN = {"analytic_vs_fe": {"limit", "modes", "elements_per_segment", "reason"}
 
 
 def load_bounds(path: Path | None = None) -> dict:
-    from sim.parameters import data_dir, read_toml
 
     path = path or data_dir() / "check_bounds.toml"
     doc = read_toml(path, "bounds file")
@@ -64,9 +65,6 @@ def load_bounds(path: Path | None = None) -> dict:
 
 def check_modal(bounds: dict) -> list[Bound]:
     """Analytic vs FE on every configuration, and the model vs the paper's frequencies."""
-    from analysis.modes_report import compute
-    from sim.parameters import load_inputs, load_results
-    from sim.structure import build
 
     b = bounds["analytic_vs_fe"]
     rep = compute(b["modes"], b["elements_per_segment"])

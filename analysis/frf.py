@@ -62,6 +62,7 @@ from typing import Any, Callable, Hashable, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+from scipy.stats import spearmanr
 
 from sim.errors import InputError
 
@@ -777,7 +778,6 @@ def shift_trend(
         step to fall by the sum of the two peaks' ``resolution`` when that column
         exists.
     """
-    from scipy.stats import spearmanr
 
     if not isinstance(shifts, pd.DataFrame) or shifts.empty:
         raise InputError(f"shifts = {shifts!r}; valid: a non-empty DataFrame from frequency_shift")

@@ -1,7 +1,10 @@
 """``tmpd modes``: natural frequencies per configuration, analytic beside FE beside the paper."""
 from __future__ import annotations
 
-from analysis.jsonio import dumps
+from sim.errors import InputError
+from sim.fe import fe_modes
+from sim.parameters import load_inputs, load_results
+from sim.structure import build
 
 #: (configuration, particle state) rows of the table, and the paper's keys for modes 1 and 2
 CASES = (
@@ -15,10 +18,6 @@ CASES = (
 
 def compute(n_modes: int = 4, elements_per_segment: int = 40, inputs=None) -> dict:
     """Every case of :data:`CASES`: analytic and FE frequencies, the paper's value, errors, participation."""
-    from sim.errors import InputError
-    from sim.fe import fe_modes
-    from sim.parameters import load_inputs, load_results
-    from sim.structure import build
 
     if isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1:
         raise InputError(f"--modes = {n_modes!r}; valid: an integer >= 1")

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
+from rig.shaker import load_hardware
 from sim.errors import InputError
 
 __all__ = ["Accelerometer", "AntiAliasFilter", "Channel", "ChannelRecorder", "SensorSet"]
@@ -174,7 +175,6 @@ class SensorSet:
 
         ``sample_rate`` overrides the file's; ``noise=False`` zeroes the noise density.
         """
-        from rig.shaker import load_hardware
 
         hw = load_hardware(path)
         acc = hw["accelerometer"]

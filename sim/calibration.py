@@ -33,11 +33,11 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from scipy.optimize import brentq, least_squares, minimize_scalar
 
-from sim.errors import InputError
 from sim.parameters import Inputs, data_dir, load_inputs, load_results
 from sim.provenance import code_version
-from sim.structure import build, enclosure_geometry
+from sim.structure import build, empty_enclosure_mass, enclosure_geometry
 
 #: the reported results the frequency fit uses, in order
 FIT_DATA = ("modal.tmpd_free_f1", "modal.tmpd_free_f2", "modal.tmpd_fixed_f1", "modal.tmpd_fixed_f2")
@@ -73,7 +73,6 @@ def _enclosure_on_beam_inertia(inputs: Inputs) -> float:
     beam with its centre ``z`` = half beam thickness + half outer height above the axis.
     """
     geo = enclosure_geometry(inputs)
-    from sim.structure import empty_enclosure_mass
 
     z = 0.5 * inputs["tmpd_beam.thickness"] + 0.5 * geo.outer_height
     return geo.inertia_com + empty_enclosure_mass(inputs) * z**2
@@ -209,7 +208,6 @@ class FitResult:
 
 def fit_reading(reading: Reading, inputs: Inputs, targets: np.ndarray) -> FitResult:
     """Bounded least squares of the relative frequency errors (three starts; the best kept)."""
-    from scipy.optimize import least_squares
 
     lo = np.array([p.lo for p in reading.params])
     hi = np.array([p.hi for p in reading.params])
@@ -245,7 +243,6 @@ def fit_damping(inputs: Inputs, peak: float, force: float) -> tuple[float, float
 
     Returns (ζ, the peak frequency in Hz, the modelled peak in m).
     """
-    from scipy.optimize import brentq, minimize_scalar
 
     s = build(inputs, "baseline", "absent")
     modes = s.beam.modes(6)

@@ -28,6 +28,21 @@ rules against long records (:mod:`rig.bench.steady`).
 from __future__ import annotations
 
 import math
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+
+from sim.dem import DemConfig, DemState, advance
+from sim.dem import kernel as K
+from sim.dem.initial import random_positions, settle
+from sim.dem.shake import Drive
+from sim.errors import InputError
+from sim.parameters import load_inputs
 
 BENCHES = ("dem", "accuracy", "steady")
 
@@ -36,16 +51,8 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
               lammps: str | None = None) -> dict:
     """Time the DEM kernel on the paper's bed; returns the figures (see the module docstring). With
     ``lammps`` (a LAMMPS binary, :func:`lammps_executable`) each level also runs there (key ``lammps``)."""
-    import time
 
-    import numpy as np
 
-    from sim.dem import DemConfig, DemState, advance
-    from sim.dem import kernel as K
-    from sim.dem.initial import random_positions, settle
-    from sim.dem.shake import Drive
-    from sim.errors import InputError
-    from sim.parameters import load_inputs
 
     if (steps is not None and steps < 1000) or repeat < 1:
         raise InputError(f"--steps = {steps}, --repeat = {repeat}; valid: steps >= 1000, repeat >= 1")
@@ -128,9 +135,7 @@ run {steps}
 
 def lammps_executable(lmp: str) -> str:
     """The LAMMPS binary ``lmp`` resolved on the PATH, or an InputError naming it."""
-    import shutil
 
-    from sim.errors import InputError
 
     exe = shutil.which(lmp)
     if exe is None:
@@ -142,10 +147,6 @@ def lammps_executable(lmp: str) -> str:
 def lammps_level(exe: str, cfg, positions, dt: float, drive, level: float, warm: int, steps: int) -> dict:
     """The scene of one level in LAMMPS (``exe``): the bed ``positions`` (m), step ``dt`` (s), the
     ``drive``; ``warm`` untimed then ``steps`` timed steps. Its figures (see the module docstring)."""
-    import os
-    import re
-    import subprocess
-    import tempfile
 
     law, enc, par = cfg.contact, cfg.enclosure, cfg.particles
     L, W, H = enc.length, enc.width, enc.height

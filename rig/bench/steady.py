@@ -15,9 +15,13 @@ the rule never passes), ``steady`` (whether it passed), ``amplitude_err`` (relat
 """
 from __future__ import annotations
 
-import math
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+
+from sim.coupled import Excitation, Fidelity, Scene
+from sim.parameters import load_inputs
+from sim.steady import block_cycles, flat_steady, flat_window, replay
 
 POINTS = (("tmpd_peak1", "tmpd", 0.11, 5.62), ("tmpd_peak2", "tmpd", 0.11, 9.95), ("pd_optimum", "pd", 0.11, 7.10),
           ("tmpd_ceiling", "tmpd", 0.30, 5.70), ("pd_low", "pd", 0.03, 7.05))
@@ -28,8 +32,6 @@ RTOLS = (0.01, 0.005)
 
 def record(point: tuple, duration: float, seed: int) -> dict:
     """One point's whole record: per-cycle phasors (m), the slowest decay time in cycles, CPU time."""
-    from sim.coupled import Excitation, Fidelity, Scene
-    from sim.parameters import load_inputs
 
     name, config, level, f = point
     scene = Scene(load_inputs(), config, Excitation("force", level, f), Fidelity.load(), seed=seed)
@@ -43,7 +45,6 @@ def verdict(z: np.ndarray, f: float, tau_cycles: float, rule: str, rtol: float, 
             window_tau: float, steady_cycles: int, min_cycles: int) -> tuple[int, bool, float]:
     """(cycles to the verdict, passed, amplitude reported) of one rule on the record ``z``, exactly as
     a run under that rule would stop (:class:`sim.steady.PhasorRule`, :func:`sim.steady.flat_steady`)."""
-    from sim.steady import block_cycles, flat_steady, flat_window, replay
 
     if rule == "phasor":
         return replay(z, block_cycles(min(tau_cycles, 1e6), block_tau, steady_cycles), tau_cycles, rtol, min_cycles)
@@ -56,9 +57,7 @@ def verdict(z: np.ndarray, f: float, tau_cycles: float, rule: str, rtol: float, 
 
 def bench_steady(duration: float = 20.0, tail: float = 5.0, seed: int = 1, workers: int = 1,
                  points=POINTS) -> dict:
-    from concurrent.futures import ProcessPoolExecutor
 
-    from sim.coupled import Fidelity
 
     fid = Fidelity.load()
     if workers > 1:

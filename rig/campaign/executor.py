@@ -26,6 +26,7 @@ the executor: a point's inputs and seed are fixed before it is submitted.
 """
 from __future__ import annotations
 
+import logging
 import math
 import multiprocessing as mp
 import os
@@ -37,6 +38,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Iterator, Sequence
+
+from distributed import Client, LocalCluster, as_completed
 
 from sim.errors import InputError
 
@@ -411,9 +414,7 @@ class DaskExecutor(Executor):
 
     def __init__(self, address: str, workers: int | None = None, retries: int = 2):
         super().__init__()
-        import logging
 
-        from distributed import Client, LocalCluster
 
         self.address = address
         self.retries = int(retries)
@@ -441,7 +442,6 @@ class DaskExecutor(Executor):
         return f"dask {where} ({self.workers} thread{'s' if self.workers != 1 else ''})"
 
     def run(self, ref: TaskRef, jobs: Sequence[Job] | JobQueue) -> Iterator[tuple[Job, dict]]:
-        from distributed import as_completed
 
         queue = _queue(jobs)
         window = max(32, 4 * self.workers)  # queued, not running: a kill loses no work on them

@@ -25,6 +25,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+
 from sim.provenance import code_version
 
 from .executor import Job, JobQueue, make_executor
@@ -84,9 +88,6 @@ def assemble(points: list[Point], tables: dict[str, Any]):
     tables : dict
         ``key -> pyarrow.Table`` (or DataFrame) for the points that succeeded.
     """
-    import numpy as np
-    import pandas as pd
-    import pyarrow as pa
 
     fronts, rows, bodies = [], [], []
     for p in points:
@@ -118,7 +119,6 @@ def _records(frame) -> list[dict]:
     """A stored result (pyarrow Table or DataFrame) as a list of row dicts of plain Python values."""
     if hasattr(frame, "to_pylist"):
         return frame.to_pylist()
-    import pyarrow as pa
 
     return pa.Table.from_pandas(frame, preserve_index=False).to_pylist()
 

@@ -28,6 +28,8 @@ from __future__ import annotations
 import math
 import time
 
+from scipy.optimize import minimize_scalar
+
 from sim.errors import InputError, require_positive
 
 from .tasks import check_keys, register_task
@@ -142,7 +144,6 @@ def sdof_peak(point: dict, seed: int) -> dict:
     dict
         ``peak_frequency_hz`` (Hz), ``peak_amplitude_m`` (m), ``evaluations``.
     """
-    from scipy.optimize import minimize_scalar
 
     args = (point["mass_kg"], point["stiffness_n_per_m"], point["damping_ratio"], point["force_n"])
     res = minimize_scalar(lambda f: -amplitude_phase(*args, f)[0], method="bounded",

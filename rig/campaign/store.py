@@ -26,12 +26,16 @@ import tempfile
 from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Iterator
+
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from sim.errors import InputError
 from sim.provenance import code_version
 
 from .spec import Point, canonical, canonical_json
+from .tasks import frame_to_parquet
 
 MANIFEST_FORMAT = "tmpd.campaign.point/1"
 _TMP_PREFIX = ".tmp-"
@@ -63,8 +67,6 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 @lru_cache(maxsize=1)
 def read_parquet_bytes(data: bytes):
     """A ``pyarrow.Table`` from Parquet bytes."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
 
     return pq.ParquetFile(pa.BufferReader(data)).read(use_threads=False)
 
@@ -218,7 +220,6 @@ class Store:
 
     def write_table(self, stem: str, frame) -> tuple[Path, Path]:
         """Write the assembled table as ``OUT/<stem>.parquet`` and ``.csv``, atomically."""
-        from .tasks import frame_to_parquet
 
         pq_path = self.out / f"{stem}.parquet"
         csv_path = self.out / f"{stem}.csv"

@@ -35,6 +35,10 @@ import traceback
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping
 
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
 from sim.errors import InputError
 
 TaskFn = Callable[[dict, int], Any]
@@ -185,7 +189,6 @@ def check_keys(where: str, given: Mapping[str, Any], allowed: Iterable[str],
 
 def _to_frame(result: Any):
     """A task's return value as a DataFrame with a plain RangeIndex and string columns."""
-    import pandas as pd
 
     if isinstance(result, pd.DataFrame):
         frame = result.reset_index(drop=True)
@@ -205,8 +208,6 @@ def _to_frame(result: Any):
 
 def frame_to_parquet(frame) -> bytes:
     """Serialise a DataFrame to Parquet bytes (pyarrow, no index)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
 
     buf = io.BytesIO()
     pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), buf)

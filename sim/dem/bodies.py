@@ -14,12 +14,13 @@ at every step); it does not rotate.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
 
 from sim.errors import InputError
+from sim.parameters import data_dir, read_toml
 
 from .contact import ContactLaw, hertz_contact_time, hertz_overlap_speed
 
@@ -176,7 +177,6 @@ class Numerics:
 
         Unknown or missing keys are refused.
         """
-        from sim.parameters import data_dir, read_toml
 
         p = Path(path) if path is not None else data_dir() / NUMERICS_NAME
         doc = read_toml(p, "DEM numerics file")
@@ -237,7 +237,6 @@ class DemConfig:
 
     def replace(self, **changes) -> "DemConfig":
         """A validated copy with some fields replaced."""
-        from dataclasses import replace
 
         return replace(self, **changes)
 

@@ -69,6 +69,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from numba import njit
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+from scipy.special import beta
 
 from sim.errors import InputError
 
@@ -88,7 +91,6 @@ def _collide_dimensionless(alpha: float, damping: bool = True) -> tuple[float, f
     contact time), ending at ``x = 0`` or, if the force vanishes earlier, at
     the rebound speed reached then (the surfaces separate at constant speed).
     """
-    from scipy.integrate import solve_ivp
 
     a = alpha if damping else 0.0
 
@@ -130,7 +132,6 @@ def tsuji_alpha(restitution: float) -> float:
     Inverts :func:`restitution_from_alpha` by Brent's method on ``[0, 4]``
     (``e`` from 1 down to about 0.12); ``e = 1`` gives ``alpha = 0``.
     """
-    from scipy.optimize import brentq
 
     e = float(restitution)
     lo_e = restitution_from_alpha(4.0)
@@ -144,7 +145,6 @@ def tsuji_alpha(restitution: float) -> float:
 #: dimensionless Hertz contact time: t_c = HERTZ_TAU * (m*/k)^(2/5) v^(-1/5)
 #: = 2 (5/4)^(2/5) * (2/5) B(2/5, 1/2)
 def _hertz_tau() -> float:
-    from scipy.special import beta
 
     return 2.0 * 1.25 ** 0.4 * 0.4 * float(beta(0.4, 0.5))
 

@@ -23,13 +23,14 @@ as it takes to meet another one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from sim.errors import InputError
 
 from .bodies import DemConfig
+from .state import DemState, advance
 
 #: relative gap between lattice sites, ``s = d (1 + PLACEMENT_GAP)`` (a geometric, not physical, choice)
 PLACEMENT_GAP = 0.04
@@ -101,7 +102,6 @@ class SettledBed:
 
 def settle(config: DemConfig, seed: int | None = None, check_every: float = 2e-3) -> SettledBed:
     """Random positions from ``seed`` (default ``numerics.seed``), settled under gravity in a still enclosure."""
-    from .state import DemState, advance
 
     num = config.numerics
     seed = num.seed if seed is None else int(seed)
@@ -145,7 +145,6 @@ def settle(config: DemConfig, seed: int | None = None, check_every: float = 2e-3
 def _taller(config: DemConfig) -> DemConfig:
     """``config`` with the enclosure raised (by steps of 20 %) until the random placement fits the particles:
     a dense fill is settled with its ceiling out of the way and then checked against the real one."""
-    from dataclasses import replace
 
     enc = config.enclosure
     h = enc.height

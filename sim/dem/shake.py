@@ -42,8 +42,13 @@ import time as _time
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
 from sim.errors import InputError
+
+from .initial import settle
+from .ledger import between
+from .state import DemState, advance
 
 #: steps per call of the kernel (memory per chunk ~ 24 * CHUNK bytes per recorded quantity)
 CHUNK = 20000
@@ -166,7 +171,6 @@ class ShakeResult:
 
     def to_row(self):
         """A one-row :class:`pandas.DataFrame` of the scalar results."""
-        import pandas as pd
 
         d = {k: v for k, v in self.as_dict().items() if not isinstance(v, (dict, list))}
         d["residual_rel"] = self.ledger.relative_residual
@@ -194,9 +198,6 @@ def shake(config, drive: Drive, duration: float, seed: int | None = None, transi
     dt : float, optional
         Time step (s); default ``dt_fraction`` x the contact time at the expected impact speed.
     """
-    from .initial import settle
-    from .ledger import between
-    from .state import DemState, advance
 
     duration = float(duration)
     if not (0.0 < duration < math.inf):
