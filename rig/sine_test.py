@@ -49,10 +49,11 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any, Callable, Sequence
 
 import numpy as np
+import pandas as pd
 
 from rig.controller import AmplitudeLoop, ControlAbort, ControllerSettings, db
 from rig.sensors import SensorSet
@@ -207,7 +208,6 @@ class SineTestResult:
 
     def to_frame(self):
         """The points as a pandas DataFrame (one row each; metadata in ``.attrs``)."""
-        import pandas as pd
 
         cols = list(PointLog.__dataclass_fields__)
         df = pd.DataFrame([asdict(p) for p in self.points], columns=cols)

@@ -853,7 +853,6 @@ def cycle_amplitudes(
     sim.errors.InputError
         Bad arrays or frequency; a record shorter than one cycle.
     """
-    import pandas as pd
 
     tt, xx = _as_series(t, x)
     f = _as_frequency(frequency)
