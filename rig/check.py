@@ -15,7 +15,7 @@ __all__ = ["CHECKS", "Bound", "check_modal", "check_sec3_rig", "load_bounds", "r
 
 
 def check_sec3_rig(bounds: dict) -> list[Bound]:
-    """Sec. 3 on the virtual rig (issue 6): the peak frequencies of the linear configurations from
+    """Sec. 3 on the virtual rig: the peak frequencies of the linear configurations from
     the rig's stepped sine against the modal analysis, and the loop's control error there.
 
     For each configuration of ``sec3_rig_peaks.configs`` (the ones without particles: no DEM),

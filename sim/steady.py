@@ -86,7 +86,7 @@ class PhasorRule:
     never decays; blocks of 0.3 decay times, 8 cycles) a single passing check stops 3.0 % low, half a
     block of them 1.2 % low, a whole block 0.1 %; with a beat of 0.05-0.09 rad per cycle, within
     0.8 % for half a block (``tests/test_steady.py``). On the benchmark's real records, where the
-    modulation decays, half a block keeps every amplitude within 0.22 % (README, ``tmpd bench
+    modulation decays, half a block keeps every amplitude within 0.22 % (docs/benchmarks.md, ``tmpd bench
     steady``). The same persistence guards ``stop_below``, the peak search's pruning.
 
     Parameters: ``block`` ``B`` (cycles), ``tau_cycles`` the slowest decay time (drive cycles),

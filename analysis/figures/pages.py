@@ -866,7 +866,7 @@ def fig15_page(book, ctx) -> None:
 
 
 # ----------------------------------------------------------------------------------------- closure, bench
-#: the ledger bound tests/test_coupled.py enforces on a TMPD run at 0.11 N (README, "the ledger")
+#: the ledger bound tests/test_coupled.py enforces on a TMPD run at 0.11 N (docs/model.md)
 CLOSURE_BOUND = 0.005
 
 

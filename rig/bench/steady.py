@@ -1,4 +1,4 @@
-"""``tmpd bench steady``: the steady-state rules against long records (issue 8's steady-state knobs).
+"""``tmpd bench steady``: the steady-state rules against long records.
 
 A rule only decides when a run stops: the trajectory up to that cycle is the same whatever the
 rule. So each point runs once for the whole record (``--duration``, default the 20 s cap) with the
