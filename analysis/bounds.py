@@ -86,7 +86,7 @@ def check_modal(bounds: dict) -> list[Bound]:
         out.append(Bound("paper_frequency", key, abs(m["rel_error"]), p["limit"],
                          f"model {m['analytic_hz']:.4f} Hz vs paper {m['paper_hz']:.2f} Hz"))
     inputs, res = load_inputs(), load_results()
-    lo = build(inputs, "pd", "fixed").beam.modes(1).frequency[0]
+    lo = build(inputs, "pd", "glued").beam.modes(1).frequency[0]
     hi = build(inputs, "pd", "absent").beam.modes(1).frequency[0]
     f = res["sec4.pd_peak_frequency"].value
     dist = max(lo - f, f - hi, 0.0) / f

@@ -11,6 +11,9 @@ CASES = (
     ("tmpd", "free", ("modal.tmpd_free_f1", "modal.tmpd_free_f2")),
     ("tmpd", "fixed", ("modal.tmpd_fixed_f1", "modal.tmpd_fixed_f2")),
 )
+#: the structure's particle state (:mod:`sim.configs`) of each row's label, the paper's words kept in
+#: the report's ``particles`` field
+STATE_OF_LABEL = {"absent": "absent", "free": "detached", "fixed": "glued"}
 
 
 def compute(n_modes: int = 4, elements_per_segment: int = 40, inputs=None) -> dict:
@@ -26,7 +29,7 @@ def compute(n_modes: int = 4, elements_per_segment: int = 40, inputs=None) -> di
     results = load_results()
     rows = []
     for config, particles, keys in CASES:
-        s = build(inputs, config, particles)
+        s = build(inputs, config, STATE_OF_LABEL[particles])
         m = s.beam.modes(n_modes)
         fe, _, _ = fe_modes(s.beam, n_modes, elements_per_segment)
         gamma = m.base_participation()

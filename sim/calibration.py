@@ -46,9 +46,10 @@ BLOCK_MATERIALS = {"aluminium": 2700.0, "steel": 7850.0}
 
 
 def integrated_frequencies(inputs: Inputs) -> np.ndarray:
-    """(f1, f2) particles free, then (f1, f2) particles fixed, of configuration 4 (Hz)."""
-    free = build(inputs, "tmpd", "free").beam.modes(2).frequency
-    fixed = build(inputs, "tmpd", "fixed").beam.modes(2).frequency
+    """(f1, f2) with the particles detached (the paper's "particles free"), then glued (its "particles
+    fixed"), of configuration 4 (Hz)."""
+    free = build(inputs, "tmpd", "detached").beam.modes(2).frequency
+    fixed = build(inputs, "tmpd", "glued").beam.modes(2).frequency
     return np.r_[free, fixed]
 
 
@@ -273,7 +274,7 @@ def calibrate(directory: Path | None = None) -> dict:
     zeta, f_pk, amp = fit_damping(cal, res["sec4.fig10_baseline_peak"].value, cal["sec4.fig10_force"])
     cal = cal.replace(beam__damping_ratio=zeta)
     pd_free = build(cal, "pd", "absent").beam.modes(1).frequency[0]
-    pd_fixed = build(cal, "pd", "fixed").beam.modes(1).frequency[0]
+    pd_fixed = build(cal, "pd", "glued").beam.modes(1).frequency[0]
     return {
         "data": {k: res[k].value for k in FIT_DATA},
         "readings": [r.row() for r in results],

@@ -60,9 +60,11 @@ from sim.errors import InputError
 from sim.steady import PhasorRule, block_cycles, flat_steady, flat_window
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
-from sim.structure import CONFIGURATIONS, Structure, build, particle_mass
+from sim.configs import ABSENT, AUTO, FREE, GLUED, SCENE_PARTICLES, Config, structure_state
+from sim.structure import Structure, build, particle_mass
 
-PARTICLE_MODES = ("free", "glued", "auto")
+#: what a scene's particles can be asked to be (:mod:`sim.configs`)
+PARTICLE_MODES = SCENE_PARTICLES
 
 
 # -- inputs ------------------------------------------------------------------------------------------
@@ -265,25 +267,23 @@ class Scene:
 
     def __init__(self, inputs: Inputs, config: str, excitation: Excitation, fidelity: Fidelity | None = None,
                  particles: str = "free", seed: int | None = None):
-        if config not in CONFIGURATIONS:
-            raise InputError(f"config = {config!r}; valid: {', '.join(CONFIGURATIONS)}")
+        cfg = Config.parse(config)
         if particles not in PARTICLE_MODES:
             raise InputError(f"particles = {particles!r}; valid: {', '.join(PARTICLE_MODES)}")
         self.inputs = inputs
-        self.config = config
+        self.config = cfg.value
         self.excitation = excitation
         self.fidelity = fidelity or Fidelity.load()
-        self.has_particles = config in ("pd", "tmpd")
+        self.has_particles = cfg.has_particles
         self.enclosure_accel_glued = None
-        if particles == "auto" and self.has_particles:
-            glued = Scene(inputs, config, excitation, self.fidelity, "glued")
+        if particles == AUTO and self.has_particles:
+            glued = Scene(inputs, config, excitation, self.fidelity, GLUED)
             self.enclosure_accel_glued = glued.enclosure_accel_amplitude()
             lift = self.fidelity.liftoff_fraction * inputs["gravity"]
-            particles = "glued" if self.enclosure_accel_glued < lift else "free"
-        self.particles = particles if self.has_particles else "absent"
-        self.uses_dem = self.has_particles and particles == "free"
-        state = {"absent": "absent", "free": "free", "glued": "fixed"}[self.particles]
-        self.structure: Structure = build(inputs, config, state)
+            particles = GLUED if self.enclosure_accel_glued < lift else FREE
+        self.particles = particles if self.has_particles else ABSENT
+        self.uses_dem = self.has_particles and particles == FREE
+        self.structure: Structure = build(inputs, config, structure_state(self.particles))
         self.modal = ModalSystem(self.structure, self.fidelity.n_modes, inputs["beam.damping_ratio"])
         self.seed = seed if self.uses_dem else None
         m = self.modal.modes

@@ -4,8 +4,9 @@ Configuration 1 (``baseline``) and 2 (``pd``) are the primary structure alone:
 host beam with the tip block, the accelerometer and the enclosure at
 ``x = L1``.  Configurations 3 (``absorber``) and 4 (``tmpd``) add the TMPD beam
 from ``x = L1`` with the enclosure at its tip ``x = L1 + L2``.  Particles are
-``"absent"``, ``"free"`` (never touching: no modal mass, the same as absent) or
-``"fixed"`` (glued to the floor: a rigid mass in the enclosure).
+``"absent"``, ``"detached"`` (in the enclosure touching nothing: no modal mass, the same beam as
+absent) or ``"glued"`` (glued to the floor: a rigid mass in the enclosure); the words are those of
+:mod:`sim.configs`.
 
 What Table 1's masses include is the input ``masses.reading``:
 
@@ -23,11 +24,12 @@ import math
 from dataclasses import dataclass
 
 from sim.beam import RigidBody, Segment, SegmentedBeam
+from sim.configs import ABSENT, CONFIGURATIONS, DETACHED, GLUED, STRUCTURE_PARTICLES, Config
 from sim.errors import InputError
 from sim.parameters import Inputs
 
-CONFIGURATIONS = ("baseline", "pd", "absorber", "tmpd")
-PARTICLE_STATES = ("absent", "free", "fixed")
+#: the particle states :func:`build` takes (:mod:`sim.configs`)
+PARTICLE_STATES = STRUCTURE_PARTICLES
 
 
 def particle_mass(inputs: Inputs) -> float:
@@ -128,14 +130,15 @@ class Structure:
     enclosure_floor: tuple[float, float] = (0.0, 0.0)
 
 
-def build(inputs: Inputs, config: str, particles: str = "free") -> Structure:
-    """The segmented beam of a configuration (SI inputs from :func:`sim.parameters.load_inputs`)."""
-    if config not in CONFIGURATIONS:
-        raise InputError(f"config = {config!r}; valid: {', '.join(CONFIGURATIONS)}")
+def build(inputs: Inputs, config: str, particles: str = DETACHED) -> Structure:
+    """The segmented beam of a configuration (SI inputs from :func:`sim.parameters.load_inputs`);
+    ``particles`` one of :data:`PARTICLE_STATES`."""
+    cfg = Config.parse(config)
+    config = cfg.value
     if particles not in PARTICLE_STATES:
         raise InputError(f"particles = {particles!r}; valid: {', '.join(PARTICLE_STATES)}")
-    if config in ("baseline", "absorber") and particles == "fixed":
-        particles = "absent"  # configurations 1 and 3 hold no particles
+    if not cfg.has_particles and particles == GLUED:
+        particles = ABSENT  # configurations 1 and 3 hold no particles
     g = inputs.get
     host = Segment.rectangular(g("host_beam.length"), g("host_beam.width"), g("host_beam.thickness"),
                                g("host_beam.youngs_modulus"), g("host_beam.density"), "host_beam")
@@ -146,10 +149,10 @@ def build(inputs: Inputs, config: str, particles: str = "free") -> Structure:
     e1 = g("tip_block.com_offset")
     block = RigidBody.from_com(g("tip_block.mass"), e1, g("tip_block.rotary_inertia"), "tip_block")
     block = block + RigidBody.from_com(m_acc, 0.0, 0.0, "accelerometer")
-    on_tmpd = config in ("absorber", "tmpd")
+    on_tmpd = cfg.has_absorber
     e_enc = g("enclosure.com_offset") if on_tmpd else e1  # on the block, the enclosure shares its centre
     enclosure = RigidBody.from_com(m_enc, e_enc, g("enclosure.rotary_inertia"), "enclosure")
-    if particles == "fixed":
+    if particles == GLUED:
         enclosure = enclosure + RigidBody.from_com(m_p, e_enc, bed_inertia(inputs), "particles")
     floor = (float(e_enc), floor_height(inputs))
     clamp = g("clamp.rotational_stiffness")

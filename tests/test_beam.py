@@ -152,7 +152,7 @@ def test_fe_converges_as_elements_double():
 
 
 @pytest.mark.parametrize("config", CONFIGURATIONS)
-@pytest.mark.parametrize("particles", ["absent", "fixed"])
+@pytest.mark.parametrize("particles", ["absent", "glued"])
 def test_every_configuration_exact_vs_fe(config, particles):
     s = build(load_inputs(), config, particles)
     exact = s.beam.modes(4).frequency
@@ -162,8 +162,8 @@ def test_every_configuration_exact_vs_fe(config, particles):
 
 def test_fixed_particles_lower_the_tmpd_frequencies():
     inputs = load_inputs()
-    free = build(inputs, "tmpd", "free").beam.modes(2).frequency
-    fixed = build(inputs, "tmpd", "fixed").beam.modes(2).frequency
+    free = build(inputs, "tmpd", "detached").beam.modes(2).frequency
+    fixed = build(inputs, "tmpd", "glued").beam.modes(2).frequency
     assert np.all(fixed < free)
 
 

@@ -83,7 +83,7 @@ def test_steady_state_stop_is_not_fooled_by_the_startup_beat(rule):
 
 def test_glued_particles_peak_at_the_fixed_frequency():
     """With the particles glued to the floor the response peaks at the particles-fixed modal frequency."""
-    f_fixed = build(INPUTS, "tmpd", "fixed").beam.modes(2).frequency
+    f_fixed = build(INPUTS, "tmpd", "glued").beam.modes(2).frequency
     f = np.linspace(5.0, 11.0, 6001)
     scene = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 6.0), particles="glued")
     H = np.abs(scene.modal.receptance(f))
