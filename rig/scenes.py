@@ -1,7 +1,8 @@
 """Campaign tasks over the coupled simulator: one scene point, or a peak search in a band.
 
 Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
-``"rig.scenes:scene_peak"``). A point's keys (all SI):
+``"rig.scenes:scene_peak"``); each task turns its point into a :class:`ScenePoint` or
+:class:`PeakPoint` (keys, defaults, units and checks there). A point's keys (all SI):
 
 ``config``      baseline | pd | absorber | tmpd
 ``excitation``  force (A sin 2πft at x = L1, N) | base (G sin 2πft, m/s²)
@@ -16,6 +17,7 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
                 particles-free k-th natural frequencies of the configuration, widened by the
                 fraction m) or ``{low = f1, high = f2}`` in Hz
 ``xtol``        scene_peak: frequency resolution (Hz); default 0.005
+``n_coarse``    scene_peak: runs of the coarse pass over the band (an integer >= 3); default 5
 ``warm_start``  scene_peak: start each run of the search from the state of the run nearest in frequency;
                 scene_point in a chain: from the point before's (default true)
 ``linear_start`` steady-state runs only: near-linear starts (default true): the first run (scene_point: the run) from the rigid-bed
@@ -80,80 +82,167 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 from rig.campaign.tasks import register_task
+from rig.points import TaskPoint, at_least, integer_at_least, is_bool, is_table, key, one_of, positive
+from sim.configs import CONFIGURATIONS, FREE, SCENE_PARTICLES, Config
+from sim.coupled import Excitation, Fidelity, Scene, settled_bed_height, state_to_json
 from sim.errors import InputError
+from sim.parameters import Inputs, load_inputs
+from sim.peaks import peak_search
+from sim.structure import build
 
-_KEYS = {"config", "excitation", "level", "frequency", "particles", "duration", "steady_stop", "history",
-         "band", "xtol", "warm_start", "linear_start", "prune", "inputs", "fidelity", "n_coarse", "gamma", "fill_ratio",
-         "fidelity_overrides", "setting", "point_name", "bed_seed", "chain_step", "previous", "amp_rtol"}
+_GAMMA = (lambda v: positive(v) and v < 100, "an enclosure height/length ratio in (0, 100)")
+_FILL = (lambda v: positive(v) and v <= 1, "v_g / v_gmax in (0, 1]")
+
+
+def _band_ok(band: Any) -> bool:
+    return isinstance(band, dict) and (set(band) <= {"mode", "margin"} and "mode" in band or set(band) == {"low", "high"})
+
+
+@dataclass(frozen=True, kw_only=True)
+class _SceneKeys(TaskPoint):
+    """The keys scene_point and scene_peak share (module docstring), SI."""
+
+    WHAT = "scene point"
+
+    config: str = key(doc="configuration", check=one_of(CONFIGURATIONS), valid=", ".join(CONFIGURATIONS))
+    excitation: str = key(doc="force (at x = L1) or base", check=one_of(("force", "base")), valid="'force' or 'base'")
+    level: float = key(unit="N or m/s^2", doc="force amplitude A or base-acceleration amplitude G",
+                       check=positive, valid="a finite number > 0")
+    particles: str = key(FREE, doc="free (DEM), glued or auto", check=one_of(SCENE_PARTICLES),
+                         valid=", ".join(SCENE_PARTICLES))
+    duration: float | None = key(None, unit="s", doc="simulated-time cap (None: the fidelity's)", check=positive,
+                                 valid="a time > 0 s")
+    steady_stop: bool = key(True, doc="stop at steady state", check=is_bool, valid="true or false")
+    history: bool = key(False, doc="keep the per-cycle cumulative ledger as rows", check=is_bool,
+                        valid="true or false")
+    warm_start: bool = key(True, doc="start from the nearest run's (or the point before's) state", check=is_bool,
+                           valid="true or false")
+    linear_start: bool = key(True, doc="near-linear starts from the rigid-bed model", check=is_bool,
+                             valid="true or false")
+    gamma: float | None = key(None, doc="enclosure aspect ratio height/length (Fig. 14)", check=_GAMMA[0],
+                              valid=_GAMMA[1])
+    fill_ratio: float | None = key(None, doc="v_g / v_gmax through the enclosure height (Fig. 15)", check=_FILL[0],
+                                   valid=_FILL[1])
+    inputs: dict | None = key(None, doc="input overrides (dotted keys, SI)", check=is_table, valid="a table")
+    fidelity: dict = key(factory=dict, doc="fidelity overrides (data/fidelity.toml keys)", check=is_table,
+                         valid="a table")
+    fidelity_overrides: dict | None = key(None, doc="merged over fidelity", check=is_table, valid="a table")
+    setting: str | None = key(None, doc="label of the fidelity setting (carried to the table)")
+    point_name: str | None = key(None, doc="label of the scene point (carried to the table)")
+    bed_seed: int | None = key(None, doc="seed of the initial bed (None: the point's seed)",
+                               check=integer_at_least(0), valid="an integer >= 0")
+    previous: tuple | None = key(None, doc="reserved: the point before's rows in a chained campaign (None outside "
+                                           "a chain, () at a chain's first point)")
+
+    def __post_init__(self):
+        if self.gamma is not None and self.fill_ratio is not None:
+            raise InputError("gamma and fill_ratio both given; valid: one of them (Fig. 14 or Fig. 15)")
+
+    @classmethod
+    def from_dict(cls, point):
+        """The typed point (see :meth:`rig.points.TaskPoint.from_dict`); the runner's ``previous``
+        (a list of rows, or None at a chain's first point) becomes a tuple."""
+        if "previous" in point:
+            point = {**point, "previous": tuple(point["previous"] or ())}
+        return super().from_dict(point)
+
+    @property
+    def chained(self) -> bool:
+        """Whether the point is in a chained campaign (its rows gain ``final_state``)."""
+        return self.previous is not None
+
+    @property
+    def previous_row(self) -> dict | None:
+        """The point before's first row in its chain, or None."""
+        return (self.previous or [None])[0]
+
+    @property
+    def linear(self) -> bool:
+        """Near-linear starts apply: asked for, and the run seeks the steady state (Table 3's runs
+        start from rest)."""
+        return self.linear_start and self.steady_stop and not self.history
+
+    def bed_seed_for(self, seed: int) -> int:
+        """The bed's seed: ``bed_seed`` if given, else the point's ``seed``."""
+        return int(seed if self.bed_seed is None else self.bed_seed)
+
+    def model_inputs(self) -> Inputs:
+        """The inputs of the point: the data files', its overrides and its enclosure (SI)."""
+        inputs = load_inputs()
+        over = dict(self.inputs or {})
+        over.update(enclosure_overrides(inputs, self.gamma, self.fill_ratio))
+        if over:
+            inputs = inputs.replace(note="campaign point", **{k.replace(".", "__"): v for k, v in over.items()})
+        return inputs
+
+    def model_fidelity(self) -> Fidelity:
+        """``fidelity`` with ``fidelity_overrides`` merged over it."""
+        return Fidelity.load(**{**self.fidelity, **(self.fidelity_overrides or {})})
+
+    def scene(self, inputs: Inputs, fidelity: Fidelity, frequency: float, seed: int | None = None) -> Scene:
+        """The point's scene at ``frequency`` (Hz); the bed from :meth:`bed_seed_for` of ``seed``."""
+        return Scene(inputs, self.config, Excitation(self.excitation, self.level, frequency), fidelity,
+                     self.particles, seed=None if seed is None else self.bed_seed_for(seed))
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScenePoint(_SceneKeys):
+    """A scene_point point (module docstring)."""
+
+    frequency: float = key(unit="Hz", doc="drive frequency", check=positive, valid="a frequency > 0 Hz")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PeakPoint(_SceneKeys):
+    """A scene_peak point (module docstring)."""
+
+    band: dict = key(unit="Hz", doc="{mode = k, margin = m} or {low = f1, high = f2}", check=_band_ok,
+                     valid="{mode = k, margin = m} or {low = f1, high = f2} (Hz)")
+    xtol: float = key(0.005, unit="Hz", doc="frequency resolution", check=positive,
+                      valid="a frequency resolution > 0 Hz")
+    n_coarse: int = key(5, doc="runs of the coarse pass", check=integer_at_least(3), valid="an integer >= 3")
+    prune: bool = key(True, doc="stop a run that cannot be the peak", check=is_bool, valid="true or false")
+    chain_step: float | None = key(None, unit="Hz", doc="the local pass's first steps (None: xtol)", check=positive,
+                                   valid="a step > 0 Hz")
+    amp_rtol: float = key(0.0, doc="stop once the bracket's runs lie within this fraction (0: off)",
+                          check=lambda v: at_least(0)(v) and v < 0.5, valid="0 (off) <= amp_rtol < 0.5")
+
+    @property
+    def step(self) -> float:
+        """The local pass's first steps (Hz): ``chain_step``, else ``xtol``."""
+        return float(self.xtol if self.chain_step is None else self.chain_step)
 
 
 def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
     """Inner length/height (m) for an aspect ratio ``gamma`` (Fig. 14) or a filling ratio (Fig. 15)."""
-    import math as _m
-
     L0, W, H0 = (inputs[f"enclosure.inner_{k}"] for k in ("length", "width", "height"))
     if gamma is not None and fill_ratio is not None:
         raise InputError("gamma and fill_ratio both given; valid: one of them (Fig. 14 or Fig. 15)")
     if gamma is not None:
-        if not (isinstance(gamma, (int, float)) and 0 < gamma < 100):
-            raise InputError(f"gamma = {gamma!r}; valid: an enclosure height/length ratio in (0, 100)")
-        return {"enclosure.inner_length": _m.sqrt(L0 * H0 / gamma), "enclosure.inner_height": _m.sqrt(gamma * L0 * H0)}
+        if not _GAMMA[0](gamma):
+            raise InputError(f"gamma = {gamma!r}; valid: {_GAMMA[1]}")
+        return {"enclosure.inner_length": math.sqrt(L0 * H0 / gamma), "enclosure.inner_height": math.sqrt(gamma * L0 * H0)}
     if fill_ratio is not None:
-        if not (isinstance(fill_ratio, (int, float)) and 0 < fill_ratio <= 1):
-            raise InputError(f"fill_ratio = {fill_ratio!r}; valid: v_g / v_gmax in (0, 1]")
-        from sim.coupled import settled_bed_height
-
+        if not _FILL[0](fill_ratio):
+            raise InputError(f"fill_ratio = {fill_ratio!r}; valid: {_FILL[1]}")
         return {"enclosure.inner_height": settled_bed_height(inputs) / fill_ratio}
     return {}
 
 
-def _common(point: dict, peak: bool):
-    from sim.coupled import Excitation, Fidelity
-    from sim.parameters import load_inputs
-
-    unknown = set(point) - _KEYS
-    if unknown:
-        raise InputError(f"scene point: unknown key(s) {', '.join(sorted(unknown))}; valid: {', '.join(sorted(_KEYS))}")
-    for key in ("config", "excitation", "level") + (() if peak else ("frequency",)):
-        if key not in point:
-            raise InputError(f"scene point: missing key {key!r}")
-    inputs = load_inputs()
-    over = dict(point.get("inputs") or {})
-    over.update(enclosure_overrides(inputs, point.get("gamma"), point.get("fill_ratio")))
-    if over:
-        inputs = inputs.replace(note="campaign point", **{k.replace(".", "__"): v for k, v in over.items()})
-    fid = Fidelity.load(**{**(point.get("fidelity") or {}), **(point.get("fidelity_overrides") or {})})
-    freq = 1.0 if peak else point["frequency"]
-    ex = Excitation(point["excitation"], point["level"], freq)
-    return inputs, fid, ex
-
-
 def _validate_point(point: dict) -> None:
-    from sim.coupled import Scene
-
-    inputs, fid, ex = _common(point, False)
-    Scene(inputs, point["config"], ex, fid, point.get("particles", "free"))
+    p = ScenePoint.from_dict(point)
+    p.scene(p.model_inputs(), p.model_fidelity(), p.frequency)
 
 
 def _validate_peak(point: dict) -> None:
-    from sim.coupled import Scene
-
-    inputs, fid, ex = _common(point, True)
-    Scene(inputs, point["config"], ex, fid, point.get("particles", "free"))
-    band = point.get("band")
-    if not isinstance(band, dict) or not (set(band) <= {"mode", "margin"} and "mode" in band or set(band) == {"low", "high"}):
-        raise InputError(f"band = {band!r}; valid: {{mode = k, margin = m}} or {{low = f1, high = f2}} (Hz)")
-    checks = {"xtol": (lambda v: v > 0, "a frequency resolution > 0 Hz"),
-              "chain_step": (lambda v: v > 0, "a step > 0 Hz"),
-              "amp_rtol": (lambda v: 0 <= v < 0.5, "0 (off) <= amp_rtol < 0.5"),
-              "n_coarse": (lambda v: isinstance(v, int) and v >= 3, "an integer >= 3")}
-    for key, (ok, valid) in checks.items():
-        v = point.get(key)
-        if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool) and ok(v)):
-            raise InputError(f"{key} = {v!r}; valid: {valid}")
+    p = PeakPoint.from_dict(point)
+    p.scene(p.model_inputs(), p.model_fidelity(), 1.0)
 
 
 def _context() -> dict:
@@ -185,11 +274,11 @@ def _warmup() -> None:
     import sim.dem  # noqa: F401
 
 
-def _run(scene, point: dict, start: dict | None = None, stop_below=None):
-    if not scene.uses_dem and point.get("duration") is None and not point.get("history", False):
+def _run(scene, point: _SceneKeys, start: dict | None = None, stop_below=None):
+    if not scene.uses_dem and point.duration is None and not point.history:
         return scene.steady_state()
-    return scene.run(duration=point.get("duration"), steady_stop=point.get("steady_stop", True),
-                     record_history=point.get("history", False), stop_below=stop_below, **(start or {}))
+    return scene.run(duration=point.duration, steady_stop=point.steady_stop, record_history=point.history,
+                     stop_below=stop_below, **(start or {}))
 
 
 #: the rigid-bed linear model predicts a near run's response within this fraction: the bed acts as a
@@ -312,65 +401,53 @@ def _swept_start(scene, prev: dict, linear: bool) -> dict:
 @register_task("scene_point", validate=_validate_point, warmup=_warmup, context=_context, chains=True)
 def scene_point(point: dict, seed: int):
     """One scene point (see the module docstring)."""
-    from sim.coupled import Scene, state_to_json
-
-    inputs, fid, ex = _common(point, False)
-    scene = Scene(inputs, point["config"], ex, fid, point.get("particles", "free"),
-                  seed=int(point.get("bed_seed", seed)))
-    prev = (point.get("previous") or [None])[0]
-    linear = point.get("linear_start", True) and point.get("steady_stop", True) and not point.get("history", False)
+    p = ScenePoint.from_dict(point)
+    scene = p.scene(p.model_inputs(), p.model_fidelity(), p.frequency, seed)
+    prev = p.previous_row
     start = {}
-    if prev is not None and prev.get("final_state") and scene.uses_dem and point.get("warm_start", True):
-        start = _swept_start(scene, prev, linear)
-    elif linear and scene.uses_dem:
+    if prev is not None and prev.get("final_state") and scene.uses_dem and p.warm_start:
+        start = _swept_start(scene, prev, p.linear)
+    elif p.linear and scene.uses_dem:
         start = _rigid_bed_start(scene)
-    r = _run(scene, point, start)
-    extra = {"setting": point.get("setting"), "point_name": point.get("point_name")}
-    if "previous" in point:
+    r = _run(scene, p, start)
+    extra = {"setting": p.setting, "point_name": p.point_name}
+    if p.chained:
         extra["final_state"] = state_to_json(r.final_state) if r.final_state is not None else None
     return _rows(r, extra)
 
 
 def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
-    """The search band (Hz) of a configuration: explicit, or between the particles-fixed and
-    particles-free natural frequency of mode ``band['mode']`` widened by ``band['margin']``."""
-    from sim.structure import build
-
+    """The search band (Hz) of a configuration: explicit, or between the particles-glued and
+    particles-detached natural frequency of mode ``band['mode']`` widened by ``band['margin']``."""
     if "low" in band:
         return float(band["low"]), float(band["high"])
     k = int(band["mode"])
     margin = float(band.get("margin", 0.02))
-    has_particles = config in ("pd", "tmpd")
-    f_free = build(inputs, config, "free").beam.modes(k).frequency[k - 1]
-    f_fixed = build(inputs, config, "fixed").beam.modes(k).frequency[k - 1] if has_particles else f_free
+    f_free = build(inputs, config, "detached").beam.modes(k).frequency[k - 1]
+    f_fixed = build(inputs, config, "glued").beam.modes(k).frequency[k - 1] if Config.parse(config).has_particles \
+        else f_free
     return f_fixed * (1 - margin), f_free * (1 + margin)
 
 
 @register_task("scene_peak", validate=_validate_peak, warmup=_warmup, context=_context, chains=True)
 def scene_peak(point: dict, seed: int):
     """Peak search inside a band (see the module docstring): the run at the peak, plus the search."""
-    from sim.coupled import Excitation, Scene, state_to_json
-    from sim.peaks import peak_search
-
-    inputs, fid, ex = _common(point, True)
-    lo, hi = band_of(inputs, point["config"], point["band"])
-    warm = point.get("warm_start", True)
-    # near-linear starts only where the run seeks the steady state (Table 3's runs start from rest)
-    linear = point.get("linear_start", True) and point.get("steady_stop", True) and not point.get("history", False)
+    p = PeakPoint.from_dict(point)
+    inputs, fid = p.model_inputs(), p.model_fidelity()
+    lo, hi = band_of(inputs, p.config, p.band)
+    warm = p.warm_start
+    linear = p.linear
     states: dict[float, tuple] = {}  # final state and result of every run, by frequency
-    chained = "previous" in point
-    prev = (point.get("previous") or [None])[0]
+    prev = p.previous_row
     start_f = None
     if prev is not None and math.isfinite(prev.get("peak_frequency", math.nan)):
         start_f = min(max(float(prev["peak_frequency"]), lo), hi)
     elif linear and warm:
-        scene = Scene(inputs, point["config"], ex, fid, point.get("particles", "free"),
-                      seed=int(point.get("bed_seed", seed)))
+        scene = p.scene(inputs, fid, 1.0, seed)
         start_f = rigid_bed_peak(scene, lo, hi) if scene.uses_dem else None
 
     def evaluate(f, best):
-        scene = Scene(inputs, point["config"], Excitation(ex.kind, ex.amplitude, f), fid,
-                      point.get("particles", "free"), seed=int(point.get("bed_seed", seed)))
+        scene = p.scene(inputs, fid, f, seed)
         # warm start from the run nearest in frequency: the smallest change of steady state
         near = min(states, key=lambda g: abs(g - f)) if (warm and states and scene.uses_dem) else None
         start = {}
@@ -384,21 +461,21 @@ def scene_peak(point: dict, seed: int):
         elif linear and scene.uses_dem:
             start = _rigid_bed_start(scene)
         # pruning: a run stops once it surely stays below the best run so far (within its tolerance)
-        below = best * (1 - fid.steady_rtol) if (best is not None and point.get("prune", True)) else None
-        r = _run(scene, point, start, below)
+        below = best * (1 - fid.steady_rtol) if (best is not None and p.prune) else None
+        r = _run(scene, p, start, below)
         states[f] = (r.final_state, r)
         return r.amplitude, r
 
-    xtol = float(point.get("xtol", 0.005))
-    pk = peak_search(evaluate, lo, hi, xtol, int(point.get("n_coarse", 5)), start=start_f,
-                     step=float(point.get("chain_step", xtol)), amp_rtol=float(point.get("amp_rtol", 0.0)))
+    xtol = float(p.xtol)
+    pk = peak_search(evaluate, lo, hi, xtol, int(p.n_coarse), start=start_f, step=p.step,
+                     amp_rtol=float(p.amp_rtol))
     best = pk.results[[f for f, _ in pk.evaluations].index(pk.frequency)]
     extra = {}
-    if chained:
+    if p.chained:
         extra["level_exponent"] = math.nan
-        if prev is not None and prev.get("peak_amplitude", 0) > 0 and float(prev["level"]) != ex.amplitude:
+        if prev is not None and prev.get("peak_amplitude", 0) > 0 and float(prev["level"]) != p.level:
             extra["level_exponent"] = (math.log(pk.amplitude / prev["peak_amplitude"])
-                                       / math.log(ex.amplitude / float(prev["level"])))
+                                       / math.log(p.level / float(prev["level"])))
         extra["final_state"] = state_to_json(best.final_state) if best.final_state is not None else None
     return _rows(best, {"peak_start": math.nan if start_f is None else start_f, **extra,"peak_frequency": pk.frequency, "peak_amplitude": pk.amplitude,
                         "peak_resolution": pk.resolution, "peak_at_edge": pk.at_edge, "peak_runs": pk.n_runs,

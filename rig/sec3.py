@@ -30,6 +30,8 @@ alike; the sensor noise uses the point's seed.
 
 Point keys (all SI)
 -------------------
+The keys of :class:`Sec3Point` (their defaults, units and checks there):
+
 ``config``           baseline | pd | absorber | tmpd
 ``level``            target base-acceleration amplitude G (m/s², peak)
 ``frequencies``      the grid (Hz): a list, or a range ``{start, stop, step}`` (stop included)
@@ -84,14 +86,21 @@ Figs. 7–9 (rig solid, ideal base dashed; one row per level) into a Figure or a
 """
 from __future__ import annotations
 
+import json
 import math
 import time
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from rig.campaign.tasks import register_task
+from rig.points import TaskPoint, at_least, integer_at_least, is_table, key, one_of, positive
+from rig.shaker import Shaker
+from sim.configs import CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES, Config
+from sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
 from sim.errors import InputError
+from sim.structure import build
 
 __all__ = ["BASES", "COLUMNS", "SEC3_PANELS", "build_scene", "campaign_controller", "make_specimen", "run_sec3",
            "sec3_sine", "modal_peak_frequencies", "peak_grid", "sec3_peaks", "sec3_shift", "plot_sec3",
@@ -137,10 +146,54 @@ COLUMNS: dict[str, str] = {
     "run_wall_s": "wall time of the whole run (s)",
 }
 
-_KEYS = {"config", "level", "frequencies", "base", "particles", "specimen", "measure_cycles", "min_dwell_s",
-         "fixed_min_dwell_s", "fixed_drive_at", "n_sub", "controller", "shaker", "bed_seed", "inputs",
-         "fidelity"}
-_REQUIRED = ("config", "level", "frequencies", "base")
+#: the specimens a run can ask for
+SPECIMENS = ("auto", "coupled")
+
+
+def _grid_ok(frequencies: Any) -> bool:
+    grid(frequencies)   # raises its own message
+    return True
+
+
+def _count_ok(v: Any) -> bool:
+    """An integral number >= 1 (an int, or a float with an integral value)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and int(v) == v and v >= 1
+
+
+_NONNEG = (at_least(0.0), "a finite number >= 0")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Sec3Point(TaskPoint):
+    """A Sec. 3 point: the keys of the module docstring, each with its default and unit (SI)."""
+
+    WHAT = "sec3 point"
+
+    config: str = key(doc="configuration", check=one_of(CONFIGURATIONS), valid=", ".join(CONFIGURATIONS))
+    level: float = key(unit="m/s^2", doc="target base-acceleration amplitude G (peak)", check=positive,
+                       valid="a finite number > 0")
+    frequencies: Any = key(unit="Hz", doc="the grid: a list or {start, stop, step} (stop included)", check=_grid_ok)
+    base: str = key(doc="rig, ideal or fixed", check=one_of(BASES), valid=", ".join(BASES))
+    particles: str = key(FREE, doc="free (DEM), glued or auto", check=one_of(SCENE_PARTICLES),
+                         valid=", ".join(SCENE_PARTICLES))
+    specimen: str = key("auto", doc="auto (modal model without DEM) or coupled", check=one_of(SPECIMENS),
+                        valid="'auto' or 'coupled'")
+    measure_cycles: int = key(10, doc="whole cycles per measurement", check=_count_ok, valid="an integer >= 1")
+    min_dwell_s: float = key(0.0, unit="s", doc="least time at each point before its measurement",
+                             check=_NONNEG[0], valid=_NONNEG[1])
+    fixed_min_dwell_s: float = key(10.0, unit="s", doc="the dwell of a fixed run", check=_NONNEG[0],
+                                   valid=_NONNEG[1])
+    fixed_drive_at: float | None = key(None, unit="Hz", doc="frequency whose closed-loop drive a fixed run holds "
+                                       "(None: the first grid frequency)", check=positive,
+                                       valid="a finite number > 0")
+    n_sub: int = key(1, doc="substeps per co-simulation step", check=_count_ok, valid="an integer >= 1")
+    controller: dict | None = key(None, doc="rig.controller.ControllerSettings overrides", check=is_table,
+                                  valid="a table")
+    shaker: dict | None = key(None, doc="rig.shaker.Shaker.from_toml overrides", check=is_table, valid="a table")
+    bed_seed: int = key(0, doc="seed of the settled particle bed", check=integer_at_least(0),
+                        valid="an integer >= 0")
+    inputs: dict | None = key(None, doc="input overrides (dotted keys, SI)", check=is_table, valid="a table")
+    fidelity: dict | None = key(None, doc="data/fidelity.toml overrides", check=is_table, valid="a table")
 
 
 # --------------------------------------------------------------------------- inputs
@@ -178,14 +231,12 @@ def build_scene(config: str, level: float, frequencies: Sequence[float], *, part
     enclosure speed) only sets the DEM's time step (see the module docstring) and, with
     ``particles = "auto"``, whether the bed can lift off there (else it runs glued).
     """
-    from sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
-
     f = grid(frequencies)
     inp = _inputs(inputs)
     fid = Fidelity.load(**dict(fidelity or {}))
     fw = float(f[0])
-    if config in ("pd", "tmpd") and particles != "glued" and f.size > 1:
-        probe = Scene(inp, config, Excitation("base", float(level), fw), fid, "free", seed=bed_seed)
+    if Config.parse(config).has_particles and particles != GLUED and f.size > 1:
+        probe = Scene(inp, config, Excitation("base", float(level), fw), fid, FREE, seed=bed_seed)
         speeds = []
         for fi in f:
             probe.excitation = Excitation("base", float(level), float(fi))
@@ -199,7 +250,7 @@ def make_specimen(scene, kind: str = "auto"):
     the coupled stepper (:mod:`rig.coupled_specimen`)."""
     from rig.coupled_specimen import CoupledSpecimen, linear_specimen
 
-    if kind not in ("auto", "coupled"):
+    if kind not in SPECIMENS:
         raise InputError(f"specimen = {kind!r}; valid: 'auto' (modal model without DEM) or 'coupled'")
     if kind == "auto" and not scene.uses_dem:
         return linear_specimen(scene), "modal"
@@ -218,26 +269,23 @@ def _controller(over: Mapping | None):
 
 
 def _shaker(over: Mapping | None):
-    from rig.shaker import Shaker
-
     return Shaker.from_toml(**dict(over or {}))
 
 
-def _number(name: str, v: Any, lo: float = 0.0, strict: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < lo or (strict and v <= lo):
-        raise InputError(f"{name} = {v!r}; valid: a finite number {'>' if strict else '>='} {lo:g}")
-    return float(v)
-
-
 # --------------------------------------------------------------------------- one run
-def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, particles: str = "free",
-             specimen: str = "auto", measure_cycles: int = 10, min_dwell_s: float = 0.0,
-             fixed_min_dwell_s: float = 10.0, fixed_drive_at: float | None = None, n_sub: int = 1,
-             controller: Mapping | None = None, shaker: Mapping | None = None, bed_seed: int = 0,
-             inputs: Mapping | None = None, fidelity: Mapping | None = None, seed: int = 0):
+def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, seed: int = 0, **keys: Any):
     """One stepped-sine run of the Sec. 3 campaign; a DataFrame with one row per grid frequency.
 
-    Parameters are the point keys of the module docstring; ``seed`` is the sensor-noise seed.
+    ``keys`` are the other point keys of the module docstring (defaults and units in
+    :class:`Sec3Point`); ``seed`` is the sensor-noise seed.  See :func:`run_point`.
+    """
+    return run_point(Sec3Point.from_dict({"config": config, "level": level, "frequencies": frequencies, "base": base,
+                                          **keys}), seed)
+
+
+def run_point(point: Sec3Point, seed: int = 0):
+    """One stepped-sine run of a Sec. 3 point; ``seed`` is the sensor-noise seed.
+
     Returns a :class:`pandas.DataFrame` with the columns of :data:`COLUMNS` plus
     ``fidelity_<key>`` for every fidelity setting; ``.attrs`` holds the driver's settings and
     the failure dict (or None).
@@ -247,22 +295,15 @@ def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, 
     from rig.sine_test import PrescribedBase, run_stepped_sine
 
     t_wall = time.perf_counter()
-    if base not in BASES:
-        raise InputError(f"base = {base!r}; valid: {', '.join(BASES)}")
-    f = grid(frequencies)
-    G = _number("level", level, strict=True)
-    if isinstance(measure_cycles, bool) or int(measure_cycles) != measure_cycles or measure_cycles < 1:
-        raise InputError(f"measure_cycles = {measure_cycles!r}; valid: an integer >= 1")
-    if isinstance(n_sub, bool) or int(n_sub) != n_sub or n_sub < 1:
-        raise InputError(f"n_sub = {n_sub!r}; valid: an integer >= 1")
-    dwell = _number("min_dwell_s", min_dwell_s)
-    fixed_dwell = _number("fixed_min_dwell_s", fixed_min_dwell_s)
-    if isinstance(bed_seed, bool) or not isinstance(bed_seed, int) or bed_seed < 0:
-        raise InputError(f"bed_seed = {bed_seed!r}; valid: an integer >= 0")
-    ctl = _controller(controller)
-    sc = build_scene(config, G, f, particles=particles, fidelity=fidelity, inputs=inputs, bed_seed=bed_seed)
-    sp, sp_kind = make_specimen(sc, specimen)
-    kw = dict(controller=ctl, seed=int(seed), measure_cycles=int(measure_cycles), n_sub=int(n_sub))
+    p = point
+    config, base, bed_seed, shaker = p.config, p.base, p.bed_seed, p.shaker
+    f = grid(p.frequencies)
+    G = float(p.level)
+    dwell, fixed_dwell = float(p.min_dwell_s), float(p.fixed_min_dwell_s)
+    ctl = _controller(p.controller)
+    sc = build_scene(config, G, f, particles=p.particles, fidelity=p.fidelity, inputs=p.inputs, bed_seed=bed_seed)
+    sp, sp_kind = make_specimen(sc, p.specimen)
+    kw = dict(controller=ctl, seed=int(seed), measure_cycles=int(p.measure_cycles), n_sub=int(p.n_sub))
     u_fixed = math.nan
     ref_failure = None
     if base == "ideal":
@@ -270,7 +311,7 @@ def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, 
     elif base == "rig":
         res = run_stepped_sine(_shaker(shaker), sp, f, G, min_dwell_s=dwell, **kw)
     else:
-        f_ref = float(f[0]) if fixed_drive_at is None else _number("fixed_drive_at", fixed_drive_at, strict=True)
+        f_ref = float(f[0]) if p.fixed_drive_at is None else float(p.fixed_drive_at)
         ref = run_stepped_sine(_shaker(shaker), sp, [f_ref], G, min_dwell_s=0.0, **kw)
         if ref.points:
             u_fixed = ref.points[0].drive_voltage
@@ -322,33 +363,13 @@ def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, 
 
 
 # --------------------------------------------------------------------------- campaign task
-def _check_point(point: dict) -> dict:
-    unknown = set(point) - _KEYS
-    if unknown:
-        raise InputError(f"sec3 point: unknown key(s) {', '.join(sorted(unknown))}; valid: {', '.join(sorted(_KEYS))}")
-    for k in _REQUIRED:
-        if k not in point:
-            raise InputError(f"sec3 point: missing key {k!r}")
-    kw = {k: v for k, v in point.items() if k not in ("config", "level", "frequencies", "base")}
-    if not kw.get("fidelity"):
-        kw.pop("fidelity", None)
-    return kw
-
-
 def _validate(point: dict) -> None:
-    from sim.coupled import Excitation, Fidelity, Scene
-
-    kw = _check_point(point)
-    if point["base"] not in BASES:
-        raise InputError(f"base = {point['base']!r}; valid: {', '.join(BASES)}")
-    f = grid(point["frequencies"])
-    G = _number("level", point["level"], strict=True)
-    Scene(_inputs(kw.get("inputs")), point["config"], Excitation("base", G, float(f[0])),
-          Fidelity.load(**dict(kw.get("fidelity") or {})), kw.get("particles", "free"))
-    _controller(kw.get("controller"))
-    _shaker(kw.get("shaker"))
-    if kw.get("specimen", "auto") not in ("auto", "coupled"):
-        raise InputError(f"specimen = {kw['specimen']!r}; valid: 'auto' or 'coupled'")
+    p = Sec3Point.from_dict(point)
+    f = grid(p.frequencies)
+    Scene(_inputs(p.inputs), p.config, Excitation("base", float(p.level), float(f[0])), Fidelity.load(**dict(p.fidelity or {})),
+          p.particles)
+    _controller(p.controller)
+    _shaker(p.shaker)
 
 
 def _warmup() -> None:
@@ -358,10 +379,7 @@ def _warmup() -> None:
 @register_task("sec3_sine", validate=_validate, warmup=_warmup)
 def sec3_sine(point: dict, seed: int):
     """One Sec. 3 stepped-sine run (module docstring): rows per grid frequency."""
-    import json
-
-    kw = _check_point(point)
-    df = run_sec3(point["config"], point["level"], point["frequencies"], point["base"], seed=seed, **kw)
+    df = run_point(Sec3Point.from_dict(point), seed)
     # table-valued inputs (the grid, controller and shaker overrides) as JSON text, so that the
     # campaign table keeps them as plain columns
     for k, v in point.items():
@@ -392,12 +410,9 @@ def modal_peak_frequencies(config: str, inputs: Mapping | None = None, n_modes: 
     ``f_fixed`` with the particles glued to the floor, ``f_free`` with no particle in contact
     (the same number for configurations without particles).
     """
-    from sim.structure import build
-
     inp = _inputs(inputs)
-    has_p = config in ("pd", "tmpd")
-    free = build(inp, config, "free").beam.modes(n_modes).frequency
-    fixed = build(inp, config, "fixed").beam.modes(n_modes).frequency if has_p else free
+    free = build(inp, config, "detached").beam.modes(n_modes).frequency
+    fixed = build(inp, config, GLUED).beam.modes(n_modes).frequency if Config.parse(config).has_particles else free
     return {k + 1: (float(fixed[k]), float(free[k])) for k in range(n_modes) if 4.0 <= free[k] <= 12.0}
 
 
