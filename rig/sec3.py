@@ -268,8 +268,10 @@ def _controller(over: Mapping | None):
     return ControllerSettings(**over)
 
 
-def _shaker(over: Mapping | None):
-    return Shaker.from_toml(**dict(over or {}))
+def _shaker(over: Mapping | None, gravity: float):
+    """The data file's shaker with the ``shaker`` overrides, its static sag under the model's
+    ``gravity`` (m/s^2) unless the overrides set one."""
+    return Shaker.from_toml(**{"gravity": gravity, **dict(over or {})})
 
 
 # --------------------------------------------------------------------------- one run
@@ -302,6 +304,7 @@ def run_point(point: Sec3Point, seed: int = 0):
     dwell, fixed_dwell = float(p.min_dwell_s), float(p.fixed_min_dwell_s)
     ctl = _controller(p.controller)
     sc = build_scene(config, G, f, particles=p.particles, fidelity=p.fidelity, inputs=p.inputs, bed_seed=bed_seed)
+    gravity = sc.inputs["gravity"]
     sp, sp_kind = make_specimen(sc, p.specimen)
     kw = dict(controller=ctl, seed=int(seed), measure_cycles=int(p.measure_cycles), n_sub=int(p.n_sub))
     u_fixed = math.nan
@@ -309,13 +312,13 @@ def run_point(point: Sec3Point, seed: int = 0):
     if base == "ideal":
         res = run_stepped_sine(PrescribedBase(), sp, f, G, min_dwell_s=dwell, **kw)
     elif base == "rig":
-        res = run_stepped_sine(_shaker(shaker), sp, f, G, min_dwell_s=dwell, **kw)
+        res = run_stepped_sine(_shaker(shaker, gravity), sp, f, G, min_dwell_s=dwell, **kw)
     else:
         f_ref = float(f[0]) if p.fixed_drive_at is None else float(p.fixed_drive_at)
-        ref = run_stepped_sine(_shaker(shaker), sp, [f_ref], G, min_dwell_s=0.0, **kw)
+        ref = run_stepped_sine(_shaker(shaker, gravity), sp, [f_ref], G, min_dwell_s=0.0, **kw)
         if ref.points:
             u_fixed = ref.points[0].drive_voltage
-            res = run_stepped_sine(_shaker(shaker), sp, f, G, open_loop_drive=u_fixed,
+            res = run_stepped_sine(_shaker(shaker, gravity), sp, f, G, open_loop_drive=u_fixed,
                                    min_dwell_s=max(dwell, fixed_dwell), **kw)
         else:
             res, ref_failure = ref, ref.failure
@@ -366,10 +369,11 @@ def run_point(point: Sec3Point, seed: int = 0):
 def _validate(point: dict) -> None:
     p = Sec3Point.from_dict(point)
     f = grid(p.frequencies)
-    Scene(_inputs(p.inputs), p.config, Excitation("base", float(p.level), float(f[0])), Fidelity.load(**dict(p.fidelity or {})),
+    inputs = _inputs(p.inputs)
+    Scene(inputs, p.config, Excitation("base", float(p.level), float(f[0])), Fidelity.load(**dict(p.fidelity or {})),
           p.particles)
     _controller(p.controller)
-    _shaker(p.shaker)
+    _shaker(p.shaker, inputs["gravity"])
 
 
 def _warmup() -> None:

@@ -56,10 +56,9 @@ import numpy as np
 from scipy.linalg import expm
 
 from sim.errors import InputError
-from sim.parameters import read_toml
+from sim.parameters import load_inputs, read_toml
 
 __all__ = [
-    "GRAVITY",
     "RigStop",
     "ShakerLimitError",
     "Exciter",
@@ -72,8 +71,9 @@ __all__ = [
     "default_hardware_path",
 ]
 
-#: standard gravity (m/s^2), for the static sag of a vertical shaker
-GRAVITY = 9.80665
+def model_gravity() -> float:
+    """The model's gravity (m/s^2): the input ``gravity`` of :func:`sim.parameters.load_inputs`."""
+    return float(load_inputs()["gravity"])
 
 
 class RigStop(RuntimeError):
@@ -308,6 +308,9 @@ class Amplifier:
         return self.voltage_limit / self.gain
 
 
+#: the Shaker fields :meth:`Shaker.from_toml` takes as overrides besides the exciter's and amplifier's
+_TOP = ("added_mass", "vertical", "payload_mass", "gravity")
+
 _STATES = ["i", "z", "v"]
 _INPUTS = ["u", "F_load"]
 _OUTPUTS = ["accel", "vel", "disp", "current"]
@@ -326,6 +329,8 @@ class Shaker:
     vertical : bool  Table axis vertical (gravity sags the flexures under the payload).
     payload_mass : float  Mass whose weight rests on the table (kg), for the static sag
         :math:`M_p g / k` in the stroke check only; the dynamics are about equilibrium.
+    gravity : float  g of the static sag (m/s^2); default the model's (:func:`model_gravity`, the
+        input ``gravity``), so the rig and the specimen share one gravity.
 
     Use :meth:`from_toml` for the data-file shaker.
     """
@@ -335,10 +340,12 @@ class Shaker:
     added_mass: float = 0.0
     vertical: bool = True
     payload_mass: float = 0.0
+    gravity: float = field(default_factory=model_gravity)
 
     def __post_init__(self) -> None:
         _pos("added_mass", self.added_mass, "kg", allow_zero=True)
         _pos("payload_mass", self.payload_mass, "kg", allow_zero=True)
+        _pos("gravity", self.gravity, "m/s^2")
 
     # ---- construction
     @classmethod
@@ -347,7 +354,8 @@ class Shaker:
 
         ``overrides`` replace single parameters by name, e.g. ``voltage_limit=5.0`` or
         ``suspension_damping=10.0`` (exciter and amplifier fields, ``added_mass``,
-        ``vertical``, ``payload_mass``); an unknown name is an :class:`InputError`.
+        ``vertical``, ``payload_mass``, ``gravity``: m/s^2, default the model's); an unknown name
+        is an :class:`InputError`.
         """
         hw = load_hardware(path)
         ex = dict(hw["exciter"])
@@ -356,14 +364,14 @@ class Shaker:
         ex_fields = set(Exciter.__dataclass_fields__)
         am_fields = set(Amplifier.__dataclass_fields__) - {"name"}
         for k, v in overrides.items():
-            if k in ("added_mass", "vertical", "payload_mass"):
+            if k in _TOP:
                 top[k] = v
             elif k in am_fields:
                 am[k] = v
             elif k in ex_fields:
                 ex[k] = v
             else:
-                valid = sorted(ex_fields | am_fields | {"added_mass", "vertical", "payload_mass"})
+                valid = sorted(ex_fields | am_fields | set(_TOP))
                 raise InputError(f"Shaker.from_toml: unknown override {k!r}; valid: {valid}")
         return cls(Exciter(**ex), Amplifier(**am), **top)
 
@@ -393,7 +401,7 @@ class Shaker:
         """Static table offset from the stroke centre under the payload (m, <= 0: downwards)."""
         if not self.vertical:
             return 0.0
-        return -self.payload_mass * GRAVITY / self.exciter.suspension_stiffness
+        return -self.payload_mass * self.gravity / self.exciter.suspension_stiffness
 
     # ---- python-control objects
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -16,6 +16,7 @@ from rig.shaker import (DriveFilter, RigStop, Shaker, ShakerLimitError, default_
                         load_hardware)
 from rig.specimen import LinearSpecimen, RigidMass
 from sim.errors import InputError
+from sim.parameters import load_inputs
 
 import rig_helpers as H
 
@@ -286,10 +287,22 @@ def test_current_limit_raises():
             d.step(0.2)
 
 
+def test_one_gravity_the_models():
+    """The shaker's static sag uses the model's gravity (data/assumed.toml), kept through copies;
+    an override sets another."""
+    g = load_inputs()["gravity"]
+    sh = Shaker.from_toml(payload_mass=1.0)
+    assert sh.gravity == g and sh.with_load(0.5).gravity == g and Shaker(sh.exciter, sh.amplifier).gravity == g
+    assert Shaker.from_toml(payload_mass=1.0, gravity=9.0).static_sag == pytest.approx(sh.static_sag * 9.0 / g,
+                                                                                          rel=1e-12)
+    with pytest.raises(InputError, match="gravity"):
+        Shaker.from_toml(gravity=0.0)
+
+
 def test_stroke_limit_counts_static_sag():
     """A 1 kg payload sags the flexures 0.82 mm; the table may then move 3.18 mm down only."""
     sh = Shaker.from_toml(payload_mass=1.0)
-    assert sh.static_sag == pytest.approx(-1.0 * 9.80665 / 12e3)
+    assert sh.static_sag == pytest.approx(-1.0 * load_inputs()["gravity"] / 12e3, rel=1e-12)
     d = sh.discretise(1 / 2048, ledger=False)
     d.frequency_hz = 4.0
     d.reset(np.array([0.0, -3.3e-3, 0.0]))

@@ -15,6 +15,7 @@ from rig.sine_test import (PointLog, PrescribedBase, SineTestResult, _CoSim, _st
                            run_stepped_sine, run_swept_sine, sweep_phase)
 from rig.specimen import LinearSpecimen, SpecimenStep
 from sim.errors import InputError
+from sim.parameters import load_inputs
 
 import rig_helpers as H
 
@@ -132,7 +133,11 @@ def test_stroke_too_long_at_4_hz_reported_before_the_first_point():
     fl = res.failure
     assert fl["limit"] == "stroke" and fl["predicted"] and fl["frequency_hz"] == 4.0
     assert fl["value"] == pytest.approx(2 * 10.0 / (2 * np.pi * 4.0) ** 2 * 1e3, rel=1e-9)   # 31.7 mm
-    assert "stroke limit exceeded at 4.00 Hz: 31.66 mm > 7.265 mm (predicted before the run)" in fl["message"]
+    # the stroke less twice the static sag under the model's gravity (0.45 kg on 12 kN/m at 9.81 m/s^2)
+    sh, sp = H.shaker(), H.specimen()
+    sag = sp.static_mass * load_inputs()["gravity"] / sh.exciter.suspension_stiffness
+    assert fl["limit_value"] == pytest.approx((sh.exciter.stroke_pp - 2 * sag) * 1e3, rel=1e-12)
+    assert "stroke limit exceeded at 4.00 Hz: 31.66 mm > 7.264 mm (predicted before the run)" in fl["message"]
 
 
 def test_stroke_reported_in_test_order():
