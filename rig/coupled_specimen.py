@@ -67,6 +67,7 @@ import numpy as np
 
 from rig.shaker import RigStop
 from rig.specimen import LinearSpecimen, SpecimenStep
+from sim.coupled import Scene
 from sim.errors import InputError
 
 __all__ = ["CoupledSpecimen", "CoupledState", "SimulatorStop", "linear_specimen"]
@@ -135,7 +136,6 @@ class CoupledSpecimen:
     """
 
     def __init__(self, scene, max_macro_step: float | None = None, name: str | None = None):
-        from sim.coupled import Scene
 
         if not isinstance(scene, Scene):
             raise InputError(f"scene = {type(scene).__name__}; valid: a sim.coupled.Scene")

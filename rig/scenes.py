@@ -80,19 +80,24 @@ particle state, the next level's start).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+import pandas as pd
+from scipy.optimize import minimize_scalar
 
 from rig.campaign.tasks import register_task
 from rig.points import TaskPoint, at_least, integer_at_least, is_bool, is_table, key, one_of, positive
 from sim.configs import CONFIGURATIONS, FREE, SCENE_PARTICLES, Config
-from sim.coupled import Excitation, Fidelity, Scene, settled_bed_height, state_to_json
+from sim.coupled import Excitation, Fidelity, Scene, settled_bed_height, state_from_json, state_to_json
 from sim.errors import InputError
-from sim.parameters import Inputs, load_inputs
+from sim.parameters import Inputs, data_dir, load_inputs
 from sim.peaks import peak_search
 from sim.structure import build
 
@@ -252,10 +257,7 @@ def _context() -> dict:
     sources under ``sim/`` and of this module (the search, its starts and pruning); a change to any
     reruns the stored points (from the same seeds).
     """
-    import hashlib
-    from pathlib import Path
 
-    from sim.parameters import data_dir
 
     def digest(files):
         h = hashlib.sha256()
@@ -267,11 +269,6 @@ def _context() -> dict:
     sim_dir = Path(__file__).resolve().parent.parent / "sim"
     return {"data": digest(data_dir().glob("*.toml")), "sim": digest(sim_dir.rglob("*.py")),
             "dem_numerics": digest(sim_dir.glob("dem/*.toml")), "task": digest([Path(__file__).resolve()])}
-
-
-def _warmup() -> None:
-    """Load the DEM kernels' numba cache once per worker process."""
-    import sim.dem  # noqa: F401
 
 
 def _run(scene, point: _SceneKeys, start: dict | None = None, stop_below=None):
@@ -309,7 +306,6 @@ def rigid_bed_peak(scene, lo: float, hi: float) -> float | None:
     """Frequency (Hz) of the rigid-bed model's largest tip response in ``[lo, hi]`` (Hz), if the
     model's enclosure stays below the lift-off fraction of g there (the bed cannot leave the floor,
     the model holds); else None. A grid of 201 points, then a bounded Brent search around the best."""
-    from scipy.optimize import minimize_scalar
 
     m = scene.modal
     tip = lambda f: abs(complex(m.phi_tip @ scene.rigid_bed_phasor(f)))
@@ -345,7 +341,6 @@ def _continued_start(scene, prev: dict) -> dict:
     """A chained search's first run: the last level's peak run's final state, the beam's (and base's)
     motion scaled by (level / last level)^p, p the last level's ``level_exponent`` (1 if none), the
     bed moved with its enclosure (see the module docstring)."""
-    from sim.coupled import state_from_json
 
     (eta, etad, gb, gv), bed = state_from_json(prev["final_state"])
     p = prev.get("level_exponent")
@@ -366,7 +361,6 @@ def _frame(m, eta, etad, gb, gv) -> tuple:
 
 
 def _rows(result, extra: dict | None = None):
-    import pandas as pd
 
     row = result.to_row()
     row.update(extra or {})
@@ -386,7 +380,6 @@ def _swept_start(scene, prev: dict, linear: bool) -> dict:
     """A chained scene point's start: the point before's final state (a stepped sweep), its motion
     scaled by the level ratio where the level changed, moved by the rigid-bed model's change of steady
     state where the frequency changed and that model matched the point before (``_linear_shift``)."""
-    from types import SimpleNamespace
 
     start = _continued_start(scene, {**prev, "level_exponent": 1.0})
     f_old = float(prev["frequency"])
@@ -398,7 +391,7 @@ def _swept_start(scene, prev: dict, linear: bool) -> dict:
     return start
 
 
-@register_task("scene_point", validate=_validate_point, warmup=_warmup, context=_context, chains=True)
+@register_task("scene_point", validate=_validate_point, context=_context, chains=True)
 def scene_point(point: dict, seed: int):
     """One scene point (see the module docstring)."""
     p = ScenePoint.from_dict(point)
@@ -429,7 +422,7 @@ def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
     return f_fixed * (1 - margin), f_free * (1 + margin)
 
 
-@register_task("scene_peak", validate=_validate_peak, warmup=_warmup, context=_context, chains=True)
+@register_task("scene_peak", validate=_validate_peak, context=_context, chains=True)
 def scene_peak(point: dict, seed: int):
     """Peak search inside a band (see the module docstring): the run at the peak, plus the search."""
     p = PeakPoint.from_dict(point)

@@ -92,14 +92,22 @@ import time
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
+import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
+from analysis.frf import frequency_shift, peak_table
 from rig.campaign.tasks import register_task
+from rig.controller import ControllerSettings
+from rig.coupled_specimen import CoupledSpecimen, linear_specimen
 from rig.points import TaskPoint, at_least, integer_at_least, is_table, key, one_of, positive
 from rig.shaker import Shaker
+from rig.sine_test import PrescribedBase, run_stepped_sine
 from sim.configs import CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES, Config
 from sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
 from sim.errors import InputError
+from sim.parameters import data_dir, load_inputs, read_toml
 from sim.structure import build
 
 __all__ = ["BASES", "COLUMNS", "SEC3_PANELS", "build_scene", "campaign_controller", "make_specimen", "run_sec3",
@@ -215,7 +223,6 @@ def grid(frequencies: Any) -> np.ndarray:
 
 
 def _inputs(overrides: Mapping | None):
-    from sim.parameters import load_inputs
 
     inputs = load_inputs()
     if overrides:
@@ -248,7 +255,6 @@ def build_scene(config: str, level: float, frequencies: Sequence[float], *, part
 def make_specimen(scene, kind: str = "auto"):
     """``(specimen, label)``: the modal model for a scene without DEM (``kind = "auto"``), else
     the coupled stepper (:mod:`rig.coupled_specimen`)."""
-    from rig.coupled_specimen import CoupledSpecimen, linear_specimen
 
     if kind not in SPECIMENS:
         raise InputError(f"specimen = {kind!r}; valid: 'auto' (modal model without DEM) or 'coupled'")
@@ -258,7 +264,6 @@ def make_specimen(scene, kind: str = "auto"):
 
 
 def _controller(over: Mapping | None):
-    from rig.controller import ControllerSettings
 
     over = dict(over or {})
     valid = set(ControllerSettings.__dataclass_fields__)
@@ -292,9 +297,7 @@ def run_point(point: Sec3Point, seed: int = 0):
     ``fidelity_<key>`` for every fidelity setting; ``.attrs`` holds the driver's settings and
     the failure dict (or None).
     """
-    import pandas as pd
 
-    from rig.sine_test import PrescribedBase, run_stepped_sine
 
     t_wall = time.perf_counter()
     p = point
@@ -376,11 +379,7 @@ def _validate(point: dict) -> None:
     _shaker(p.shaker, inputs["gravity"])
 
 
-def _warmup() -> None:
-    import sim.dem  # noqa: F401
-
-
-@register_task("sec3_sine", validate=_validate, warmup=_warmup)
+@register_task("sec3_sine", validate=_validate)
 def sec3_sine(point: dict, seed: int):
     """One Sec. 3 stepped-sine run (module docstring): rows per grid frequency."""
     df = run_point(Sec3Point.from_dict(point), seed)
@@ -396,7 +395,6 @@ def campaign_controller(config: str = "baseline", base: str = "rig") -> dict:
     """The controller overrides of the full Sec. 3 campaign's case ``(config, base)``
     (``data/campaigns/sec3.toml``; the first level's), for runs outside the campaign that must use
     the same loop (``tmpd check``)."""
-    from sim.parameters import data_dir, read_toml
 
     path = data_dir() / "campaigns" / "sec3.toml"
     doc = read_toml(path, "campaign file (the Sec. 3 controller settings live there)")
@@ -439,9 +437,7 @@ def sec3_peaks(table, *, value: str = "rms_accel_abs", margin: float = 0.03,
     ``amplitude``, ``resolution``, ..., see :func:`analysis.frf.peak_table`) plus
     ``f_fixed`` and ``f_free`` (Hz).
     """
-    import pandas as pd
 
-    from analysis.frf import peak_table
 
     t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
     t = t.rename(columns={value: "_value"})[list(keys) + ["frequency", "_value"]].dropna()
@@ -464,9 +460,7 @@ def sec3_shift(peaks):
     """Peak frequency against level per (config, base, mode) (:func:`analysis.frf.frequency_shift`)
     with ``position`` = (f − f_fixed)/(f_free − f_fixed) for the configurations with particles
     (0: bed locked to the floor, 1: no particle in contact), NaN for the others."""
-    import pandas as pd
 
-    from analysis.frf import frequency_shift
 
     parts = []
     for (cfg, base), p in peaks.groupby(["config", "base"], sort=True):
@@ -486,8 +480,6 @@ _COLOURS = {"baseline": "0.35", "pd": "tab:blue", "absorber": "tab:green", "tmpd
 
 
 def _axes_grid(target, nrows: int, ncols: int):
-    import matplotlib.pyplot as plt
-    from matplotlib.figure import Figure
 
     if target is None:
         fig = plt.figure(figsize=(5.0 * ncols, 3.2 * nrows), layout="constrained")
@@ -562,7 +554,6 @@ def plot_control_error(table, ax=None, *, configs: Sequence[str] = ("baseline", 
     linear within ±``band`` (the loop's few tenths of a percent stay visible beside the fixed
     drive's hundreds).  Returns the Axes.
     """
-    import matplotlib.pyplot as plt
 
     if ax is None:
         ax = plt.figure(figsize=(6, 3.5), layout="constrained").add_subplot()

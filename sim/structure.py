@@ -23,8 +23,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from scipy.optimize import brentq
+
 from sim.beam import RigidBody, Segment, SegmentedBeam
-from sim.configs import ABSENT, CONFIGURATIONS, DETACHED, GLUED, STRUCTURE_PARTICLES, Config
+from sim.configs import ABSENT, DETACHED, GLUED, STRUCTURE_PARTICLES, Config
 from sim.errors import InputError
 from sim.parameters import Inputs
 
@@ -65,7 +67,6 @@ def enclosure_geometry(inputs: Inputs) -> EnclosureGeometry:
     Solves ``ρ[(L+2t)(W+2t)(H+2t) − LWH] = m`` for ``t``; the inertia about
     the width axis through the centre is ``ρ/12 [V_o(L_o²+H_o²) − V_i(L²+H²)]``.
     """
-    from scipy.optimize import brentq
 
     L, W, H = (inputs[f"enclosure.inner_{k}"] for k in ("length", "width", "height"))
     rho, m = inputs["enclosure.density"], empty_enclosure_mass(inputs)
