@@ -548,9 +548,10 @@ class CoupledStepper:
                 from sim.dem import kernel as K
 
                 self._work = (np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)),
-                              np.zeros((self.n_sub if self.rotation else 0, 2)), np.zeros((self.n_sub, 3)),
-                              np.zeros((self.n_sub, 3)), np.zeros((0, 4), np.int64), np.zeros((0, K.N_LEDGER)))
-            status, _ = CK.march(*args, self.m_p, self.grav, M, self.n_sub, self.dem.kernel_arrays(), *self._work,
+                              np.zeros((self.n_sub if self.rotation else 0, 2)),
+                              K.Records(np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)),
+                                        np.zeros((0, 4), np.int64), np.zeros((0, K.N_LEDGER))))
+            status, _ = CK.march(*args, self.m_p, self.grav, M, self.n_sub, self.dem.kernel_groups(), *self._work,
                                  *outs, m.dphi_enc, self.arm, self.M_static, self.vrel2)
         else:
             status, _ = CK.march_modal(*args, M, *outs)

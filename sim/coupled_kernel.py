@@ -136,17 +136,17 @@ def _arm(beta, ax, az):
 
 @njit(cache=True)
 def march(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, phi_enc, gamma, H, m_p, grav,
-          total_mass, n_sub, dem, bp, bv, br, force, moment, contacts, led, out_tip, out_enc, out_acc, out_reaction,
-          dphi_enc, arm, m_static, vrel2):
+          total_mass, n_sub, dem, bp, bv, br, records, out_tip, out_enc, out_acc, out_reaction, dphi_enc, arm,
+          m_static, vrel2):
     """Macro steps ``k = 0 .. len(f0s) - 1`` with the point force going linearly from ``f0s[k]`` to
     ``f1s[k]`` (N) and the base acceleration from ``a0s[k]`` to ``a1s[k]`` (m/s^2) over step k.
 
     ``eta``, ``etad`` (modal state) and ``sc`` (slots ``T .. W_PB``: time s, base displacement m and
     velocity m/s, particle force N and its dynamic part N, drive work J, damping J, particles' work
     on the beam J, particle moment N m and its dynamic part N m) are updated in place. ``n_sub`` DEM
-    substeps per macro step on the arrays ``dem`` (:meth:`sim.dem.state.DemState.kernel_arrays`);
-    ``bp``, ``bv``, ``force``, ``moment`` (n_sub, 3) are work arrays, ``contacts``, ``led`` the kernel's
-    (empty) records. ``br`` (n_sub, 2) turns the enclosure rotation on (module docstring; empty
+    substeps per macro step on the groups of arrays ``dem`` (:meth:`sim.dem.state.DemState.kernel_groups`);
+    ``bp``, ``bv`` (n_sub, 3) are work arrays, ``records`` (:class:`sim.dem.kernel.Records`) the kernel's
+    records: force and moment (n_sub, 3) (N, N m), contacts and ledger empty. ``br`` (n_sub, 2) turns the enclosure rotation on (module docstring; empty
     (0, 2): translation only), with the slopes ``dphi_enc`` (1/m per modal unit), B's offset ``arm``
     (2,) from the node (m) and the weight's static moment ``m_static`` (N m). Outputs per macro step,
     at its end: primary tip and enclosure displacement relative to the base (m), tip absolute
@@ -164,6 +164,7 @@ def march(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, 
     dt = H / n_sub
     rot = br.shape[0] > 0
     ax, az = arm[0], arm[1]
+    force, moment = records.force, records.moment
     for k in range(f0s.shape[0]):
         P_ext0, P_d0 = _drive(k, f0s, f1s, a0s, a1s, etad, phi_tip, gamma, c2, N0, N1)
         # the enclosure at constant acceleration over the step, from the beam's state at its start
@@ -201,10 +202,10 @@ def march(f0s, f1s, a0s, a1s, eta, etad, sc, Phi, G0, G1, omega, zeta, phi_tip, 
                 t = j * dt
                 bp[j, 2] = z_e + v_e * t + 0.5 * a_e * t * t
                 bv[j, 2] = v_e + a_e * t
-        st = K.run_steps(bp, bv, br, *dem, force, moment, contacts, led)
+        st = K.run_steps(bp, bv, br, dem[0], dem[1], dem[2], dem[3], records)
         if st != 0:
             return st, k
-        vp = dem[1]  # the particles' velocities (m/s), at the last substep's middle
+        vp = dem[0].v  # the particles' velocities (m/s), at the last substep's middle
         j = n_sub - 1
         vx, vz = bv[j, 0], bv[j, 2]
         for i in range(vp.shape[0]):

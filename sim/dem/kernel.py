@@ -66,6 +66,7 @@ from __future__ import annotations
 import hashlib
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -98,6 +99,185 @@ from .neighbours import (P_C, P_K, P_KST, P_MT, P_OV, P_RS, build_all_pairs, bui
 
 #: columns of the per-particle work array ``acc`` (see :func:`run_steps`)
 N_ACC = 21
+
+
+# ---------------- the kernel's arguments: named groups of arrays (numba takes them as named tuples) ----
+# ``n`` particles, ``cap`` the neighbour list's capacity (pairs), ``s`` the steps of one call.
+
+
+class Particles(NamedTuple):
+    """The particles: state, constants and per-particle work arrays (lab frame, SI).
+
+    Attributes
+    ----------
+    x : (n, 3) float64
+        Centres at ``t_n`` (m).
+    v, w : (n, 3) float64
+        Velocities (m/s) and angular velocities (rad/s) at ``t_n - dt/2``.
+    u, uw : (n, 3) float64
+        Their predictions at ``t_n``, ``v + a dt/2`` (m/s) and ``w + alpha dt/2`` (rad/s), used in
+        the dashpots and the friction.
+    radius, mass, inv_mass : (n,) float64
+        m, kg, 1/kg.
+    inertia, inv_inertia : (n,) float64
+        Moment of inertia about the centre (kg m^2) and its inverse (1/(kg m^2)).
+    kw : (n,) float64
+        Hertz wall stiffness (N/m^1.5).
+    cw : (n,) float64
+        Wall dashpot coefficient ``alpha sqrt(m kw)`` (kg/(s m^0.25): times ``delta^(1/4)`` and a
+        velocity it is a force in N).
+    mtw : (n,) float64
+        Tangential mass against a wall, ``1 / (1/m + r^2/I)`` (kg).
+    acc : (n, N_ACC) float64
+        Work array: columns 0-2 particle-particle spring plus wall forces (N), 3-5
+        particle-particle dashpot (N), 6-8 particle-particle tangential force (N), 9-11
+        particle-particle torques divided by the radius (N), 12-14 wall torques (N m), 15-20
+        step-mean velocities (m/s) and angular velocities (rad/s), for the wall works.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    u: np.ndarray
+    uw: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    inv_mass: np.ndarray
+    inertia: np.ndarray
+    inv_inertia: np.ndarray
+    kw: np.ndarray
+    cw: np.ndarray
+    mtw: np.ndarray
+    acc: np.ndarray
+
+
+class Neighbours(NamedTuple):
+    """The particle-particle neighbour list, its cells and contact histories (:mod:`sim.dem.neighbours`).
+
+    Attributes
+    ----------
+    x_build : (n, 3) float64
+        Centres at the last list build (m; with rotating walls the box-frame centres).
+    box_build : (3,) float64
+        Enclosure point B at the last list build (m; zero with rotating walls).
+    nbr_start : (n + 1,) int64
+        CSR offsets: particle ``i``'s partners ``j > i`` are ``nbr_j[nbr_start[i]:nbr_start[i+1]]``.
+    nbr_i, nbr_j : (cap,) int64
+        Owner ``i`` and partner ``j`` of every listed pair.
+    nbr_f : (N_PAIR_F, cap) float64
+        Per-pair constants, rows ``P_*`` of :mod:`sim.dem.neighbours` (N/m^1.5, kg/(s m^0.25), kg, kg/s,
+        m, m).
+    nbr_xi : (cap, 4) float64
+        Tangential spring of every listed pair (m, 3 columns) and the stiffness it was last used with
+        (N/m); Mindlin only.
+    old_start, old_j, old_xi : (n + 1,) int64, (cap,) int64, (cap, 4) float64
+        The previous list and its histories, kept during a rebuild to carry the histories over.
+    con : (cap + 2,) int64
+        Work: the listed pairs in contact this step, in list order (2 longer for the look-ahead).
+    con_d : (4, cap + 2) float64
+        Work: their separation vectors ``x_j - x_i`` (m, rows 0-2) and squared distances (m^2, row 3).
+    cell_head : (ncell.prod(),) int64, cell_next : (n,) int64
+        Work: the linked cells of a build.
+    ncell : (3,) int64, csize : (3,) float64
+        Cell counts and sizes (m).
+    """
+
+    x_build: np.ndarray
+    box_build: np.ndarray
+    nbr_start: np.ndarray
+    nbr_i: np.ndarray
+    nbr_j: np.ndarray
+    nbr_f: np.ndarray
+    nbr_xi: np.ndarray
+    old_start: np.ndarray
+    old_j: np.ndarray
+    old_xi: np.ndarray
+    con: np.ndarray
+    con_d: np.ndarray
+    cell_head: np.ndarray
+    cell_next: np.ndarray
+    ncell: np.ndarray
+    csize: np.ndarray
+
+
+class Walls(NamedTuple):
+    """The six walls (0-5: x-, x+, y-, y+, floor, ceiling): enclosure pose, contact lists, histories.
+
+    Attributes
+    ----------
+    box_half : (4,) float64
+        Enclosure point B (m) and pitch (rad) at ``t_n - dt/2``: ``B + V dt/2``, ``beta + beta' dt/2``
+        of the last step (pitch 0 without rotation).
+    wall_cand : (6, n) int64, wall_ncand : (6,) int64
+        ``wall_cand[k, :wall_ncand[k]]`` the particles that can touch wall ``k`` before the next list
+        build, in particle order.
+    wall_con : (6, n) int64
+        Work: ``wall_con[k, :cnt]`` the candidates touching wall ``k`` this step.
+    wall_f : (6, 4, n) float64
+        Work: their dashpot force, normal force and the two tangential forces (N), see
+        :func:`_wall_contacts`.
+    wall_xi : (6 n, 4) float64
+        Tangential spring of particle ``i`` on wall ``k`` in row ``6 i + k`` (m, 3 columns) and the
+        stiffness it was last used with (N/m); Mindlin only.
+    box_frame : (5, n, 3) float64
+        Work of rotating walls: :func:`_to_box_frame`'s box-frame centres (m), velocities (m/s) and
+        angular velocities (rad/s).
+    box_acc : (n, 15) float64
+        Work of rotating walls: the wall forces (N, columns 0-2) and torques (N m, 12-14) in the box
+        frame (columns as :attr:`Particles.acc`'s).
+    """
+
+    box_half: np.ndarray
+    wall_cand: np.ndarray
+    wall_ncand: np.ndarray
+    wall_con: np.ndarray
+    wall_f: np.ndarray
+    wall_xi: np.ndarray
+    box_frame: np.ndarray
+    box_acc: np.ndarray
+
+
+class Control(NamedTuple):
+    """Parameters, counters and the energy ledger of a run.
+
+    Attributes
+    ----------
+    fpar : (N_FPAR,) float64
+        Parameters, slots ``F_*`` (SI: m, m/s^2, 1, s ...).
+    ipar : (N_IPAR,) int64
+        Switches, slots ``I_*`` (friction model, neighbour mode).
+    counters : (N_COUNTERS,) int64
+        Counters, slots ``C_*`` (steps, rebuilds, listed pairs, status ...).
+    scal : (N_SCAL,) float64
+        Scalars, slots ``S_*`` (start time s, displacements since the build m, ...).
+    ledger : (N_LEDGER,) float64
+        Cumulative energy ledger (J; ``U_T_*``: the tangential-spring energy held now).
+    """
+
+    fpar: np.ndarray
+    ipar: np.ndarray
+    counters: np.ndarray
+    scal: np.ndarray
+    ledger: np.ndarray
+
+
+class Records(NamedTuple):
+    """What :func:`run_steps` records per step; an array with 0 rows is not recorded.
+
+    Attributes
+    ----------
+    force, moment : (s, 3) or (0, 3) float64
+        Force (N) and moment about B (N m) of the particles on the enclosure, lab frame.
+    contacts : (s, 4) or (0, 4) int64
+        Contacts: particle-particle, floor, ceiling, side walls.
+    ledger : (s, N_LEDGER) or (0, N_LEDGER) float64
+        The ledger after the step (J).
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+    contacts: np.ndarray
+    ledger: np.ndarray
 
 # ledger slots
 W_ENC_FC, W_ENC_SW, W_GRAV = 0, 1, 2
@@ -132,9 +312,17 @@ OK, NONFINITE, OVERLAP, LIST_FULL = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def _rebuild(x, radius, mass, inv_mass, inv_inertia, bx, by, bz, fpar, ipar, counters, scal,
-             x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
-             old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand):
+def _rebuild(x, bx, by, bz, particles, neighbours, walls, control):
+    """Build the neighbour list and the wall candidates from the centres ``x`` (n, 3) (m) with the
+    enclosure at ``(bx, by, bz)`` (m), carry the histories over; returns a status code."""
+    radius, mass, inv_mass, inv_inertia = particles.radius, particles.mass, particles.inv_mass, particles.inv_inertia
+    nb = neighbours
+    x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f = (nb.x_build, nb.box_build, nb.nbr_start, nb.nbr_i,
+                                                          nb.nbr_j, nb.nbr_f)
+    nbr_xi, old_start, old_j, old_xi = nb.nbr_xi, nb.old_start, nb.old_j, nb.old_xi
+    cell_head, cell_next, ncell, csize = nb.cell_head, nb.cell_next, nb.ncell, nb.csize
+    wall_cand, wall_ncand = walls.wall_cand, walls.wall_ncand
+    fpar, ipar, counters, scal = control.fpar, control.ipar, control.counters, control.scal
     n = x.shape[0]
     model = ipar[I_MODEL]
     if model == 1:
@@ -715,13 +903,7 @@ def _all_wall_contacts_rot(wcnt, wall_con, wall_f, box_frame, radius, kw, cw, mt
 
 
 @njit(cache=True, fastmath={"contract", "arcp", "nsz"}, error_model="numpy")
-def run_steps(box_pos, box_vel, box_rot,
-              x, v, w, u, uw, x_build, box_build, box_half,
-              radius, mass, inv_mass, inv_inertia, kw, cw, mtw,
-              nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi, old_start, old_j, old_xi, wall_xi, con, con_d, wall_cand,
-              wall_ncand, wall_con, wall_f, cell_head, cell_next, ncell, csize, acc, box_frame, box_acc,
-              fpar, ipar, counters, scal, ledger,
-              out_force, out_moment, out_contacts, out_ledger):
+def run_steps(box_pos, box_vel, box_rot, particles, neighbours, walls, control, records):
     """Advance the particles by ``box_pos.shape[0]`` steps; return a status code (0 = ok).
 
     Parameters
@@ -733,44 +915,32 @@ def run_steps(box_pos, box_vel, box_rot,
         The box's pitch ``beta`` about the lab's y axis through B (rad; lab = R(beta) box, +x end
         down for beta > 0) and its rate (rad/s) at each step's start: rotating walls (module
         docstring); empty: the walls only translate (the fixed-axis code path).
-        Positions at ``t_n`` (m), updated in place.
-    v, w : (n, 3) float64
-        Velocities (m/s) and angular velocities (rad/s) at ``t_n - dt/2``, updated.
-    u, uw : (n, 3) float64
-        Their predictions at ``t_n`` (``v + a dt/2``) used in the dashpot and friction.
-    x_build, box_build : float64 arrays
-        Positions and enclosure point at the last list build (m); with rotating walls the box-frame
-        positions and zero.
-    box_half : (4,) float64
-        Enclosure point (m) and pitch (rad) at ``t_n - dt/2``; set to ``B + V dt/2``,
-        ``beta + beta' dt/2`` (0 without rotation) after each step.
-    radius, mass, inv_mass, inv_inertia : (n,) float64
-        m, kg, 1/kg, 1/(kg m^2).
-    kw, cw, mtw : (n,) float64
-        Wall stiffness (N/m^1.5), wall dashpot ``alpha sqrt(m k)``, tangential mass (kg).
-    nbr_* , old_*, wall_xi, con, con_d, wall_cand, wall_ncand, wall_con, wall_f, cell_*, ncell, csize, acc :
-        Neighbour list and per-pair constants (see :mod:`sim.dem.neighbours`), histories (m) and
-        work arrays: ``con`` (2 longer than the list) the listed pairs in contact this step, in
-        list order, ``con_d`` (4 rows) their separation vectors and squared distances (m, m^2),
-        ``wall_cand[k, :wall_ncand[k]]`` the particles that can touch wall ``k`` before the next
-        list build, ``wall_con[k]`` those touching it this step, ``wall_f`` their contact forces
-        (see :func:`_wall_contacts`); ``acc`` columns 0-2 particle-particle spring plus wall
-        forces, 3-5 particle-particle dashpot, 6-8 particle-particle tangential force, 9-11
-        particle-particle torques divided by the particle's radius, 12-14 wall torques, 15-20
-        step-mean velocities and angular velocities (for the wall works); with rotating walls
-        ``box_frame`` (5, n, 3) the box-frame arrays of :func:`_to_box_frame` and ``box_acc``
-        (n, 15) the wall forces and torques in the box frame (columns as ``acc``'s).
-    fpar, ipar : float64, int64 arrays
-        Parameters (slots ``F_*``, ``I_*`` of this module; SI).
-    counters, scal, ledger : int64, float64, float64 arrays
-        Counters, scalars and the cumulative energy ledger (J), updated.
-    out_force, out_moment : (s, 3) or (0, 3) float64
-        Per step force (N) and moment about ``B`` (N m) of the particles on the enclosure.
-    out_contacts : (s, 4) or (0, 4) int64
-        Per step contacts: particle-particle, floor, ceiling, side walls.
-    out_ledger : (s, N_LEDGER) or (0, N_LEDGER) float64
-        Ledger after each step (J).
+    particles : Particles
+        Positions at ``t_n`` and velocities at ``t_n - dt/2``, updated; ``u, uw`` the velocity
+        predictions at ``t_n``, ``acc`` the force accumulators (updated).
+    neighbours : Neighbours
+        Neighbour list, its cells and histories; rebuilt when the displacements since the build
+        (relative to the enclosure; with rotating walls in the box frame) exceed the skin.
+    walls : Walls
+        Wall candidates and contacts, histories, rotating walls' work arrays; ``box_half`` set to
+        ``B + V dt/2``, ``beta + beta' dt/2`` (0 without rotation) after each step.
+    control : Control
+        Parameters (slots ``F_*``, ``I_*`` of this module; SI); counters, scalars and the cumulative
+        energy ledger (J), updated.
+    records : Records
+        Per step force (N) and moment about ``B`` (N m) of the particles on the enclosure, contact
+        counts and the ledger (J), each only if its array has ``s`` rows.
     """
+    x, v, w, u, uw = particles.x, particles.v, particles.w, particles.u, particles.uw
+    radius, mass, inv_mass, inv_inertia = particles.radius, particles.mass, particles.inv_mass, particles.inv_inertia
+    kw, cw, mtw, acc = particles.kw, particles.cw, particles.mtw, particles.acc
+    x_build, box_build = neighbours.x_build, neighbours.box_build
+    nbr_i, nbr_j, nbr_f, nbr_xi = neighbours.nbr_i, neighbours.nbr_j, neighbours.nbr_f, neighbours.nbr_xi
+    con, con_d = neighbours.con, neighbours.con_d
+    box_half, wall_cand, wall_ncand, wall_con = walls.box_half, walls.wall_cand, walls.wall_ncand, walls.wall_con
+    wall_f, wall_xi, box_frame, box_acc = walls.wall_f, walls.wall_xi, walls.box_frame, walls.box_acc
+    fpar, ipar, counters, scal, ledger = control.fpar, control.ipar, control.counters, control.scal, control.ledger
+    out_force, out_moment, out_contacts, out_ledger = records.force, records.moment, records.contacts, records.ledger
     n = x.shape[0]
     nsteps = box_pos.shape[0]
     half_l = 0.5 * fpar[F_L]
@@ -830,13 +1000,9 @@ def run_steps(box_pos, box_vel, box_rot,
         if (counters[C_FORCE_REBUILD] != 0 or counters[C_FRAME] != frame
                 or (verlet and scal[S_D1] + scal[S_D2] > skin)):
             if rot:  # list, cells and wall candidates from the box-frame centres, the box at the origin
-                st = _rebuild(xr, radius, mass, inv_mass, inv_inertia, 0.0, 0.0, 0.0, fpar, ipar, counters, scal,
-                              x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
-                              old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand)
+                st = _rebuild(xr, 0.0, 0.0, 0.0, particles, neighbours, walls, control)
             else:
-                st = _rebuild(x, radius, mass, inv_mass, inv_inertia, b0, b1, b2, fpar, ipar, counters, scal,
-                              x_build, box_build, nbr_start, nbr_i, nbr_j, nbr_f, nbr_xi,
-                              old_start, old_j, old_xi, cell_head, cell_next, ncell, csize, wall_cand, wall_ncand)
+                st = _rebuild(x, b0, b1, b2, particles, neighbours, walls, control)
             counters[C_FRAME] = frame
             if st != OK:
                 counters[C_STATUS] = st
@@ -1175,9 +1341,10 @@ def run_steps(box_pos, box_vel, box_rot,
 
 
 @njit(cache=True)
-def stored_energy(x, v, w, radius, mass, inertia, kw, fpar, box_half, out):
-    """Stored energies (J) at the half-step positions ``x - v dt/2``, box at ``box_half`` (B (m) and
-    pitch (rad), see :func:`run_steps`).
+def stored_energy(particles, fpar, box_half, out):
+    """Stored energies (J) of ``particles`` (:class:`Particles`) at the half-step positions
+    ``x - v dt/2``, box at ``box_half`` (B (m) and pitch (rad), see :class:`Walls`), with the
+    parameters ``fpar`` (:class:`Control`'s, or a copy with another step).
 
     ``out`` (6,): translational and rotational kinetic energy (half-step
     velocities), gravitational potential ``-m g . x``, Hertz elastic energy
@@ -1185,6 +1352,8 @@ def stored_energy(x, v, w, radius, mass, inertia, kw, fpar, box_half, out):
     contacts.  Pairs are found by brute force (O(n^2), about 30 us for 210
     particles), independent of the list.
     """
+    x, v, w, radius, mass = particles.x, particles.v, particles.w, particles.radius, particles.mass
+    inertia, kw = particles.inertia, particles.kw
     n = x.shape[0]
     hdt = 0.5 * fpar[F_DT]
     half_l = 0.5 * fpar[F_L]

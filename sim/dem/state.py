@@ -74,21 +74,28 @@ class StepResult:
     ledger_increment: np.ndarray
 
 
+#: the state's groups of arrays (attribute name, kernel type), in :func:`sim.dem.kernel.run_steps`'s order
+_GROUPS = (("particles", K.Particles), ("neighbours", K.Neighbours), ("walls", K.Walls), ("control", K.Control))
+
+
 class DemState:
     """Particles, neighbour list, histories, counters and ledger of one DEM run, all in arrays.
 
-    Create with :meth:`create`. Attributes ``x, v, w`` are the positions at
-    ``time`` (m) and the velocities, angular velocities at ``time - dt/2``
-    (m/s, rad/s), lab frame.
+    Create with :meth:`create`. The arrays are held in four named groups that the compiled kernel
+    takes as they are (:attr:`particles`, :attr:`neighbours`, :attr:`walls`, :attr:`control`: the
+    :class:`~sim.dem.kernel.Particles`, :class:`~sim.dem.kernel.Neighbours`,
+    :class:`~sim.dem.kernel.Walls`, :class:`~sim.dem.kernel.Control` named tuples, whose
+    docstrings give every array's shape and unit); each array is also an attribute of the state
+    by its own name (``state.x`` is ``state.particles.x``; assigning one replaces it in its group).
+    Attributes ``x, v, w`` are the positions at ``time`` (m) and the velocities, angular velocities
+    at ``time - dt/2`` (m/s, rad/s), lab frame.
     """
 
-    _ARRAYS = ("x", "v", "w", "u", "uw", "x_build", "box_build", "box_half", "radius", "mass", "inv_mass",
-               "inertia", "inv_inertia", "kw", "cw", "mtw", "nbr_start", "nbr_i", "nbr_j", "nbr_f",
-               "nbr_xi", "old_start", "old_j", "old_xi", "wall_xi", "con", "con_d", "wall_cand", "wall_ncand",
-               "wall_con", "wall_f", "cell_head", "cell_next", "ncell", "csize", "acc", "box_frame", "box_acc",
-               "fpar", "ipar", "counters", "scal", "ledger")
-
     config: DemConfig
+    particles: K.Particles
+    neighbours: K.Neighbours
+    walls: K.Walls
+    control: K.Control
 
     @classmethod
     def create(cls, config: DemConfig, positions, *, dt: float, impact_speed: float,
@@ -126,8 +133,7 @@ class DemState:
             raise InputError(f"positions shape = {x.shape}; valid: ({p.count}, 3) for particles.count = {p.count}")
         if not np.all(np.isfinite(x)):
             raise InputError("positions: valid: finite numbers (m)")
-        s = cls()
-        s.config = config
+        s = _Arrays()
         n = p.count
         s.x = x
         s.v = _vec(velocities, n, "velocities")
@@ -199,8 +205,12 @@ class DemState:
         s.scal = np.zeros(K.N_SCAL)
         s.scal[K.S_T0] = float(time)
         s.ledger = np.zeros(K.N_LEDGER)
-        s.impact_speed = float(impact_speed)
-        return s
+        state = cls()
+        state.config = config
+        state.impact_speed = float(impact_speed)
+        for name, group in _GROUPS:
+            setattr(state, name, group(*(getattr(s, f) for f in group._fields)))
+        return state
 
     # -- properties ------------------------------------------------------------
     @property
@@ -238,8 +248,8 @@ class DemState:
         s = DemState()
         s.config = self.config
         s.impact_speed = self.impact_speed
-        for name in self._ARRAYS:
-            setattr(s, name, getattr(self, name).copy())
+        for name, group in _GROUPS:
+            setattr(s, name, group(*(a.copy() for a in getattr(self, name))))
         return s
 
     def set_time_step(self, dt: float, impact_speed: float) -> None:
@@ -289,15 +299,11 @@ class DemState:
         pw = float(max(0.0, np.max(r[None, :] - gaps)))
         return pp, pw
 
-    def kernel_arrays(self) -> tuple:
-        """The state's arrays in the order :func:`sim.dem.kernel.run_steps` takes them (``x`` to
-        ``ledger``), for compiled loops that call the kernel themselves (``sim.coupled_kernel``)."""
-        return (self.x, self.v, self.w, self.u, self.uw, self.x_build, self.box_build, self.box_half,
-                self.radius, self.mass, self.inv_mass, self.inv_inertia, self.kw, self.cw, self.mtw,
-                self.nbr_start, self.nbr_i, self.nbr_j, self.nbr_f, self.nbr_xi, self.old_start, self.old_j,
-                self.old_xi, self.wall_xi, self.con, self.con_d, self.wall_cand, self.wall_ncand, self.wall_con,
-                self.wall_f, self.cell_head, self.cell_next, self.ncell, self.csize, self.acc, self.box_frame,
-                self.box_acc, self.fpar, self.ipar, self.counters, self.scal, self.ledger)
+    def kernel_groups(self) -> tuple:
+        """``(particles, neighbours, walls, control)``: the groups in the order
+        :func:`sim.dem.kernel.run_steps` takes them, for compiled loops that call the kernel
+        themselves (``sim.coupled_kernel``)."""
+        return self.particles, self.neighbours, self.walls, self.control
 
     def energy_array(self) -> np.ndarray:
         """Stored energies (J) in :data:`sim.dem.ledger.STORED_NAMES` order, at the half step."""
@@ -306,8 +312,7 @@ class DemState:
         if self.scal[K.S_SHIFT] != 0.0:  # a step change not taken yet: v and box_half are the old step's
             fpar = fpar.copy()
             fpar[K.F_DT] += 2.0 * self.scal[K.S_SHIFT]
-        K.stored_energy(self.x, self.v, self.w, self.radius, self.mass, self.inertia, self.kw, fpar,
-                        self.box_half, out)
+        K.stored_energy(self.particles, fpar, self.box_half, out)
         return out
 
     def energy(self) -> dict:
@@ -323,6 +328,27 @@ class DemState:
     def ledger_since(self, snap: tuple[np.ndarray, np.ndarray]) -> Ledger:
         """The energy :class:`~sim.dem.ledger.Ledger` since ``snap`` (from :meth:`snapshot`)."""
         return between(snap[0], snap[1], self.ledger, self.energy_array())
+
+
+def _group_attribute(group: str, kind: type, field: str) -> property:
+    """``DemState.<field>``: the array ``<group>.<field>``; assigning it replaces it in the group."""
+    def get(self):
+        return getattr(getattr(self, group), field)
+
+    def set(self, value):
+        setattr(self, group, getattr(self, group)._replace(**{field: value}))
+
+    return property(get, set, doc=f"``{group}.{field}`` (see :class:`sim.dem.kernel.{kind.__name__}`)")
+
+
+for _name, _kind in _GROUPS:
+    for _field in _kind._fields:
+        setattr(DemState, _field, _group_attribute(_name, _kind, _field))
+del _name, _kind, _field
+
+
+class _Arrays:
+    """The arrays of a new state, by name, before they are grouped (:meth:`DemState.create`)."""
 
 
 def _vec(a, n, name) -> np.ndarray:
@@ -378,7 +404,8 @@ def advance(state: DemState, box_pos, box_vel, record: tuple[str, ...] = (), box
     contacts = np.zeros((s, 4), np.int64) if "contacts" in record else _EMPTY4I
     led = np.zeros((s, K.N_LEDGER)) if "ledger" in record else _EMPTYL
     before = state.ledger.copy()
-    st = K.run_steps(bp, bv, br, *state.kernel_arrays(), force, moment, contacts, led)
+    st = K.run_steps(bp, bv, br, state.particles, state.neighbours, state.walls, state.control,
+                     K.Records(force, moment, contacts, led))
     if st != K.OK:
         _raise(state, st)
     return StepResult(steps=s, force_mean=force.mean(axis=0) if s else np.zeros(3),
