@@ -49,20 +49,26 @@ relative to the floor's centre of mass point (``- m_p g Δz_e + M_0 Δθ``). Gra
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import time
 from dataclasses import asdict, dataclass, field, fields
-from typing import NamedTuple
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
+from sim import coupled_kernel as CK
+from sim.configs import ABSENT, AUTO, FREE, GLUED, SCENE_PARTICLES, Config, structure_state
+from sim.dem import DemConfig, DemState
+from sim.dem.initial import settle
 from sim.errors import InputError
-from sim.steady import PhasorRule, block_cycles, flat_steady, flat_window
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
-from sim.configs import ABSENT, AUTO, FREE, GLUED, SCENE_PARTICLES, Config, structure_state
 from sim.signal import CycleSums
+from sim.steady import RULES, PhasorRule, block_cycles, flat_steady, flat_window
 from sim.structure import Structure, build, particle_mass
 
 #: what a scene's particles can be asked to be (:mod:`sim.configs`)
@@ -130,7 +136,6 @@ class Fidelity:
     dem_dt_adaptive: bool
 
     def __post_init__(self):
-        from sim.steady import RULES
 
         for f in ("enclosure_rotation", "dem_dt_adaptive"):
             if not isinstance(getattr(self, f), bool):
@@ -229,7 +234,6 @@ class BedState(NamedTuple):
 def state_to_json(final_state: tuple) -> str:
     """A run's :attr:`RunResult.final_state` as JSON text (exact: floats by their repr), for a stored
     row that a later run starts from (a chained campaign's next level)."""
-    import json
 
     beam, bed = final_state
     eta, etad = np.asarray(beam[0], float), np.asarray(beam[1], float)
@@ -242,7 +246,6 @@ def state_to_json(final_state: tuple) -> str:
 
 def state_from_json(text: str) -> tuple:
     """The inverse of :func:`state_to_json`: ``((eta, etad, gb, gv), BedState or None)``."""
-    import json
 
     d = json.loads(text)
     beam = (np.array(d["eta"], float), np.array(d["etad"], float), float(d["base"][0]), float(d["base"][1]))
@@ -530,7 +533,6 @@ class CoupledStepper:
         ``force1[k]`` (N) and the base acceleration from ``a0[k]`` to ``a1[k]`` (m/s²): the same numbers
         as that many :meth:`step` calls, in one compiled loop (:mod:`sim.coupled_kernel`). Returns a
         :class:`StepOutput` of arrays, one value per step (at its end)."""
-        from sim import coupled_kernel as CK
 
         f0, f1, g0, g1 = (np.ascontiguousarray(x, dtype=np.float64) for x in (force0, force1, a0, a1))
         n = f0.shape[0]
@@ -746,7 +748,6 @@ class _Marcher:
 
 def _dem_config(scene: "Scene"):
     """(DEM configuration, largest expected impact speed m/s, largest DEM step s) of a scene."""
-    from sim.dem import DemConfig
 
     fid = scene.fidelity
     inputs = scene.inputs
@@ -776,7 +777,6 @@ def _make_dem(scene: "Scene", H: float, dem_state, box: tuple[float, float], shi
     ``tilt`` (rotating enclosure): ``((theta, rate), (theta_was, rate_was), arm)``, the slope (rad) and
     its rate (rad/s) now and where the bed was placed, and the floor centre's offset from the node (m):
     the box starts pitched with the slope, and the bed is turned with it about the node."""
-    from sim.dem import DemConfig, DemState
 
     cfg, v_imp, dt_max = _dem_config(scene)
     n_sub = max(1, int(math.ceil(H / dt_max * (1 - 1e-12))))
@@ -821,7 +821,6 @@ def _turn_bed(x, v, w, pivot, d_beta, rate0, rate1):
 
 def cache_dir() -> Path:
     """Where settled beds are kept: ``$TMPD_CACHE_DIR`` or ``$XDG_CACHE_HOME/tmpd`` (``~/.cache/tmpd``)."""
-    import os
 
     env = os.environ.get("TMPD_CACHE_DIR")
     if env:
@@ -833,7 +832,6 @@ def settled_bed_height(inputs: Inputs) -> float:
     """Top of the settled bed (m above the floor): the highest particle's top in the inputs' enclosure,
     settled from the default seed (cached like every bed). The ceiling height at which the bed just
     reaches the ceiling, the v_gmax of Fig. 15's filling ratio."""
-    from sim.dem import DemConfig
 
     cfg = DemConfig.from_inputs(inputs)
     x = settled_positions(cfg, None)
@@ -847,10 +845,7 @@ def settled_positions(cfg, seed: int | None) -> np.ndarray:
     seed); a cached bed is the exact float64 array settling returns, so cached and fresh runs give
     the same numbers. A cache file that does not load is recomputed.
     """
-    import hashlib
-    import os
 
-    from sim.dem.initial import settle
 
     seed = cfg.numerics.seed if seed is None else int(seed)
     h = hashlib.sha256(repr((cfg, seed)).encode())

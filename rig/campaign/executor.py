@@ -246,9 +246,6 @@ def _init_worker(modules: tuple[str, ...], lifeline) -> None:
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_watch_parent, args=(lifeline,), daemon=True, name="tmpd-lifeline").start()
-    import pandas  # noqa: F401  (every result passes through pandas and pyarrow)
-    import pyarrow.parquet  # noqa: F401
-
     try:
         import_modules(modules)
     except InputError:

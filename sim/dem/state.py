@@ -24,13 +24,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.distance import pdist
 
 from sim.errors import InputError
 
 from . import kernel as K
 from .bodies import DemConfig
 from .contact import FRICTION_MODELS
-from .ledger import Ledger, between
+from .ledger import Ledger, between, stored_dict
 from .neighbours import N_PAIR_F, P_KST, cell_grid
 
 NEIGHBOUR_MODES = {"verlet": 0, "brute": 1}
@@ -279,7 +280,6 @@ class DemState:
     def max_overlaps(self) -> tuple[float, float]:
         """Largest particle-particle and particle-wall overlaps (m) at the half step (positions
         ``x - v dt/2``, the enclosure at its half-step point and pitch), 0 where nothing touches."""
-        from scipy.spatial.distance import pdist
 
         xh = self.x - (0.5 * self.dt + self.scal[K.S_SHIFT]) * self.v
         r = self.radius
@@ -317,7 +317,6 @@ class DemState:
 
     def energy(self) -> dict:
         """Stored energies now (J), by kind and partner (see :mod:`sim.dem.ledger`)."""
-        from .ledger import stored_dict
 
         return stored_dict(self.energy_array(), self.ledger)
 
