@@ -62,6 +62,7 @@ from typing import Any, Callable, Hashable, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+from scipy.signal import find_peaks as _scipy_find_peaks
 from scipy.stats import spearmanr
 
 from sim.errors import InputError
@@ -575,8 +576,6 @@ def find_peaks(
     """
     f, a = _grid(frequency, amplitude)
     if bands is None:
-        from scipy.signal import find_peaks as _scipy_find_peaks
-
         try:
             p = float(prominence)
         except (TypeError, ValueError):

@@ -68,7 +68,9 @@ import numpy as np
 from rig.shaker import RigStop
 from rig.specimen import LinearSpecimen, SpecimenStep
 from sim.coupled import Scene
+from sim.dem.state import DemError
 from sim.errors import InputError
+from sim.structure import particle_mass
 
 __all__ = ["CoupledSpecimen", "CoupledState", "SimulatorStop", "linear_specimen"]
 
@@ -147,8 +149,6 @@ class CoupledSpecimen:
         self.max_macro_step = max_macro_step
         M, g2 = _residual_mass(scene)
         if scene.uses_dem:
-            from sim.structure import particle_mass
-
             m_p = particle_mass(scene.inputs)
         else:
             m_p = 0.0
@@ -227,8 +227,6 @@ class CoupledSpecimen:
         try:
             out = st.march(zero, zero, held, held)
         except RuntimeError as err:
-            from sim.dem.state import DemError
-
             if isinstance(err, DemError):
                 raise SimulatorStop(str(err)) from err
             raise

@@ -98,6 +98,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from analysis.frf import frequency_shift, peak_table
+from rig.campaign.spec import expand_range
 from rig.campaign.tasks import register_task
 from rig.controller import ControllerSettings
 from rig.coupled_specimen import CoupledSpecimen, linear_specimen
@@ -208,8 +209,6 @@ class Sec3Point(TaskPoint):
 def grid(frequencies: Any) -> np.ndarray:
     """The frequency grid (Hz): a list of numbers, or ``{start, stop, step}`` (stop included)."""
     if isinstance(frequencies, Mapping):
-        from rig.campaign.spec import expand_range
-
         vals = expand_range("frequencies", dict(frequencies))
     else:
         vals = frequencies

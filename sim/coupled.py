@@ -63,7 +63,9 @@ import numpy as np
 from sim import coupled_kernel as CK
 from sim.configs import ABSENT, AUTO, FREE, GLUED, SCENE_PARTICLES, Config, structure_state
 from sim.dem import DemConfig, DemState
+from sim.dem import kernel as K
 from sim.dem.initial import settle
+from sim.dem.state import _raise
 from sim.errors import InputError
 from sim.modal import ModalSystem
 from sim.parameters import Inputs, data_dir, read_toml
@@ -549,8 +551,6 @@ class CoupledStepper:
         M = self.s.structure.beam.total_mass
         if self.dem is not None:
             if self._work is None:
-                from sim.dem import kernel as K
-
                 self._work = (np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)),
                               np.zeros((self.n_sub if self.rotation else 0, 2)),
                               K.Records(np.zeros((self.n_sub, 3)), np.zeros((self.n_sub, 3)),
@@ -562,8 +562,6 @@ class CoupledStepper:
         (self.t, self.gb, self.gv, self.Fp, self.Np, self.W_ext, self.E_damp, self.W_pb, self.Mp,
          self.Nm) = (float(x) for x in sc)
         if status != 0:
-            from sim.dem.state import _raise
-
             _raise(self.dem, status)
         return StepOutput(*outs)
 

@@ -7,23 +7,12 @@ Public API::
 A task kind is registered with :func:`register_task` (see
 :mod:`rig.campaign.tasks`); a campaign file (:mod:`rig.campaign.spec`) names
 it; :func:`run_campaign` runs or resumes it (:mod:`rig.campaign.runner`).
-Modules are imported lazily so that ``tmpd --help`` stays light.
 """
 from __future__ import annotations
 
+from .runner import run_campaign
+from .spec import load_campaign, plan
 from .tasks import TaskKind, TaskRef, check_keys, register_task, registered
 
 __all__ = ["TaskKind", "TaskRef", "check_keys", "register_task", "registered",
            "load_campaign", "plan", "run_campaign"]
-
-
-def __getattr__(name: str):
-    if name in ("load_campaign", "plan"):
-        from . import spec
-
-        return getattr(spec, name)
-    if name == "run_campaign":
-        from .runner import run_campaign
-
-        return run_campaign
-    raise AttributeError(name)

@@ -29,9 +29,10 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
+from sim.errors import InputError
 from sim.provenance import code_version
 
-from .executor import Job, JobQueue, make_executor
+from .executor import Job, JobQueue, default_workers, make_executor
 from .progress import Progress
 from .spec import Campaign, Point, load_campaign, plan
 from .store import Store
@@ -168,8 +169,6 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
     pts = plan(campaign)
     out_dir = Path(out) if out is not None else Path.cwd() / "results" / campaign.name
     if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):
-        from sim.errors import InputError
-
         raise InputError(f"--workers = {workers!r}: valid: an integer >= 1")
     store = Store(out_dir)
     summary = Summary(campaign=campaign.name, file=str(campaign.path), out=str(out_dir.resolve()),
@@ -197,8 +196,6 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
         if todo:
             n_workers = workers
             if scheduler is None and n_workers is None:
-                from .executor import default_workers
-
                 n_workers = default_workers()
             if scheduler is None:
                 n_workers = min(n_workers, len(todo))

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
 from scipy.optimize import minimize_scalar
 
 from sim.errors import InputError, require_positive
@@ -121,8 +122,6 @@ def sdof_frf(point: dict, seed: int) -> dict:
                              point["force_n"], point["frequency_hz"])
     noise = float(point.get("noise_rel", 0.0))
     if noise > 0.0:
-        import numpy as np
-
         x *= 1.0 + noise * float(np.random.default_rng(seed).standard_normal())
     sleep = float(point.get("sleep_s", 0.0))
     if sleep > 0.0:
