@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 CAMPAIGN = "bench_accuracy"
 METRICS = ("amplitude", "dissipated", "work_external")

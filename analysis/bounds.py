@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from analysis.modes_report import compute
-from sim.errors import InputError
-from sim.parameters import data_dir, load_inputs, load_results, read_toml
-from sim.structure import build
+from tmpd.analysis.modes_report import compute
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import data_dir, load_inputs, load_results, read_toml
+from tmpd.sim.structure import build
 
 #: the checks of ``data/check_bounds.toml`` that simulate (:mod:`rig.check`): the report reads their
 #: rows from a stored ``check.json`` instead of running them

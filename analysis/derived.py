@@ -41,14 +41,14 @@ from typing import Any
 
 import numpy as np
 
-from analysis.accuracy import choose, compare
-from analysis.bounds import SIMULATED_CHECKS, check_modal
-from analysis.energy import table3, table4
-from analysis.frf import find_peak, frequency_shift, shift_trend, suppression_ratio
-from analysis.results import BENCHMARKS, CAMPAIGNS, BenchFiles, CampaignTable, ResultSet, StoredCheck, campaign_command
-from sim.errors import InputError
-from sim.parameters import UNITS
-from sim.structure import build
+from tmpd.analysis.accuracy import choose, compare
+from tmpd.analysis.bounds import SIMULATED_CHECKS, check_modal
+from tmpd.analysis.energy import table3, table4
+from tmpd.analysis.frf import find_peak, frequency_shift, shift_trend, suppression_ratio
+from tmpd.analysis.results import BENCHMARKS, CAMPAIGNS, BenchFiles, CampaignTable, ResultSet, StoredCheck, campaign_command
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import UNITS
+from tmpd.sim.structure import build
 
 #: "noticeable" particle dissipation: per-cycle fraction of the structural damping's dissipation
 NOTICEABLE = 0.10

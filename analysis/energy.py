@@ -35,7 +35,7 @@ from typing import Any, Hashable, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 __all__ = [
     "WORK",

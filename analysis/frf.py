@@ -65,7 +65,7 @@ import pandas as pd
 from scipy.signal import find_peaks as _scipy_find_peaks
 from scipy.stats import spearmanr
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 __all__ = [
     "PEAK_METHODS",

@@ -1,10 +1,10 @@
 """``tmpd modes``: natural frequencies per configuration, analytic beside FE beside the paper."""
 from __future__ import annotations
 
-from sim.errors import InputError
-from sim.fe import fe_modes
-from sim.parameters import load_inputs, load_results
-from sim.structure import build
+from tmpd.sim.errors import InputError
+from tmpd.sim.fe import fe_modes
+from tmpd.sim.parameters import load_inputs, load_results
+from tmpd.sim.structure import build
 
 #: (configuration, particle state) rows of the table, and the paper's keys for modes 1 and 2
 CASES = (

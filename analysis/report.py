@@ -25,15 +25,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-import analysis.modes_report as modes_report
-from analysis.derived import Context, ci_bounds, comparison_rows, replica_values
-from analysis.figures import pages
-from analysis.figures.layout import Book, error_page
-from analysis.results import (CAMPAIGNS, calibration_info, campaign_command, campaign_file, fidelity_defaults,
+import tmpd.analysis.modes_report as modes_report
+from tmpd.analysis.derived import Context, ci_bounds, comparison_rows, replica_values
+from tmpd.analysis.figures import pages
+from tmpd.analysis.figures.layout import Book, error_page
+from tmpd.analysis.results import (CAMPAIGNS, calibration_info, campaign_command, campaign_file, fidelity_defaults,
                               load_bench, load_bounds_config, load_check, load_results_dirs, paper_results,
                               paper_units)
-from sim.parameters import load_inputs
-from sim.provenance import code_version
+from tmpd.sim.parameters import load_inputs
+from tmpd.sim.provenance import code_version
 
 __all__ = ["CAMPAIGNS", "Report", "build_report", "campaign_file"]
 

@@ -24,10 +24,10 @@ from typing import Any, Callable, Sequence
 
 import pandas as pd
 
-from analysis.bounds import load_bounds
-from sim.coupled import Fidelity
-from sim.errors import InputError
-from sim.parameters import data_dir, load_results
+from tmpd.analysis.bounds import load_bounds
+from tmpd.sim.coupled import Fidelity
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import data_dir, load_results
 
 #: campaign name -> what it replicates; the order of the report
 CAMPAIGNS: dict[str, str] = {

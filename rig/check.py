@@ -7,9 +7,9 @@ configurations' resonances (:func:`check_sec3_rig`, which simulates).  Each retu
 """
 from __future__ import annotations
 
-from analysis.bounds import Bound, check_modal, load_bounds
-from rig.sec3 import campaign_controller, modal_peak_frequencies, peak_grid, run_sec3, sec3_peaks
-from sim.errors import InputError
+from tmpd.analysis.bounds import Bound, check_modal, load_bounds
+from tmpd.rig.sec3 import campaign_controller, modal_peak_frequencies, peak_grid, run_sec3, sec3_peaks
+from tmpd.sim.errors import InputError
 
 __all__ = ["CHECKS", "Bound", "check_modal", "check_sec3_rig", "load_bounds", "run_checks"]
 

@@ -69,9 +69,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rig.shaker import RigStop
-from sim.errors import InputError
-from sim.signal import TrackingEstimate, demodulate, last_cycles, track  # the tracking filter
+from tmpd.rig.shaker import RigStop
+from tmpd.sim.errors import InputError
+from tmpd.sim.signal import TrackingEstimate, demodulate, last_cycles, track  # the tracking filter
 
 __all__ = [
     "COMPRESSION_SETTINGS",

@@ -65,12 +65,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from rig.shaker import RigStop
-from rig.specimen import LinearSpecimen, SpecimenStep
-from sim.coupled import Scene
-from sim.dem.state import DemError
-from sim.errors import InputError
-from sim.structure import particle_mass
+from tmpd.rig.shaker import RigStop
+from tmpd.rig.specimen import LinearSpecimen, SpecimenStep
+from tmpd.sim.coupled import Scene
+from tmpd.sim.dem.state import DemError
+from tmpd.sim.errors import InputError
+from tmpd.sim.structure import particle_mass
 
 __all__ = ["CoupledSpecimen", "CoupledState", "SimulatorStop", "linear_specimen"]
 

@@ -17,7 +17,7 @@ import math
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, Callable, ClassVar, Mapping
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 __all__ = ["TaskPoint", "key", "is_number", "positive", "at_least", "integer_at_least", "is_bool", "is_table",
            "one_of"]

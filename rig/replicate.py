@@ -19,12 +19,12 @@ import sys
 import time
 from pathlib import Path
 
-from analysis.jsonio import dumps
-from analysis.report import build_report, campaign_file
-from rig.campaign.runner import run_campaign
-from rig.campaign.store import code_version
-from rig.check import run_checks as _run_bounds
-from sim.errors import InputError
+from tmpd.analysis.jsonio import dumps
+from tmpd.analysis.report import build_report, campaign_file
+from tmpd.rig.campaign.runner import run_campaign
+from tmpd.rig.campaign.store import code_version
+from tmpd.rig.check import run_checks as _run_bounds
+from tmpd.sim.errors import InputError
 
 #: the campaigns of the replica, in the paper's order
 REPLICA = ("sec3", "fig10", "fig11", "table3", "fig14", "table4", "fig15")

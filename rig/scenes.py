@@ -92,14 +92,14 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize_scalar
 
-from rig.campaign.tasks import register_task
-from rig.points import TaskPoint, at_least, integer_at_least, is_bool, is_table, key, one_of, positive
-from sim.configs import CONFIGURATIONS, FREE, SCENE_PARTICLES, Config
-from sim.coupled import Excitation, Fidelity, Scene, settled_bed_height, state_from_json, state_to_json
-from sim.errors import InputError
-from sim.parameters import Inputs, data_dir, load_inputs
-from sim.peaks import peak_search
-from sim.structure import build
+from tmpd.rig.campaign.tasks import register_task
+from tmpd.rig.points import TaskPoint, at_least, integer_at_least, is_bool, is_table, key, one_of, positive
+from tmpd.sim.configs import CONFIGURATIONS, FREE, SCENE_PARTICLES, Config
+from tmpd.sim.coupled import Excitation, Fidelity, Scene, settled_bed_height, state_from_json, state_to_json
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import Inputs, data_dir, load_inputs
+from tmpd.sim.peaks import peak_search
+from tmpd.sim.structure import build
 
 _GAMMA = (lambda v: positive(v) and v < 100, "an enclosure height/length ratio in (0, 100)")
 _FILL = (lambda v: positive(v) and v <= 1, "v_g / v_gmax in (0, 1]")

@@ -78,7 +78,7 @@ Figs. 7–9 (rig solid, ideal base dashed; one row per level) into a Figure or a
 :func:`plot_control_error` the loop against the fixed drive.  For example::
 
     import pandas as pd
-    from rig.sec3 import plot_sec3, plot_control_error, sec3_peaks, sec3_shift
+    from tmpd.rig.sec3 import plot_sec3, plot_control_error, sec3_peaks, sec3_shift
     table = pd.read_parquet("results/sec3/sec3-quick.parquet")
     fig = plot_sec3(table)                      # or plot_sec3(table, fig) / plot_sec3(table, axes)
     plot_control_error(table)                   # a new Axes, or plot_control_error(table, ax)
@@ -97,19 +97,19 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from analysis.frf import frequency_shift, peak_table
-from rig.campaign.spec import expand_range
-from rig.campaign.tasks import register_task
-from rig.controller import ControllerSettings
-from rig.coupled_specimen import CoupledSpecimen, linear_specimen
-from rig.points import TaskPoint, at_least, integer_at_least, is_table, key, one_of, positive
-from rig.shaker import Shaker
-from rig.sine_test import PrescribedBase, run_stepped_sine
-from sim.configs import CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES, Config
-from sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
-from sim.errors import InputError
-from sim.parameters import data_dir, load_inputs, read_toml
-from sim.structure import build
+from tmpd.analysis.frf import frequency_shift, peak_table
+from tmpd.rig.campaign.spec import expand_range
+from tmpd.rig.campaign.tasks import register_task
+from tmpd.rig.controller import ControllerSettings
+from tmpd.rig.coupled_specimen import CoupledSpecimen, linear_specimen
+from tmpd.rig.points import TaskPoint, at_least, integer_at_least, is_table, key, one_of, positive
+from tmpd.rig.shaker import Shaker
+from tmpd.rig.sine_test import PrescribedBase, run_stepped_sine
+from tmpd.sim.configs import CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES, Config
+from tmpd.sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import data_dir, load_inputs, read_toml
+from tmpd.sim.structure import build
 
 __all__ = ["BASES", "COLUMNS", "SEC3_PANELS", "build_scene", "campaign_controller", "make_specimen", "run_sec3",
            "sec3_sine", "modal_peak_frequencies", "peak_grid", "sec3_peaks", "sec3_shift", "plot_sec3",

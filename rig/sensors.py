@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from rig.shaker import load_hardware
-from sim.errors import InputError
+from tmpd.rig.shaker import load_hardware
+from tmpd.sim.errors import InputError
 
 __all__ = ["Accelerometer", "AntiAliasFilter", "Channel", "ChannelRecorder", "SensorSet"]
 

@@ -55,8 +55,8 @@ import control
 import numpy as np
 from scipy.linalg import expm
 
-from sim.errors import InputError
-from sim.parameters import load_inputs, read_toml
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs, read_toml
 
 __all__ = [
     "RigStop",

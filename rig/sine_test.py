@@ -55,12 +55,12 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import pandas as pd
 
-from rig.controller import AmplitudeLoop, ControlAbort, ControllerSettings, db
-from rig.sensors import SensorSet
-from rig.shaker import DiscreteShaker, DriveFilter, RigStop, Shaker, ShakerLimitError
-from rig.specimen import Specimen
-from sim.errors import InputError
-from sim.signal import demodulate, last_cycles, sample_rms, track
+from tmpd.rig.controller import AmplitudeLoop, ControlAbort, ControllerSettings, db
+from tmpd.rig.sensors import SensorSet
+from tmpd.rig.shaker import DiscreteShaker, DriveFilter, RigStop, Shaker, ShakerLimitError
+from tmpd.rig.specimen import Specimen
+from tmpd.sim.errors import InputError
+from tmpd.sim.signal import demodulate, last_cycles, sample_rms, track
 
 __all__ = [
     "PrescribedBase",

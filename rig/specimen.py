@@ -54,7 +54,7 @@ import control
 import numpy as np
 from scipy.linalg import expm
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 __all__ = ["SpecimenStep", "Specimen", "LinearSpecimen", "RigidMass"]
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from sim.errors import InputError, require_positive
+from tmpd.sim.errors import InputError, require_positive
 
 
 _KRYLOV_TERMS = 24

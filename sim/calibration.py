@@ -35,9 +35,9 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq, least_squares, minimize_scalar
 
-from sim.parameters import Inputs, data_dir, load_inputs, load_results
-from sim.provenance import code_version
-from sim.structure import build, empty_enclosure_mass, enclosure_geometry
+from tmpd.sim.parameters import Inputs, data_dir, load_inputs, load_results
+from tmpd.sim.provenance import code_version
+from tmpd.sim.structure import build, empty_enclosure_mass, enclosure_geometry
 
 #: the reported results the frequency fit uses, in order
 FIT_DATA = ("modal.tmpd_free_f1", "modal.tmpd_free_f2", "modal.tmpd_fixed_f1", "modal.tmpd_fixed_f2")

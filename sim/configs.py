@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from enum import Enum
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 ABSENT = "absent"
 FREE = "free"

@@ -60,18 +60,18 @@ from typing import NamedTuple
 
 import numpy as np
 
-from sim import coupled_kernel as CK
-from sim.configs import ABSENT, AUTO, FREE, GLUED, SCENE_PARTICLES, Config, structure_state
-from sim.dem import DemConfig, DemState
-from sim.dem import kernel as K
-from sim.dem.initial import settle
-from sim.dem.state import _raise
-from sim.errors import InputError
-from sim.modal import ModalSystem
-from sim.parameters import Inputs, data_dir, read_toml
-from sim.signal import CycleSums
-from sim.steady import RULES, PhasorRule, block_cycles, flat_steady, flat_window
-from sim.structure import Structure, build, particle_mass
+from tmpd.sim import coupled_kernel as CK
+from tmpd.sim.configs import ABSENT, AUTO, FREE, GLUED, SCENE_PARTICLES, Config, structure_state
+from tmpd.sim.dem import DemConfig, DemState
+from tmpd.sim.dem import kernel as K
+from tmpd.sim.dem.initial import settle
+from tmpd.sim.dem.state import _raise
+from tmpd.sim.errors import InputError
+from tmpd.sim.modal import ModalSystem
+from tmpd.sim.parameters import Inputs, data_dir, read_toml
+from tmpd.sim.signal import CycleSums
+from tmpd.sim.steady import RULES, PhasorRule, block_cycles, flat_steady, flat_window
+from tmpd.sim.structure import Structure, build, particle_mass
 
 #: what a scene's particles can be asked to be (:mod:`sim.configs`)
 PARTICLE_MODES = SCENE_PARTICLES

@@ -28,8 +28,8 @@ import math
 import numpy as np
 from numba import njit
 
-from sim.dem import kernel as K
-from sim.modal import foh_step
+from tmpd.sim.dem import kernel as K
+from tmpd.sim.modal import foh_step
 
 # slots of the scalar state ``sc``
 T, GB, GV, FP, NP, W_EXT, E_DAMP, W_PB, MP, NM = range(10)

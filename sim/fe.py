@@ -13,8 +13,8 @@ import math
 import numpy as np
 from scipy.linalg import eigh
 
-from sim.beam import SegmentedBeam
-from sim.errors import InputError
+from tmpd.sim.beam import SegmentedBeam
+from tmpd.sim.errors import InputError
 
 
 def element_matrices(length: float, EI: float, rhoA: float) -> tuple[np.ndarray, np.ndarray]:

@@ -25,8 +25,8 @@ import numpy as np
 from numba import njit
 from scipy.linalg import expm
 
-from sim.errors import InputError
-from sim.structure import Structure
+from tmpd.sim.errors import InputError
+from tmpd.sim.structure import Structure
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Mapping
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 #: unit as written in a data file -> (SI unit, factor to SI)
 UNITS: dict[str, tuple[str, float]] = {

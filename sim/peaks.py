@@ -30,7 +30,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 

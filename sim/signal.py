@@ -77,8 +77,8 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from sim.errors import InputError, require_integer
-from sim.steady import SteadyState, steady_state_start
+from tmpd.sim.errors import InputError, require_integer
+from tmpd.sim.steady import SteadyState, steady_state_start
 
 __all__ = [
     "UNIFORM_RTOL",

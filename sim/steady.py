@@ -40,7 +40,7 @@ from typing import Sequence
 
 import numpy as np
 
-from sim.errors import InputError, require_integer
+from tmpd.sim.errors import InputError, require_integer
 
 __all__ = ["RULES", "SteadyState", "steady_state_start", "flat_steady", "flat_window", "block_cycles",
            "phasor_bound", "PhasorRule", "replay"]

@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
-from sim.beam import RigidBody, Segment, SegmentedBeam
-from sim.configs import ABSENT, DETACHED, GLUED, STRUCTURE_PARTICLES, Config
-from sim.errors import InputError
-from sim.parameters import Inputs
+from tmpd.sim.beam import RigidBody, Segment, SegmentedBeam
+from tmpd.sim.configs import ABSENT, DETACHED, GLUED, STRUCTURE_PARTICLES, Config
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import Inputs
 
 #: the particle states :func:`build` takes (:mod:`sim.configs`)
 PARTICLE_STATES = STRUCTURE_PARTICLES

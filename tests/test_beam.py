@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from sim.beam import RigidBody, Segment, SegmentedBeam, _clamped_clamped_count
-from sim.errors import InputError
-from sim.fe import fe_modes
-from sim.parameters import load_inputs
-from sim.structure import CONFIGURATIONS, build
+from tmpd.sim.beam import RigidBody, Segment, SegmentedBeam, _clamped_clamped_count
+from tmpd.sim.errors import InputError
+from tmpd.sim.fe import fe_modes
+from tmpd.sim.parameters import load_inputs
+from tmpd.sim.structure import CONFIGURATIONS, build
 
 UNIT = Segment(1.0, 1.0, 1.0)  # L = EI = rhoA = 1: omega = (beta L)^2
 

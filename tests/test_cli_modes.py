@@ -9,11 +9,11 @@ import tomllib
 import numpy as np
 import pytest
 
-from sim.parameters import data_dir
+from tmpd.sim.parameters import data_dir
 
 
 def tmpd(*args, env=None):
-    return subprocess.run([sys.executable, "-m", "rig.console", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "tmpd.rig.console", *args], capture_output=True, text=True,
                           env={**os.environ, **(env or {})}, timeout=300)
 
 
@@ -76,7 +76,7 @@ def test_malformed_data_file_gives_one_line(tmp_path):
 def test_calibration_reproduces_the_stored_file(tmp_path):
     """`tmpd calibrate` rerun from the committed data gives the committed calibrated.toml; the Eq. 5
     readings (rotary inertias only) cannot reach 1 %, the kept reading reaches it on all four."""
-    from sim.calibration import calibrate, write_calibrated
+    from tmpd.sim.calibration import calibrate, write_calibrated
 
     shutil.copytree(data_dir(), tmp_path, dirs_exist_ok=True)
     report = calibrate(tmp_path)

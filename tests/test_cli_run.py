@@ -8,7 +8,7 @@ import pytest
 
 
 def tmpd(*args, env=None):
-    return subprocess.run([sys.executable, "-m", "rig.console", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "tmpd.rig.console", *args], capture_output=True, text=True,
                           env={**os.environ, **(env or {})}, timeout=300)
 
 

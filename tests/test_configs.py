@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from sim.configs import (ABSENT, CONFIGURATIONS, DETACHED, FREE, GLUED, SCENE_PARTICLES, STRUCTURE_PARTICLES,
+from tmpd.sim.configs import (ABSENT, CONFIGURATIONS, DETACHED, FREE, GLUED, SCENE_PARTICLES, STRUCTURE_PARTICLES,
                          Config, structure_state)
-from sim.coupled import Excitation, Scene
-from sim.errors import InputError
-from sim.parameters import load_inputs
-from sim.structure import build
+from tmpd.sim.coupled import Excitation, Scene
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
+from tmpd.sim.structure import build
 
 INPUTS = load_inputs()
 

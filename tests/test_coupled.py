@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sim.coupled import CoupledStepper, Excitation, Fidelity, Scene
-from sim.errors import InputError
-from sim.modal import ModalSystem
-from sim.parameters import load_inputs
-from sim.structure import build
+from tmpd.sim.coupled import CoupledStepper, Excitation, Fidelity, Scene
+from tmpd.sim.errors import InputError
+from tmpd.sim.modal import ModalSystem
+from tmpd.sim.parameters import load_inputs
+from tmpd.sim.structure import build
 
 INPUTS = load_inputs()
 
@@ -180,7 +180,7 @@ def test_rigid_bed_phasor_is_the_dem_low_level_limit():
     (PD, 0.01 N) the coupled DEM run started from it stays there: steady within a few blocks, its
     amplitude within 1 % of the model's (the DEM couples the bed vertically at the enclosure node, as
     this model does; the glued structure also carries the bed's rotary inertia and differs by ~3 %)."""
-    from rig.scenes import _rigid_bed_start
+    from tmpd.rig.scenes import _rigid_bed_start
 
     base = Scene(INPUTS, "baseline", Excitation("force", 0.11, 7.0))
     np.testing.assert_allclose(base.rigid_bed_phasor(), base._modal_phasor(), rtol=1e-12)
@@ -199,7 +199,7 @@ def test_rigid_bed_peak_is_the_models_largest_response_and_none_where_the_bed_li
     agrees with a dense grid of the model (1e-4 of the band), lies between the PD's particles-fixed
     and particles-free frequencies, and is refused where the model's enclosure reaches the lift-off
     fraction of g (TMPD at 0.30 N, whose particles hit the ceiling)."""
-    from rig.scenes import band_of, rigid_bed_peak
+    from tmpd.rig.scenes import band_of, rigid_bed_peak
 
     for config, level, mode in (("pd", 0.01, 1), ("tmpd", 0.01, 1), ("tmpd", 0.01, 2)):
         lo, hi = band_of(INPUTS, config, {"mode": mode, "margin": 0.02})
@@ -219,8 +219,8 @@ def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_l
     and read back bit for bit, scaled by the level ratio, is the steady state at 0.02 N: the run from it
     passes the steady-state test at its first chance with twice the amplitude (within 1 %), its ledger
     closes, and the bed starts where it was in the enclosure."""
-    from rig.scenes import _continued_start, _rigid_bed_start
-    from sim.coupled import CoupledStepper, state_from_json, state_to_json
+    from tmpd.rig.scenes import _continued_start, _rigid_bed_start
+    from tmpd.sim.coupled import CoupledStepper, state_from_json, state_to_json
 
     low = Scene(INPUTS, "pd", Excitation("force", 0.01, 7.1), seed=1)
     a = low.run(duration=6.0, **_rigid_bed_start(low))
@@ -277,7 +277,7 @@ def test_rotating_enclosure_starts_with_the_bed_turned_with_it():
     """A rotating enclosure started from a deflected beam (the rigid-bed model's steady state) with the
     settled bed: the box starts pitched by the slope, the bed in it where it settled (box frame), and
     at the bed's rest moment the held moment has no dynamic part."""
-    from rig.scenes import _rigid_bed_start
+    from tmpd.rig.scenes import _rigid_bed_start
 
     fid = Fidelity.load(stiffness_scale=1e-3, dem_dt_fraction=0.05, enclosure_rotation=True)
     scene = Scene(INPUTS, "pd", Excitation("force", 0.01, 7.1), fid, seed=1)
@@ -285,8 +285,8 @@ def test_rotating_enclosure_starts_with_the_bed_turned_with_it():
     st = CoupledStepper(scene, 1.0 / 7.1 / 400, None, start["beam_state"], dem_frame=start["dem_frame"])
     theta = st.enclosure_theta()
     assert abs(theta) > 1e-4
-    from sim.coupled import settled_positions
-    from sim.dem import DemConfig
+    from tmpd.sim.coupled import settled_positions
+    from tmpd.sim.dem import DemConfig
 
     bed = settled_positions(DemConfig.from_inputs(INPUTS), 1)
     beta = -theta

@@ -10,8 +10,8 @@ thrown at once; 1 s (5 whole cycles) with particles free. Not timed: the referen
 import numpy as np
 import pytest
 
-from sim.coupled import Excitation, Fidelity, Scene
-from sim.parameters import data_dir, load_inputs, read_toml
+from tmpd.sim.coupled import Excitation, Fidelity, Scene
+from tmpd.sim.parameters import data_dir, load_inputs, read_toml
 
 INPUTS = load_inputs()
 LEVEL, FREQ, DURATION = 0.11, 5.70, 1.0

@@ -150,3 +150,17 @@ def test_only_the_console_parses_and_prints(floor):
                     and (floor != "rig" or not any(k.arg == "file" for k in node.keywords))):
                 found.append(f"{m} line {node.lineno}: print")
     assert not found, "\n".join(found)
+
+
+def test_imports_use_the_tmpd_namespace():
+    """The folders install as ``tmpd.sim``, ``tmpd.rig``, ``tmpd.analysis``: an import of a bare ``sim``
+    (or ``rig``, ``analysis``) would load a second copy from the working folder, or fail elsewhere."""
+    bare = []
+    for p in sorted(ROOT.glob("*/**/*.py")):
+        if p.relative_to(ROOT).parts[0] not in PACKAGES + ("tests",):
+            continue
+        for node in ast.walk(ast.parse(p.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module else [])
+            bare += [f"{p.relative_to(ROOT)} line {node.lineno}: {n}" for n in names if n.split(".")[0] in PACKAGES]
+    assert not bare, "imports outside the tmpd namespace:\n" + "\n".join(bare)

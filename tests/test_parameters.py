@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.errors import InputError
-from sim.parameters import INPUT_SCHEMA, RESULT_SCHEMA, data_dir, load_inputs, load_results
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import INPUT_SCHEMA, RESULT_SCHEMA, data_dir, load_inputs, load_results
 
 
 @pytest.fixture

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.errors import InputError
-from sim.peaks import peak_search
+from tmpd.sim.errors import InputError
+from tmpd.sim.peaks import peak_search
 
 
 def sdof(fn, zeta):

@@ -10,15 +10,15 @@ from pathlib import Path
 
 import pytest
 
-from rig.console import SUBCOMMANDS
-from rig.replicate import REPLICA
+from tmpd.rig.console import SUBCOMMANDS
+from tmpd.rig.replicate import REPLICA
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 
 
 def tmpd(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "rig.console", *args], capture_output=True, text=True, cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "tmpd.rig.console", *args], capture_output=True, text=True, cwd=cwd,
                           timeout=600)
 
 

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rig.controller import track
-from sim.errors import InputError
-from sim.signal import (
+from tmpd.rig.controller import track
+from tmpd.sim.errors import InputError
+from tmpd.sim.signal import (
     UNIFORM_RTOL,
     CycleSums,
     cycle_amplitudes,
@@ -19,7 +19,7 @@ from sim.signal import (
     sample_rms,
     whole_cycle_rms,
 )
-from sim.steady import steady_state_start
+from tmpd.sim.steady import steady_state_start
 
 TWO_PI = 2.0 * np.pi
 

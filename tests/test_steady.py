@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.steady import block_cycles, flat_steady, phasor_bound, replay
+from tmpd.sim.steady import block_cycles, flat_steady, phasor_bound, replay
 
 
 def transient(n, z_ss, c, tau, beat):

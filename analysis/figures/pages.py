@@ -19,7 +19,7 @@ import math
 import numpy as np
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
-from analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block
+from tmpd.analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block
 
 #: line style per configuration (the paper's Fig. 10 legend: dashed, solid, dashed, dash-dot)
 STYLE = {

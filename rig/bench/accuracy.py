@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.accuracy import CAMPAIGN, choose, compare, plot
-from rig.campaign.runner import run_campaign
-from rig.campaign.spec import load_campaign
-from sim.errors import InputError
-from sim.parameters import data_dir
+from tmpd.analysis.accuracy import CAMPAIGN, choose, compare, plot
+from tmpd.rig.campaign.runner import run_campaign
+from tmpd.rig.campaign.spec import load_campaign
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import data_dir
 
 
 def bench_accuracy(campaign: str | Path | None = None, quick: bool = False, workers: int | None = None,

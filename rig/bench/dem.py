@@ -37,12 +37,12 @@ import time
 
 import numpy as np
 
-from sim.dem import DemConfig, DemState, advance
-from sim.dem import kernel as K
-from sim.dem.initial import random_positions, settle
-from sim.dem.shake import Drive
-from sim.errors import InputError
-from sim.parameters import load_inputs
+from tmpd.sim.dem import DemConfig, DemState, advance
+from tmpd.sim.dem import kernel as K
+from tmpd.sim.dem.initial import random_positions, settle
+from tmpd.sim.dem.shake import Drive
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
 
 BENCHES = ("dem", "accuracy", "steady")
 

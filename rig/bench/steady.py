@@ -19,9 +19,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from sim.coupled import Excitation, Fidelity, Scene
-from sim.parameters import load_inputs
-from sim.steady import block_cycles, flat_steady, flat_window, replay
+from tmpd.sim.coupled import Excitation, Fidelity, Scene
+from tmpd.sim.parameters import load_inputs
+from tmpd.sim.steady import block_cycles, flat_steady, flat_window, replay
 
 POINTS = (("tmpd_peak1", "tmpd", 0.11, 5.62), ("tmpd_peak2", "tmpd", 0.11, 9.95), ("pd_optimum", "pd", 0.11, 7.10),
           ("tmpd_ceiling", "tmpd", 0.30, 5.70), ("pd_low", "pd", 0.03, 7.05))

@@ -2,7 +2,7 @@
 
 Public API::
 
-    from rig.campaign import register_task, run_campaign, load_campaign, plan
+    from tmpd.rig.campaign import register_task, run_campaign, load_campaign, plan
 
 A task kind is registered with :func:`register_task` (see
 :mod:`rig.campaign.tasks`); a campaign file (:mod:`rig.campaign.spec`) names

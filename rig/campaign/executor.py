@@ -41,7 +41,7 @@ from typing import Iterator, Sequence
 
 from distributed import Client, LocalCluster, as_completed
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 from .tasks import TaskRef, evaluate, import_modules
 

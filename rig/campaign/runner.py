@@ -29,8 +29,8 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from sim.errors import InputError
-from sim.provenance import code_version
+from tmpd.sim.errors import InputError
+from tmpd.sim.provenance import code_version
 
 from .executor import Job, JobQueue, default_workers, make_executor
 from .progress import Progress

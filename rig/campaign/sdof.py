@@ -31,7 +31,7 @@ import time
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from sim.errors import InputError, require_positive
+from tmpd.sim.errors import InputError, require_positive
 
 from .tasks import check_keys, register_task
 

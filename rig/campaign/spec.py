@@ -72,7 +72,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 from .tasks import TaskKind, TaskRef, check_keys, import_modules, parse_task_ref, resolve
 

@@ -31,8 +31,8 @@ from typing import Iterator
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from sim.errors import InputError
-from sim.provenance import code_version
+from tmpd.sim.errors import InputError
+from tmpd.sim.provenance import code_version
 
 from .spec import Point, canonical, canonical_json
 from .tasks import frame_to_parquet

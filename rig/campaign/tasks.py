@@ -3,7 +3,7 @@
 The runner knows nothing of beams or particles.  A module that can evaluate a
 campaign point registers a *task kind*::
 
-    from rig.campaign.tasks import register_task
+    from tmpd.rig.campaign.tasks import register_task
 
     def _check(point):            # optional: raise InputError naming the key
         ...
@@ -39,7 +39,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 TaskFn = Callable[[dict, int], Any]
 ValidateFn = Callable[[dict], None]
@@ -140,11 +140,21 @@ def parse_task_ref(text: Any, modules: Iterable[str] = (), *, field: str = "camp
     return TaskRef(kind=kind.strip(), modules=tuple(m.strip() for m in mods))
 
 
+#: the project's packages, installed under the ``tmpd`` namespace
+PROJECT_PACKAGES = ("sim", "rig", "analysis")
+
+
+def project_module(module: str) -> str:
+    """The importable name of a task module: a campaign file names the project's modules without the
+    ``tmpd.`` namespace (``rig.scenes``), as the folders are named; other modules as they are."""
+    return f"tmpd.{module}" if module.split(".")[0] in PROJECT_PACKAGES else module
+
+
 def import_modules(modules: Iterable[str], *, field: str = "campaign.modules") -> None:
     """Import each module (which registers its kinds); a failure is an :class:`InputError`."""
     for module in modules:
         try:
-            importlib.import_module(module)
+            importlib.import_module(project_module(module))
         except ImportError as exc:
             raise InputError(f"{field}: cannot import module {module!r} ({exc})") from None
 

@@ -1,6 +1,6 @@
 """The ``tmpd`` command: one console on top of the lab, one module per subcommand.
 
-Each subcommand is a module of this package (``rig.console.<name>``) with two functions::
+Each subcommand is a module of this package (``tmpd.rig.console.<name>``) with two functions::
 
     add_arguments(parser: argparse.ArgumentParser) -> None
     run(args: argparse.Namespace) -> int      # the process exit code
@@ -20,7 +20,7 @@ import importlib
 import os
 import sys
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 #: subcommand -> one-line help; the module is ``rig.console.<subcommand>``
 SUBCOMMANDS: dict[str, str] = {
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as exc:
         # the project's own run-time stops (a DEM run gone invalid, a rig limit) name what happened
         # in their message: one line, exit 3; anything else keeps its traceback
-        if type(exc).__module__.split(".")[0] not in ("sim", "rig", "analysis"):
+        if not type(exc).__module__.startswith("tmpd."):
             raise
         print(f"tmpd {args.command}: stopped: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 3

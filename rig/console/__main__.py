@@ -1,6 +1,6 @@
-"""``python -m rig.console COMMAND ...``: the ``tmpd`` command."""
+"""``python -m tmpd.rig.console COMMAND ...``: the ``tmpd`` command."""
 import sys
 
-from rig.console import main
+from tmpd.rig.console import main
 
 sys.exit(main())

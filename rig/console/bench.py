@@ -14,12 +14,12 @@ import math
 import os
 from pathlib import Path
 
-from analysis.jsonio import dumps
-from rig.bench.accuracy import bench_accuracy
-from rig.bench.dem import BENCHES, bench_dem, lammps_executable
-from rig.bench.steady import bench_steady
-from rig.console.common import positive_int
-from sim.errors import InputError
+from tmpd.analysis.jsonio import dumps
+from tmpd.rig.bench.accuracy import bench_accuracy
+from tmpd.rig.bench.dem import BENCHES, bench_dem, lammps_executable
+from tmpd.rig.bench.steady import bench_steady
+from tmpd.rig.console.common import positive_int
+from tmpd.sim.errors import InputError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from analysis.jsonio import dumps
-from sim.calibration import calibrate, write_calibrated
+from tmpd.analysis.jsonio import dumps
+from tmpd.sim.calibration import calibrate, write_calibrated
 
 
 def add_arguments(parser) -> None:

@@ -9,8 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from rig.campaign.runner import run_campaign
-from rig.console.common import positive_int
+from tmpd.rig.campaign.runner import run_campaign
+from tmpd.rig.console.common import positive_int
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from analysis.jsonio import dumps
-from rig.check import CHECKS, load_bounds
+from tmpd.analysis.jsonio import dumps
+from tmpd.rig.check import CHECKS, load_bounds
 
 
 def add_arguments(parser) -> None:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 
 def positive_int(text: str) -> int:

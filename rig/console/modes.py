@@ -2,8 +2,8 @@
 (:func:`analysis.modes_report.compute`)."""
 from __future__ import annotations
 
-from analysis.jsonio import dumps
-from analysis.modes_report import compute, format_table
+from tmpd.analysis.jsonio import dumps
+from tmpd.analysis.modes_report import compute, format_table
 
 
 def add_arguments(parser) -> None:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from analysis.jsonio import dumps
-from rig.console.common import positive_int
-from rig.replicate import replicate
+from tmpd.analysis.jsonio import dumps
+from tmpd.rig.console.common import positive_int
+from tmpd.rig.replicate import replicate
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

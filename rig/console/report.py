@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from analysis.jsonio import dumps
-from analysis.report import build_report
+from tmpd.analysis.jsonio import dumps
+from tmpd.analysis.report import build_report
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

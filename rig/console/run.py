@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
-from analysis.jsonio import dumps
-from rig.console.common import parse_fidelity
-from sim.coupled import Excitation, Fidelity, Scene
-from sim.errors import InputError
-from sim.parameters import load_inputs
+from tmpd.analysis.jsonio import dumps
+from tmpd.rig.console.common import parse_fidelity
+from tmpd.sim.coupled import Excitation, Fidelity, Scene
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
 
 
 def add_arguments(parser) -> None:

@@ -6,10 +6,10 @@ import argparse
 import json
 import math
 
-from sim.dem.bodies import DemConfig
-from sim.dem.shake import Drive, shake
-from sim.errors import InputError
-from sim.parameters import load_inputs
+from tmpd.sim.dem.bodies import DemConfig
+from tmpd.sim.dem.shake import Drive, shake
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ frozen dataclasses that validate once (:mod:`.bodies`, :mod:`.contact`).
 
 The narrow interface a coupled simulator uses (see :mod:`.state`)::
 
-    from sim.dem import DemConfig, DemState, advance, advance_constant_acceleration
+    from tmpd.sim.dem import DemConfig, DemState, advance, advance_constant_acceleration
     cfg = DemConfig.from_inputs(load_inputs())
     state = DemState.create(cfg, positions, dt=cfg.time_step(v_max), impact_speed=v_max)
     res = advance_constant_acceleration(state, n_sub, B, V, A)   # enclosure at state.time

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import InputError
-from sim.parameters import data_dir, read_toml
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import data_dir, read_toml
 
 from .contact import ContactLaw, hertz_contact_time, hertz_overlap_speed
 

@@ -73,7 +73,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 from scipy.special import beta
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 #: friction models by name -> kernel code
 FRICTION_MODELS: dict[str, int] = {"coulomb": 0, "mindlin": 1}

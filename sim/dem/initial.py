@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 from .bodies import DemConfig
 from .state import DemState, advance

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 from .initial import settle
 from .ledger import between

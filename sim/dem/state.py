@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.distance import pdist
 
-from sim.errors import InputError
+from tmpd.sim.errors import InputError
 
 from . import kernel as K
 from .bodies import DemConfig

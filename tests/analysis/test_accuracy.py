@@ -4,7 +4,7 @@ import math
 import pandas as pd
 import pytest
 
-from analysis.accuracy import choose, compare
+from tmpd.analysis.accuracy import choose, compare
 
 
 def table(rows):
@@ -46,7 +46,7 @@ def test_bad_campaign_file_is_one_line(tmp_path):
     import subprocess
     import sys
 
-    p = subprocess.run([sys.executable, "-m", "rig.console", "bench", "accuracy", "--campaign",
+    p = subprocess.run([sys.executable, "-m", "tmpd.rig.console", "bench", "accuracy", "--campaign",
                         str(tmp_path / "nosuch.toml"), "--analyse-only"], capture_output=True, text=True)
     assert p.returncode == 2 and "--campaign" in p.stderr and "no such file" in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1
@@ -54,8 +54,8 @@ def test_bad_campaign_file_is_one_line(tmp_path):
 
 def test_low_level_campaign_is_a_valid_benchmark():
     """The low-level benchmark has the reference setting and every setting at every point."""
-    from rig.campaign.spec import load_campaign
-    from sim.parameters import data_dir
+    from tmpd.rig.campaign.spec import load_campaign
+    from tmpd.sim.parameters import data_dir
 
     c = load_campaign(data_dir() / "campaigns" / "bench_lowlevel.toml")
     settings = [s["setting"] for s in c.sweep["settings"]]

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.energy import QUANTITY_LABELS, ledger_table, table3, table4
-from sim.errors import InputError
+from tmpd.analysis.energy import QUANTITY_LABELS, ledger_table, table3, table4
+from tmpd.sim.errors import InputError
 
 # The paper's Table 3 (WE, RE in J; RE/WE) at A = 0.08, 0.11, 0.13, 0.24, 0.30 N
 LEVELS = [0.08, 0.11, 0.13, 0.24, 0.30]

@@ -6,13 +6,13 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import analysis
+import tmpd.analysis
 
-ANALYSIS = Path(analysis.__file__).resolve().parent
+ANALYSIS = Path(tmpd.analysis.__file__).resolve().parent
 FIGURES = sorted((ANALYSIS / "figures").glob("*.py"))
 #: what a figures module may import: the standard library's few, numpy, matplotlib, its own package
 ALLOWED = ("__future__", "contextlib", "math", "textwrap", "traceback", "dataclasses", "pathlib", "typing",
-           "numpy", "matplotlib", "analysis.figures")
+           "numpy", "matplotlib", "tmpd.analysis.figures")
 #: calls that read files or look at folders
 READS = {"open", "read_text", "read_bytes", "read_csv", "read_parquet", "read_json", "load", "loads", "glob",
          "rglob", "iterdir", "is_file", "is_dir", "exists", "stat", "listdir", "scandir", "walk"}

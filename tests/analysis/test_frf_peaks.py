@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.frf import (
+from tmpd.analysis.frf import (
     find_peak,
     find_peaks,
     frequency_shift,
@@ -27,8 +27,8 @@ from analysis.frf import (
     shift_trend,
     suppression_ratio,
 )
-from sim.errors import InputError
-from sim.signal import harmonic_fit
+from tmpd.sim.errors import InputError
+from tmpd.sim.signal import harmonic_fit
 
 ZETAS = (0.005, 0.01, 0.02, 0.05)
 H_VALUES = (0.25, 0.5, 1.0, 2.0)

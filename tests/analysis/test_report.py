@@ -21,9 +21,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.derived import critical_fill, crossings
-from analysis.report import CAMPAIGNS, build_report
-from analysis.results import load_results_dirs, mode_column
+from tmpd.analysis.derived import critical_fill, crossings
+from tmpd.analysis.report import CAMPAIGNS, build_report
+from tmpd.analysis.results import load_results_dirs, mode_column
 
 GLUED = 'particles = "glued"\nexcitation = "force"\n'
 
@@ -193,7 +193,7 @@ def _pdf_pages(path: Path) -> int:
 def modal_once():
     """The modal analysis (analysis.modes_report.compute, tested elsewhere) once for the module:
     every report here asks for the same frequencies, twice per report (its page and tmpd check)."""
-    import analysis.modes_report as mr
+    import tmpd.analysis.modes_report as mr
 
     real, memo = mr.compute, {}
 
@@ -213,7 +213,7 @@ def modal_once():
 @pytest.fixture(scope="module")
 def replicated(tmp_path_factory):
     """``tmpd replicate`` on the small campaigns (their files stand in for data/campaigns/)."""
-    from rig.replicate import replicate
+    from tmpd.rig.replicate import replicate
 
     root = tmp_path_factory.mktemp("report")
     files = root / "campaigns"
@@ -222,7 +222,7 @@ def replicated(tmp_path_factory):
         (files / f"{name}.toml").write_text(text)
     results = root / "results"
     write_sec3(results)  # the Sec. 3 table is stored; its campaign file does not exist
-    from analysis.accuracy import compare
+    from tmpd.analysis.accuracy import compare
 
     bench = results / "bench_accuracy"
     bench.mkdir(parents=True)
@@ -234,12 +234,12 @@ def replicated(tmp_path_factory):
         for p, a in (("p1", 1.0), ("p2", 2.0))]))
     per.to_csv(bench / "accuracy.csv", index=False)
     summ.to_csv(bench / "accuracy_summary.csv", index=False)
-    import rig.check
+    import tmpd.rig.check
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr("analysis.report.campaign_file", lambda name: files / f"{name}.toml")
-        mp.setattr("rig.replicate.campaign_file", lambda name: files / f"{name}.toml")
-        mp.setattr(rig.check, "CHECKS", (rig.check.check_modal,))  # the modal bounds only: seconds
+        mp.setattr("tmpd.analysis.report.campaign_file", lambda name: files / f"{name}.toml")
+        mp.setattr("tmpd.rig.replicate.campaign_file", lambda name: files / f"{name}.toml")
+        mp.setattr(tmpd.rig.check, "CHECKS", (tmpd.rig.check.check_modal,))  # the modal bounds only: seconds
         summary, rep = replicate(out=results, workers=1, report=root / "reports" / "r.pdf", stream=io.StringIO())
     return root, results, summary, rep
 
@@ -343,7 +343,7 @@ def test_replica_values_against_the_stored_tables(report, stored):
     assert row["replica"] == pytest.approx(r4["energy_primary"] / r4["work_external"])
     assert rows["table4.re_we_mode1[gamma=2]"]["status"] == "not computed"  # mode 1 ran at gamma = 1 only
     # every paper key appears, once per element
-    from sim.parameters import load_results
+    from tmpd.sim.parameters import load_results
 
     n = sum(len(e.value) if isinstance(e.value, tuple) else 1 for e in load_results().values())
     assert len(report.comparison) == n

@@ -4,7 +4,7 @@ import sys
 
 import numpy as np
 
-from rig.bench.steady import verdict
+from tmpd.rig.bench.steady import verdict
 
 
 def test_replay_matches_the_rules_on_a_modulated_record():
@@ -19,6 +19,6 @@ def test_replay_matches_the_rules_on_a_modulated_record():
 
 
 def test_bad_tail_is_one_line():
-    p = subprocess.run([sys.executable, "-m", "rig.console", "bench", "steady", "--duration", "3", "--tail", "5"],
+    p = subprocess.run([sys.executable, "-m", "tmpd.rig.console", "bench", "steady", "--duration", "3", "--tail", "5"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "--tail = 5" in p.stderr and len(p.stderr.strip().splitlines()) == 1

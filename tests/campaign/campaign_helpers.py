@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rig.campaign.tasks import check_keys, register_task
-from sim.errors import InputError
+from tmpd.rig.campaign.tasks import check_keys, register_task
+from tmpd.sim.errors import InputError
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -90,7 +90,7 @@ def sdof_campaign(path: Path, *, name: str = "t", freqs=(5.0, 5.5, 6.0, 6.5), da
 
 
 def subprocess_env() -> dict:
-    """Environment for ``python -m rig.console campaign`` in a subprocess: repo and helpers importable."""
+    """Environment for ``python -m tmpd.rig.console campaign`` in a subprocess: repo and helpers importable."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(HERE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     return env

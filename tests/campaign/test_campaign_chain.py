@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 
 from campaign_helpers import write
-from rig.campaign.runner import run_campaign
-from rig.campaign.spec import load_campaign, plan
-from sim.errors import InputError
+from tmpd.rig.campaign.runner import run_campaign
+from tmpd.rig.campaign.spec import load_campaign, plan
+from tmpd.sim.errors import InputError
 
 CHAIN = """
 [campaign]
@@ -167,8 +167,8 @@ def test_stepped_sweep_starts_each_frequency_from_the_last(tmp_path, monkeypatch
     lift off): the first point starts from the rigid-bed model, each next one from the point before's
     final state moved by that model's change of steady state; every point is steady at its first
     chance and within 1 % of the rigid-bed model (the DEM's low-level limit), its ledger closed."""
-    from sim.coupled import Excitation, Scene
-    from sim.parameters import load_inputs
+    from tmpd.sim.coupled import Excitation, Scene
+    from tmpd.sim.parameters import load_inputs
 
     monkeypatch.setenv("TMPD_CACHE_DIR", str(tmp_path / "cache"))
     body = """

@@ -5,9 +5,9 @@ import json
 
 import pytest
 
-import rig.console as tmpd_cli
+import tmpd.rig.console as tmpd_cli
 from campaign_helpers import sdof_campaign, write
-from rig.console import main as tmpd_main
+from tmpd.rig.console import main as tmpd_main
 
 
 @pytest.fixture
@@ -18,7 +18,7 @@ def only_campaign(monkeypatch):
 
 
 def test_registered_in_tmpd():
-    assert "campaign" in tmpd_cli.SUBCOMMANDS and tmpd_cli.module("campaign").__name__ == "rig.console.campaign"
+    assert "campaign" in tmpd_cli.SUBCOMMANDS and tmpd_cli.module("campaign").__name__ == "tmpd.rig.console.campaign"
 
 
 BAD = {

@@ -1,8 +1,8 @@
 """A task's context (its model: data files, code) enters every point's key but not its seed."""
 from campaign_helpers import write
 
-from rig.campaign.spec import load_campaign, points
-from rig.campaign.tasks import register_task
+from tmpd.rig.campaign.spec import load_campaign, points
+from tmpd.rig.campaign.tasks import register_task
 
 MODEL = {"version": 1}
 

@@ -10,8 +10,8 @@ import psutil
 import pytest
 
 from campaign_helpers import sdof_campaign
-from rig.campaign.runner import run_campaign
-from sim.errors import InputError
+from tmpd.rig.campaign.runner import run_campaign
+from tmpd.sim.errors import InputError
 
 pytest.importorskip("distributed")
 

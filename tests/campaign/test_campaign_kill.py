@@ -13,7 +13,7 @@ import psutil
 import pytest
 
 from campaign_helpers import PYTHON, sdof_campaign, subprocess_env
-from rig.campaign.runner import run_campaign
+from tmpd.rig.campaign.runner import run_campaign
 
 N = 16
 SLEEP = 0.5  # s per point: 2 workers -> about 4 s of work in all
@@ -27,7 +27,7 @@ def _default_sigint() -> None:
 
 
 def start(f: Path, out: Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([PYTHON, "-m", "rig.console", "campaign", str(f), "--workers", "2", "--out", str(out), *extra],
+    return subprocess.Popen([PYTHON, "-m", "tmpd.rig.console", "campaign", str(f), "--workers", "2", "--out", str(out), *extra],
                             env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_default_sigint)
 
@@ -71,7 +71,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_table(tmp_path):
     assert 4 <= stored < N, stored
     assert not (out / "k.parquet").exists()
 
-    resumed = subprocess.run([PYTHON, "-m", "rig.console", "campaign", str(f), "--workers", "2", "--out", str(out), "--json"],
+    resumed = subprocess.run([PYTHON, "-m", "tmpd.rig.console", "campaign", str(f), "--workers", "2", "--out", str(out), "--json"],
                              env=subprocess_env(), capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads(resumed.stdout)

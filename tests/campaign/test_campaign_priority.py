@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import heapq
 
-from rig.campaign.executor import Job, JobQueue
+from tmpd.rig.campaign.executor import Job, JobQueue
 
 
 def chains(lengths: dict[str, int]) -> list[Job]:

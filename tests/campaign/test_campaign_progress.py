@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import io
 
-from rig.campaign.progress import Progress, format_duration
+from tmpd.rig.campaign.progress import Progress, format_duration
 
 
 class Clock:

@@ -11,10 +11,10 @@ import pandas as pd
 import pytest
 
 from campaign_helpers import REPO, sdof_campaign, write
-from rig.campaign import sdof
-from rig.campaign.runner import assemble, run_campaign
-from rig.campaign.spec import load_campaign, plan
-from rig.campaign.store import Store
+from tmpd.rig.campaign import sdof
+from tmpd.rig.campaign.runner import assemble, run_campaign
+from tmpd.rig.campaign.spec import load_campaign, plan
+from tmpd.rig.campaign.store import Store
 
 FLAKY = """
 [campaign]

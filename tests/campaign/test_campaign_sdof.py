@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from rig.campaign import sdof
-from sim.errors import InputError
+from tmpd.rig.campaign import sdof
+from tmpd.sim.errors import InputError
 
 M, K, F = 1.0, 1388.3, 0.1
 FN = math.sqrt(K / M) / (2 * math.pi)

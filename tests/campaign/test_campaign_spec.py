@@ -4,8 +4,8 @@ from __future__ import annotations
 import pytest
 
 from campaign_helpers import sdof_campaign, write
-from rig.campaign.spec import canonical, expand_range, load_campaign, plan, points
-from sim.errors import InputError
+from tmpd.rig.campaign.spec import canonical, expand_range, load_campaign, plan, points
+from tmpd.sim.errors import InputError
 
 HEAD = """
 [campaign]
@@ -205,7 +205,7 @@ def test_range_properties(start, span, step):
 def test_nan_input_keeps_its_stored_point(tmp_path):
     import io
 
-    from rig.campaign.runner import run_campaign
+    from tmpd.rig.campaign.runner import run_campaign
 
     f = camp(tmp_path, "[campaign]\nname = 'n'\ntask = 'flaky'\nmodules = ['campaign_helpers']\n"
                        "[sweep]\nx = [nan, 1.0]\n")

@@ -9,11 +9,11 @@ import pandas as pd
 import pytest
 
 from campaign_helpers import sdof_campaign
-from rig.campaign.runner import run_campaign
-from rig.campaign.spec import load_campaign, plan
-from rig.campaign.store import Store, atomic_write_bytes
-from rig.campaign.tasks import evaluate
-from sim.errors import InputError
+from tmpd.rig.campaign.runner import run_campaign
+from tmpd.rig.campaign.spec import load_campaign, plan
+from tmpd.rig.campaign.store import Store, atomic_write_bytes
+from tmpd.rig.campaign.tasks import evaluate
+from tmpd.sim.errors import InputError
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.dem import ContactLaw, DemConfig, Enclosure, Numerics, ParticleSpec
+from tmpd.sim.dem import ContactLaw, DemConfig, Enclosure, Numerics, ParticleSpec
 
 # Table 2 and assumed.toml values, written out so the kernels are tested with explicit inputs
 D, RHO, CPP, CPW, E, MU, NU, G = 3.2e-3, 1190.0, 2.5e9, 4.5e9, 0.89, 0.52, 0.35, 9.81

@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.dem import DemState, advance, hertz_contact_time, restitution_from_alpha, tsuji_alpha
-from sim.dem.contact import HERTZ_TAU, _collide_dimensionless, contact_force, hertz_max_overlap, hertz_overlap_speed
-from sim.errors import InputError
+from tmpd.sim.dem import DemState, advance, hertz_contact_time, restitution_from_alpha, tsuji_alpha
+from tmpd.sim.dem.contact import HERTZ_TAU, _collide_dimensionless, contact_force, hertz_max_overlap, hertz_overlap_speed
+from tmpd.sim.errors import InputError
 
 from dem_helpers import CPP, CPW, D, E, make_config, mass
 

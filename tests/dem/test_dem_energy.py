@@ -4,10 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.dem import DemState, advance
-from sim.dem import kernel as K
-from sim.dem.initial import random_positions
-from sim.dem.shake import Drive, shake
+from tmpd.sim.dem import DemState, advance
+from tmpd.sim.dem import kernel as K
+from tmpd.sim.dem.initial import random_positions
+from tmpd.sim.dem.shake import Drive, shake
 
 from dem_helpers import G, PAPER_BOX, make_config
 

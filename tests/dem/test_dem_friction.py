@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.dem import DemState, advance
+from tmpd.sim.dem import DemState, advance
 
 from dem_helpers import CPW, D, G, MU, make_config, mass
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.dem import DemState, advance
-from sim.dem.initial import random_positions
-from sim.dem.neighbours import build_verlet, cell_grid, contacts_reference
-from sim.dem.shake import Drive
+from tmpd.sim.dem import DemState, advance
+from tmpd.sim.dem.initial import random_positions
+from tmpd.sim.dem.neighbours import build_verlet, cell_grid, contacts_reference
+from tmpd.sim.dem.shake import Drive
 
 from dem_helpers import G, PAPER_BOX, make_config
 

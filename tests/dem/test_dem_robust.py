@@ -4,10 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.dem import DemConfig, DemError, DemState, Enclosure, Numerics, ParticleSpec, advance
-from sim.dem.initial import max_particles, random_positions
-from sim.dem.shake import Drive, shake
-from sim.errors import InputError
+from tmpd.sim.dem import DemConfig, DemError, DemState, Enclosure, Numerics, ParticleSpec, advance
+from tmpd.sim.dem.initial import max_particles, random_positions
+from tmpd.sim.dem.shake import Drive, shake
+from tmpd.sim.errors import InputError
 
 from dem_helpers import G, PAPER_BOX, make_config
 
@@ -79,7 +79,7 @@ def test_a_dense_fill_is_settled_in_a_taller_box_then_checked_against_the_ceilin
     """A dense fill (210 spheres under a ceiling 8.7 mm high: more than the random placement's lattice
     holds) settles with the ceiling out of the way and fits under it; a box too low is an InputError
     naming the settled bed's height."""
-    from sim.dem.initial import settle
+    from tmpd.sim.dem.initial import settle
 
     box = (PAPER_BOX[0], PAPER_BOX[1], 8.7e-3)
     cfg = make_config(210, box)
@@ -117,7 +117,7 @@ def test_from_inputs_reads_the_paper_scene():
     assert cfg.enclosure.height == 0.0193 and cfg.particles.count == 210 and cfg.gravity == (0.0, 0.0, -9.81)
     assert cfg.contact.k_pp(1.6e-3, 1.6e-3) == pytest.approx(2.5e9 * np.sqrt(1.6e-3 / 2))
     assert cfg.contact.k_pw(1.6e-3) == pytest.approx(4.5e9 * np.sqrt(1.6e-3))
-    from sim.parameters import load_inputs
+    from tmpd.sim.parameters import load_inputs
     assert DemConfig.from_inputs(load_inputs()).particles.count == 210
 
 

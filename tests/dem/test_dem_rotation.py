@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.dem import DemState, advance
-from sim.dem.initial import random_positions
+from tmpd.sim.dem import DemState, advance
+from tmpd.sim.dem.initial import random_positions
 
 from dem_helpers import CPW, D, G, MU, PAPER_BOX, make_config, mass
 
@@ -78,7 +78,7 @@ def test_bed_at_rest_in_a_tilted_box_loads_it_with_its_weights_moment():
     down the slope), and within 1e-4 once the bed's own change of angular momentum is taken off (the
     balance the leapfrog keeps step by step); about a pivot below and behind the floor (the beam's
     node) likewise."""
-    from sim.dem import ContactLaw, DemConfig, Enclosure, Numerics, ParticleSpec
+    from tmpd.sim.dem import ContactLaw, DemConfig, Enclosure, Numerics, ParticleSpec
 
     from dem_helpers import CPP, NU, RHO
 
@@ -174,7 +174,7 @@ def test_ledger_closes_in_a_rocking_box(model):
 
 
 def test_bad_pitch_path_is_refused():
-    from sim.errors import InputError
+    from tmpd.sim.errors import InputError
 
     cfg = make_config(1, BOX)
     s = DemState.create(cfg, [[0.0, 0.0, 0.01]], dt=cfg.time_step(0.5), impact_speed=0.5)

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from rig.console import main
-from sim.dem.initial import random_positions, settle
-from sim.dem.shake import Drive, shake
-from sim.errors import InputError
+from tmpd.rig.console import main
+from tmpd.sim.dem.initial import random_positions, settle
+from tmpd.sim.dem.shake import Drive, shake
+from tmpd.sim.errors import InputError
 
 from dem_helpers import G, PAPER_BOX, make_config
 

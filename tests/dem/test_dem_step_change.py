@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.dem import DemState, advance
-from sim.errors import InputError
+from tmpd.sim.dem import DemState, advance
+from tmpd.sim.errors import InputError
 
 from dem_helpers import G, make_config
 

@@ -14,8 +14,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import rig_helpers as H  # noqa: E402
-from rig.controller import COMPRESSION_SETTINGS, ControllerSettings  # noqa: E402
-from rig.sine_test import PrescribedBase, run_stepped_sine, run_swept_sine  # noqa: E402
+from tmpd.rig.controller import COMPRESSION_SETTINGS, ControllerSettings  # noqa: E402
+from tmpd.rig.sine_test import PrescribedBase, run_stepped_sine, run_swept_sine  # noqa: E402
 
 
 def main() -> None:

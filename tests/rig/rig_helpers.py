@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rig.sensors import SensorSet
-from rig.shaker import Shaker
-from rig.specimen import LinearSpecimen
+from tmpd.rig.sensors import SensorSet
+from tmpd.rig.shaker import Shaker
+from tmpd.rig.specimen import LinearSpecimen
 
 F1, F2 = 5.9, 10.3          # fixed-base natural frequencies (Hz)
 ZETA = 0.01                 # modal damping ratio

@@ -5,11 +5,11 @@ import re
 
 import pytest
 
-import rig.scenes as scenes
-import rig.sec3 as sec3
-from rig.scenes import PeakPoint, ScenePoint
-from rig.sec3 import Sec3Point, run_sec3
-from sim.errors import InputError
+import tmpd.rig.scenes as scenes
+import tmpd.rig.sec3 as sec3
+from tmpd.rig.scenes import PeakPoint, ScenePoint
+from tmpd.rig.sec3 import Sec3Point, run_sec3
+from tmpd.sim.errors import InputError
 
 POINT = {"config": "pd", "excitation": "force", "level": 0.11, "frequency": 7.0}
 PEAK = {"config": "tmpd", "excitation": "force", "level": 0.11, "band": {"mode": 1, "margin": 0.02}}

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from rig.controller import (COMPRESSION_SETTINGS, OVERSHOOT_BOUND, AmplitudeLoop, ControlAbort,
+from tmpd.rig.controller import (COMPRESSION_SETTINGS, OVERSHOOT_BOUND, AmplitudeLoop, ControlAbort,
                             ControllerSettings, db, demodulate, last_cycles, track)
-from rig.sine_test import run_stepped_sine
-from sim.errors import InputError
+from tmpd.rig.sine_test import run_stepped_sine
+from tmpd.sim.errors import InputError
 
 import rig_helpers as H
 
@@ -42,7 +42,7 @@ def test_track_rejects_harmonics_over_whole_cycles():
 
 def test_track_follows_a_sweep():
     """The least-squares fit uses the sweep's own phase, so it stays exact for a pure swept tone."""
-    from rig.sine_test import sweep_phase
+    from tmpd.rig.sine_test import sweep_phase
 
     t = np.arange(20000) / 2048
     f, th = sweep_phase(t, 4.0, 2.0, "log")

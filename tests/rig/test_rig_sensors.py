@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from rig.controller import demodulate
-from rig.sensors import Accelerometer, AntiAliasFilter, Channel, SensorSet
-from sim.errors import InputError
+from tmpd.rig.controller import demodulate
+from tmpd.rig.sensors import Accelerometer, AntiAliasFilter, Channel, SensorSet
+from tmpd.sim.errors import InputError
 
 
 def _channel(noise=2e-5, fs=1024.0, order=4, cut=0.4, stream=0):

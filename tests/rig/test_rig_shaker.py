@@ -12,11 +12,11 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from rig.shaker import (DriveFilter, RigStop, Shaker, ShakerLimitError, default_hardware_path,
+from tmpd.rig.shaker import (DriveFilter, RigStop, Shaker, ShakerLimitError, default_hardware_path,
                         load_hardware)
-from rig.specimen import LinearSpecimen, RigidMass
-from sim.errors import InputError
-from sim.parameters import load_inputs
+from tmpd.rig.specimen import LinearSpecimen, RigidMass
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
 
 import rig_helpers as H
 
@@ -183,7 +183,7 @@ def test_drive_filter_removes_staircase_ripple(sh):
     """Without the DAC filter the sampled table acceleration of a 2048 Hz staircase is off by
     about 0.45 rad at 8 Hz (ripple through the mass line); with it, it is the continuous
     response (shaker x filter) delayed by half a step, within 0.2 %."""
-    from rig.controller import demodulate
+    from tmpd.rig.controller import demodulate
 
     dt, f = 1 / 2048, 8.0
     w = 2 * np.pi * f

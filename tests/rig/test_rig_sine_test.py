@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from rig.controller import ControllerSettings, demodulate
-from rig.sensors import SensorSet
-from rig.shaker import DriveFilter, Shaker
-from rig.sine_test import (PointLog, PrescribedBase, SineTestResult, _CoSim, _stepper,
+from tmpd.rig.controller import ControllerSettings, demodulate
+from tmpd.rig.sensors import SensorSet
+from tmpd.rig.shaker import DriveFilter, Shaker
+from tmpd.rig.sine_test import (PointLog, PrescribedBase, SineTestResult, _CoSim, _stepper,
                            run_stepped_sine, run_swept_sine, sweep_phase)
-from rig.specimen import LinearSpecimen, SpecimenStep
-from sim.errors import InputError
-from sim.parameters import load_inputs
+from tmpd.rig.specimen import LinearSpecimen, SpecimenStep
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
 
 import rig_helpers as H
 

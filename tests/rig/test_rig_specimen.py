@@ -6,8 +6,8 @@ import control
 import numpy as np
 import pytest
 
-from rig.specimen import LinearSpecimen, RigidMass, Specimen, SpecimenStep
-from sim.errors import InputError
+from tmpd.rig.specimen import LinearSpecimen, RigidMass, Specimen, SpecimenStep
+from tmpd.sim.errors import InputError
 
 import rig_helpers as H
 

@@ -23,11 +23,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from rig.campaign.spec import load_campaign, plan
-from rig.sec3 import (COLUMNS, modal_peak_frequencies, plot_control_error, plot_sec3, run_sec3, sec3_peaks,
+from tmpd.rig.campaign.spec import load_campaign, plan
+from tmpd.rig.sec3 import (COLUMNS, modal_peak_frequencies, plot_control_error, plot_sec3, run_sec3, sec3_peaks,
                       sec3_shift, sec3_sine)
-from sim.errors import InputError
-from sim.parameters import data_dir, load_inputs
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import data_dir, load_inputs
 
 CAMPAIGN = data_dir() / "campaigns" / "sec3.toml"
 G = 0.30
@@ -75,7 +75,7 @@ def test_campaign_file_levels_grid_and_cases():
     assert {G for c, b, G in q if c == "tmpd" and b == "ideal"} == set(levels)
     assert len(plan(full)) == 30 and len(plan(quick)) == 19
     assert quick.fidelity["stiffness_scale"] < 1
-    from rig.sec3 import campaign_controller
+    from tmpd.rig.sec3 import campaign_controller
 
     assert campaign_controller("absorber") == {"loop_windows": 4.0}
 
@@ -87,7 +87,7 @@ def test_task_refuses_bad_points():
                        (dict(good, controller={"gain": 2}), "controller: unknown"),
                        (dict(good, shaker={"mass": 1}), "unknown override")):
         with pytest.raises(InputError, match=match):
-            from rig.sec3 import _validate
+            from tmpd.rig.sec3 import _validate
 
             _validate(bad)
     missing = dict(good)
@@ -110,7 +110,7 @@ def test_task_rows_and_columns():
 
 # ------------------------------------------------------------------ the loop holds, a fixed drive does not
 def _bounds() -> dict:
-    from analysis.bounds import load_bounds
+    from tmpd.analysis.bounds import load_bounds
 
     return load_bounds()["sec3_rig_peaks"]
 
@@ -119,7 +119,7 @@ def _bounds() -> dict:
 def loop_and_fixed():
     """The `tmpd check` runs (0.05 Hz grid of 7 points around each mode, the campaign's loop, 10 s
     dwell, G = 0.3) for configurations 1 and 3, and configuration 3 at a fixed drive."""
-    from rig.sec3 import campaign_controller, peak_grid
+    from tmpd.rig.sec3 import campaign_controller, peak_grid
 
     b = _bounds()
     out = {}
@@ -145,8 +145,8 @@ def test_loop_holds_two_percent_through_the_resonances(loop_and_fixed, config):
 
 
 def _fixed_drive_does_not(fx: pd.DataFrame, config: str, whole_grid: bool) -> None:
-    from rig.shaker import DriveFilter, Shaker
-    from rig.sec3 import build_scene, make_specimen
+    from tmpd.rig.shaker import DriveFilter, Shaker
+    from tmpd.rig.sec3 import build_scene, make_specimen
 
     assert fx["measured"].all()
     err = fx["control_error"].to_numpy()
@@ -249,7 +249,7 @@ def test_amplifier_limit_mid_run_keeps_the_points_measured():
 # ------------------------------------------------------------------ peaks, shift, figures
 def _synthetic(config: str, levels, shift_per_level: float = 0.0) -> pd.DataFrame:
     """Closed-form curves (ideal and 'rig' alike) with the peak moved by shift_per_level x level."""
-    from sim.coupled import Excitation, Scene
+    from tmpd.sim.coupled import Excitation, Scene
 
     sc = Scene(load_inputs(), config, Excitation("base", 0.3, 6.0), particles="glued")
     f = np.round(np.arange(4.0, 12.0001, 0.05), 3)
@@ -297,7 +297,7 @@ def test_figures():
 @pytest.mark.slow
 def test_check_sec3_rig_passes():
     """The `tmpd check` bound (about a minute): peaks of 1 and 3 on a 0.05 Hz grid vs modal."""
-    from rig.check import check_sec3_rig, load_bounds
+    from tmpd.rig.check import check_sec3_rig, load_bounds
 
     rows = check_sec3_rig(load_bounds())
     assert len(rows) == 4 and all(r.passed for r in rows), [(r.name, r.value, r.limit) for r in rows]

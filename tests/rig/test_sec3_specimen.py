@@ -12,14 +12,14 @@ import math
 import numpy as np
 import pytest
 
-from rig.coupled_specimen import CoupledSpecimen, CoupledState, SimulatorStop, linear_specimen
-from rig.shaker import RigStop, Shaker
-from rig.sine_test import run_stepped_sine
-from rig.specimen import Specimen
-from sim.coupled import Excitation, Fidelity, Scene
-from sim.errors import InputError
-from sim.parameters import load_inputs
-from sim.structure import particle_mass
+from tmpd.rig.coupled_specimen import CoupledSpecimen, CoupledState, SimulatorStop, linear_specimen
+from tmpd.rig.shaker import RigStop, Shaker
+from tmpd.rig.sine_test import run_stepped_sine
+from tmpd.rig.specimen import Specimen
+from tmpd.sim.coupled import Excitation, Fidelity, Scene
+from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
+from tmpd.sim.structure import particle_mass
 
 INPUTS = load_inputs()
 DT = 1 / 2048
@@ -173,7 +173,7 @@ def test_dem_state_round_trip_is_bit_identical(dem_scene):
 
 
 def test_dem_error_becomes_a_rig_stop(dem_scene, monkeypatch):
-    from sim.dem.state import DemError
+    from tmpd.sim.dem.state import DemError
 
     sp = CoupledSpecimen(dem_scene)
     sp.step(0.0, DT)
