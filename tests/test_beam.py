@@ -9,7 +9,8 @@ from tmpd.sim.beam import RigidBody, Segment, SegmentedBeam, _clamped_clamped_co
 from tmpd.sim.errors import InputError
 from tmpd.sim.fe import fe_modes
 from tmpd.sim.parameters import load_inputs
-from tmpd.sim.structure import CONFIGURATIONS, build
+from tmpd.sim.configs import CONFIGURATIONS
+from tmpd.sim.structure import build
 
 UNIT = Segment(1.0, 1.0, 1.0)  # L = EI = rhoA = 1: omega = (beta L)^2
 
