@@ -34,7 +34,6 @@ METRICS = ("amplitude", "dissipated", "work_external")
 def compare(table, reference: str = "reference"):
     """Per (setting, point) errors and speed-up against ``reference`` (pandas DataFrame in, two out)."""
 
-
     df = table.copy()
     for col in ("dissipation_particles", "dissipation_structural", "work_external"):
         if col not in df:
@@ -98,7 +97,6 @@ def choose(summary, tolerance: float = 0.01, reference: str = "reference", tie: 
 
 
 def plot(summary, chosen: str | None, path: Path, tolerance: float) -> None:
-
     matplotlib.use("Agg")
 
     fig, ax = plt.subplots(figsize=(7, 4.5))

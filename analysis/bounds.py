@@ -47,7 +47,6 @@ _KNOWN = {"analytic_vs_fe": {"limit", "modes", "elements_per_segment", "reason"}
 
 
 def load_bounds(path: Path | None = None) -> dict:
-
     path = path or data_dir() / "check_bounds.toml"
     doc = read_toml(path, "bounds file")
     for name, tab in doc.items():

@@ -138,7 +138,6 @@ class CoupledSpecimen:
     """
 
     def __init__(self, scene, max_macro_step: float | None = None, name: str | None = None):
-
         if not isinstance(scene, Scene):
             raise InputError(f"scene = {type(scene).__name__}; valid: a sim.coupled.Scene")
         if max_macro_step is not None and not (math.isfinite(max_macro_step) and max_macro_step > 0):

@@ -258,7 +258,6 @@ def _context() -> dict:
     reruns the stored points (from the same seeds).
     """
 
-
     def digest(files):
         h = hashlib.sha256()
         for f in sorted(files):
@@ -361,7 +360,6 @@ def _frame(m, eta, etad, gb, gv) -> tuple:
 
 
 def _rows(result, extra: dict | None = None):
-
     row = result.to_row()
     row.update(extra or {})
     if result.history:

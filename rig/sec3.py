@@ -222,7 +222,6 @@ def grid(frequencies: Any) -> np.ndarray:
 
 
 def _inputs(overrides: Mapping | None):
-
     inputs = load_inputs()
     if overrides:
         inputs = inputs.replace(note="sec3 point", **{k.replace(".", "__"): v for k, v in dict(overrides).items()})
@@ -263,7 +262,6 @@ def make_specimen(scene, kind: str = "auto"):
 
 
 def _controller(over: Mapping | None):
-
     over = dict(over or {})
     valid = set(ControllerSettings.__dataclass_fields__)
     bad = set(over) - valid
@@ -296,7 +294,6 @@ def run_point(point: Sec3Point, seed: int = 0):
     ``fidelity_<key>`` for every fidelity setting; ``.attrs`` holds the driver's settings and
     the failure dict (or None).
     """
-
 
     t_wall = time.perf_counter()
     p = point
@@ -437,7 +434,6 @@ def sec3_peaks(table, *, value: str = "rms_accel_abs", margin: float = 0.03,
     ``f_fixed`` and ``f_free`` (Hz).
     """
 
-
     t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
     t = t.rename(columns={value: "_value"})[list(keys) + ["frequency", "_value"]].dropna()
     refs = {c: modal_peak_frequencies(c, inputs) for c in t["config"].unique()}
@@ -460,7 +456,6 @@ def sec3_shift(peaks):
     with ``position`` = (f − f_fixed)/(f_free − f_fixed) for the configurations with particles
     (0: bed locked to the floor, 1: no particle in contact), NaN for the others."""
 
-
     parts = []
     for (cfg, base), p in peaks.groupby(["config", "base"], sort=True):
         lim = {int(m): (float(a), float(b)) for m, a, b in zip(p["mode"], p["f_fixed"], p["f_free"]) if a != b}
@@ -479,7 +474,6 @@ _COLOURS = {"baseline": "0.35", "pd": "tab:blue", "absorber": "tab:green", "tmpd
 
 
 def _axes_grid(target, nrows: int, ncols: int):
-
     if target is None:
         fig = plt.figure(figsize=(5.0 * ncols, 3.2 * nrows), layout="constrained")
         target = fig

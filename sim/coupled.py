@@ -138,7 +138,6 @@ class Fidelity:
     dem_dt_adaptive: bool
 
     def __post_init__(self):
-
         for f in ("enclosure_rotation", "dem_dt_adaptive"):
             if not isinstance(getattr(self, f), bool):
                 raise InputError(f"fidelity.{f} = {getattr(self, f)!r}; valid: true or false")
@@ -843,7 +842,6 @@ def settled_positions(cfg, seed: int | None) -> np.ndarray:
     seed); a cached bed is the exact float64 array settling returns, so cached and fresh runs give
     the same numbers. A cache file that does not load is recomputed.
     """
-
 
     seed = cfg.numerics.seed if seed is None else int(seed)
     h = hashlib.sha256(repr((cfg, seed)).encode())

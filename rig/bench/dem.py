@@ -52,8 +52,6 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
     """Time the DEM kernel on the paper's bed; returns the figures (see the module docstring). With
     ``lammps`` (a LAMMPS binary, :func:`lammps_executable`) each level also runs there (key ``lammps``)."""
 
-
-
     if (steps is not None and steps < 1000) or repeat < 1:
         raise InputError(f"--steps = {steps}, --repeat = {repeat}; valid: steps >= 1000, repeat >= 1")
     cfg = DemConfig.from_inputs(load_inputs())
@@ -135,7 +133,6 @@ run {steps}
 
 def lammps_executable(lmp: str) -> str:
     """The LAMMPS binary ``lmp`` resolved on the PATH, or an InputError naming it."""
-
 
     exe = shutil.which(lmp)
     if exe is None:

@@ -58,7 +58,6 @@ def verdict(z: np.ndarray, f: float, tau_cycles: float, rule: str, rtol: float, 
 def bench_steady(duration: float = 20.0, tail: float = 5.0, seed: int = 1, workers: int = 1,
                  points=POINTS) -> dict:
 
-
     fid = Fidelity.load()
     if workers > 1:
         with ProcessPoolExecutor(workers) as ex:

@@ -439,7 +439,6 @@ class DaskExecutor(Executor):
         return f"dask {where} ({self.workers} thread{'s' if self.workers != 1 else ''})"
 
     def run(self, ref: TaskRef, jobs: Sequence[Job] | JobQueue) -> Iterator[tuple[Job, dict]]:
-
         queue = _queue(jobs)
         window = max(32, 4 * self.workers)  # queued, not running: a kill loses no work on them
         pending: dict = {}

@@ -145,7 +145,6 @@ def tsuji_alpha(restitution: float) -> float:
 #: dimensionless Hertz contact time: t_c = HERTZ_TAU * (m*/k)^(2/5) v^(-1/5)
 #: = 2 (5/4)^(2/5) * (2/5) B(2/5, 1/2)
 def _hertz_tau() -> float:
-
     return 2.0 * 1.25 ** 0.4 * 0.4 * float(beta(0.4, 0.5))
 
 
