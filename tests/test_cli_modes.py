@@ -37,6 +37,7 @@ def test_modes_table_is_readable():
     assert "tmpd (particles fixed)" in r.stdout and "5.66" in r.stdout and "9.94" in r.stdout
 
 
+@pytest.mark.slow  # runs tmpd check (the rig's stepped sine) in a subprocess, about 30 s
 def test_check_passes_and_reports_every_bound():
     r = tmpd("check", "--json")
     assert r.returncode == 0, r.stdout + r.stderr
@@ -45,6 +46,7 @@ def test_check_passes_and_reports_every_bound():
     assert all(b["passed"] for b in rep["bounds"])
 
 
+@pytest.mark.slow  # runs tmpd check (the rig's stepped sine) in a subprocess, about 30 s
 def test_check_fails_naming_the_broken_bound(tmp_path):
     shutil.copytree(data_dir(), tmp_path, dirs_exist_ok=True)
     text = (tmp_path / "check_bounds.toml").read_text()
@@ -73,6 +75,7 @@ def test_malformed_data_file_gives_one_line(tmp_path):
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # the whole calibration, about 55 s
 def test_calibration_reproduces_the_stored_file(tmp_path):
     """`tmpd calibrate` rerun from the committed data gives the committed calibrated.toml; the Eq. 5
     readings (rotary inertias only) cannot reach 1 %, the kept reading reaches it on all four."""

@@ -17,6 +17,7 @@ KEYS = {"config", "particles", "excitation", "level", "frequency", "seed", "meth
         "wall_time_s", "cycle_amplitudes_m", "cycle_phases_rad", "ledger_j", "dem_steps", "fidelity"}
 
 
+@pytest.mark.slow  # a DEM run in a fresh process (compile, settle), up to 2 min
 def test_run_json_keys_and_cycle_amplitudes():
     p = tmpd("run", "--config", "tmpd", "--force", "0.11", "--freq", "5.7", "--duration", "0.9", "--full-duration",
              "--seed", "1", "--fidelity", "stiffness_scale=0.001", "--fidelity", "dem_dt_fraction=0.05", "--json")

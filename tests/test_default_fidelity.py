@@ -30,6 +30,7 @@ def from_steady_beam(fid: Fidelity):
     return scene.run(duration=DURATION, steady_stop=False, beam_state=(q.imag.copy(), w * q.real))
 
 
+@pytest.mark.slow  # the reference setting's DEM run, about 2 min
 def test_default_fidelity_reproduces_the_reference_amplitude():
     default = Fidelity.load()
     ref = from_steady_beam(Fidelity.load(**reference_overrides()))

@@ -25,6 +25,9 @@ from tmpd.analysis.derived import critical_fill, crossings
 from tmpd.analysis.report import CAMPAIGNS, build_report
 from tmpd.analysis.results import load_results_dirs, mode_column
 
+#: the module replicates small campaigns and builds reports (about 2 min): the slow tier
+pytestmark = pytest.mark.slow
+
 GLUED = 'particles = "glued"\nexcitation = "force"\n'
 
 CAMPAIGN_FILES = {

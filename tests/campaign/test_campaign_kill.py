@@ -52,6 +52,7 @@ def campaign(tmp_path: Path) -> Path:
                          sleep_s=SLEEP)
 
 
+@pytest.mark.slow  # campaigns in subprocesses, killed and resumed, 20-30 s each
 def test_sigkill_then_resume_gives_the_uninterrupted_table(tmp_path):
     f = campaign(tmp_path)
     reference = run_campaign(f, workers=2, out=tmp_path / "ref", stream=io.StringIO())
@@ -80,6 +81,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_table(tmp_path):
     assert Path(summary["csv"]).read_bytes() == Path(reference.csv).read_bytes()
 
 
+@pytest.mark.slow  # campaigns in subprocesses, killed and resumed, 20-30 s each
 def test_ctrl_c_stops_cleanly_and_keeps_finished_points(tmp_path):
     f = campaign(tmp_path)
     out = tmp_path / "out"

@@ -132,6 +132,7 @@ def loop_and_fixed():
     return out
 
 
+@pytest.mark.slow  # stepped sines through the shaker, 15-45 s each
 @pytest.mark.parametrize("config", ["baseline", "absorber"])
 def test_loop_holds_two_percent_through_the_resonances(loop_and_fixed, config):
     rig = loop_and_fixed[(config, "rig")]
@@ -169,6 +170,7 @@ def _fixed_drive_does_not(fx: pd.DataFrame, config: str, whole_grid: bool) -> No
         assert np.max(np.abs(pull[f < 5.0])) < 0.1    # far below the modes the specimen is its mass
 
 
+@pytest.mark.slow  # stepped sines through the shaker, 15-45 s each
 def test_fixed_drive_does_not(loop_and_fixed):
     _fixed_drive_does_not(loop_and_fixed[("absorber", "fixed")], "absorber", whole_grid=False)
 
@@ -199,6 +201,7 @@ def _peaks_agree(rig: pd.DataFrame, config: str) -> None:
         assert abs(p["frequency"] - f_modal) <= step / 2
 
 
+@pytest.mark.slow  # stepped sines through the shaker, 15-45 s each
 @pytest.mark.parametrize("config", ["baseline", "absorber"])
 def test_rig_peaks_agree_with_the_modal_analysis_within_the_grid(loop_and_fixed, config):
     _peaks_agree(loop_and_fixed[(config, "rig")], config)
@@ -208,6 +211,7 @@ def test_rig_peaks_agree_with_the_modal_analysis_within_the_grid(loop_and_fixed,
 AWAY = {"baseline": [4.0, 5.5, 9.0, 12.0], "absorber": [4.0, 7.5, 8.5, 12.0]}
 
 
+@pytest.mark.slow  # stepped sines through the shaker, 15-45 s each
 @pytest.mark.parametrize("config", ["baseline", "absorber"])
 def test_rig_equals_ideal_base_away_from_resonance(config):
     """At the same achieved G (the RMS tip response per RMS base acceleration), rig = ideal base

@@ -154,6 +154,7 @@ def dem_scene():
     return scene("tmpd", stiffness_scale=0.01, dem_dt_fraction=0.1)
 
 
+@pytest.mark.slow  # about 40 s of DEM
 def test_dem_state_round_trip_is_bit_identical(dem_scene):
     sp = CoupledSpecimen(dem_scene)
     acc = 0.3 * np.sin(2 * np.pi * 5.7 * np.arange(120) * DT)
