@@ -18,8 +18,6 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("sim", "analysis", "rig")
 #: floor of a module by its dotted name's prefix (longest prefix wins)
 FLOORS = {"sim": 0, "analysis": 1, "rig": 2, "rig.console": 3}
-#: function-local imports that are there on purpose: (module, imported name)
-LOCAL_OK = {("rig.console", "importlib.import_module")}
 
 
 def _modules() -> dict[str, Path]:
@@ -126,9 +124,7 @@ def test_imports_at_the_top():
                 continue
             for node in ast.walk(fn):
                 if isinstance(node, (ast.Import, ast.ImportFrom)):
-                    names = {f"{getattr(node, 'module', None) or ''}.{a.name}".lstrip(".") for a in node.names}
-                    if not all((m, n) in LOCAL_OK for n in names):
-                        local.append(f"{m} line {node.lineno}: {ast.unparse(node)}")
+                    local.append(f"{m} line {node.lineno}: {ast.unparse(node)}")
     assert not local, f"{len(local)} function-local imports:\n" + "\n".join(local)
 
 
