@@ -213,7 +213,6 @@ def test_rigid_bed_peak_is_the_models_largest_response_and_none_where_the_bed_li
     assert rigid_bed_peak(Scene(INPUTS, "tmpd", Excitation("force", 0.30, 1.0)), lo, hi) is None
 
 
-@pytest.mark.slow  # over 10 s of DEM
 def test_continued_start_is_the_next_levels_steady_state_where_the_response_is_linear():
     """A chained search's first run (rig.scenes._continued_start): from the steady state at 0.01 N (PD,
     a bed that cannot lift off, so the response is linear in the force) the final state, stored as JSON
@@ -255,7 +254,6 @@ def test_enclosure_rotation_is_off_by_default_and_then_changes_nothing():
         Fidelity.load(enclosure_rotation="yes")
 
 
-@pytest.mark.slow  # over 10 s of DEM
 def test_rotating_enclosure_closes_its_ledger_at_the_tmpd_resonance():
     """Rotation on, a resonant TMPD point (0.11 N, 5.70 Hz, 2.5 s, softened contacts): the run's ledger
     closes within the 0.5 % of the cold runs above, the beam's own balance holds with the particles'
@@ -300,7 +298,6 @@ def test_rotating_enclosure_starts_with_the_bed_turned_with_it():
     assert st.Nm == 0.0 and st.Mp == pytest.approx(-st.m_p * st.grav * ax)
 
 
-@pytest.mark.slow  # over 10 s of DEM
 def test_adaptive_dem_step_grows_for_a_resting_bed_and_the_ledger_still_closes():
     """The TMPD at 0.01 N (the bed rests on the floor): the adaptive step grows well past the fixed
     one (sized for a fall from the ceiling), the ledger closes, the tip amplitude stays with the fixed

@@ -109,7 +109,6 @@ def test_chain_must_name_a_swept_key_of_a_task_that_takes_it(tmp_path):
         load_campaign(write(tmp_path / "b.toml", flaky))
 
 
-@pytest.mark.slow  # a chained peak campaign, over 10 s
 def test_chained_peak_search_follows_the_peak_from_level_to_level(tmp_path):
     """scene_peak in a chain along the level (closed-form configurations: linear, so the peak stays
     put): each level after the first searches locally from the last level's peak, in fewer runs, finds

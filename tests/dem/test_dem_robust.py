@@ -75,7 +75,6 @@ def test_particles_that_do_not_fit_are_an_input_error():
     assert d.min() > 3.2e-3
 
 
-@pytest.mark.slow  # settles a dense fill, about 20 s
 def test_a_dense_fill_is_settled_in_a_taller_box_then_checked_against_the_ceiling():
     """A dense fill (210 spheres under a ceiling 8.7 mm high: more than the random placement's lattice
     holds) settles with the ceiling out of the way and fits under it; a box too low is an InputError

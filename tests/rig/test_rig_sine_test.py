@@ -36,7 +36,6 @@ def open_loop(closed):
 
 
 # ------------------------------------------------------------------ the loop holds, a fixed drive does not
-@pytest.mark.slow  # stepped sines through a resonance, 10-15 s each
 def test_loop_holds_two_percent_at_every_point_across_the_resonance(closed):
     assert closed.ok, closed.failure
     assert len(closed.points) == ACROSS.size
@@ -50,7 +49,6 @@ def test_loop_holds_two_percent_at_every_point_across_the_resonance(closed):
     assert rms.max() / rms.min() > 10
 
 
-@pytest.mark.slow  # stepped sines through a resonance, 10-15 s each
 def test_fixed_drive_visibly_does_not(open_loop, closed):
     err = open_loop.column("control_error")
     assert open_loop.ok and abs(err[0]) < 0.02
@@ -82,7 +80,6 @@ def away():
     return run_stepped_sine(H.shaker(), H.specimen(), AWAY, H.G_TARGET, min_dwell_s=15.0, seed=5)
 
 
-@pytest.mark.slow  # stepped sines through a resonance, 10-15 s each
 def test_rig_equals_ideal_base_away_from_resonance(away):
     """At the achieved base acceleration, the RMS tip acceleration equals the steady state of
     the prescribed-base model |H(f)| A / sqrt(2) within 1 %."""
