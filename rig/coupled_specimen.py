@@ -104,6 +104,7 @@ class CoupledState(NamedTuple):
     particle_moment : float or None  With ``fidelity.enclosure_rotation``: the particles' mean moment
         about the enclosure's node over the last macro step (N m, conjugate to the slope, weight
         included); None: the weight's at rest.
+    adapt_clock : float  Specimen time (s) of the last resize of the adaptive DEM step.
     """
 
     eta: np.ndarray
@@ -116,6 +117,7 @@ class CoupledState(NamedTuple):
     macro_step: float | None
     macro_per_substep: int = 1
     particle_moment: float | None = None
+    adapt_clock: float = 0.0
 
 
 def _residual_mass(scene) -> tuple[float, float]:
@@ -135,14 +137,25 @@ class CoupledSpecimen:
     max_macro_step : float, optional  Largest macro step (s); default the scene's
         ``fidelity.max_macro_step`` with the DEM, one macro step per rig substep without.
     name : str, optional
+    adapt_every_s : float  With ``fidelity.dem_dt_adaptive`` (the default), the DEM step is resized
+        (:meth:`sim.coupled.CoupledStepper.adapt_dem_step`) every this much specimen time (s), from
+        the particles' fastest motion since the last resize. The rig does not tell the specimen its
+        drive period, so the default 0.25 s is the longest period of the 4-12 Hz band: every window
+        spans at least one whole drive cycle, as the simulator's own per-cycle rule does.
     """
 
-    def __init__(self, scene, max_macro_step: float | None = None, name: str | None = None):
+    def __init__(self, scene, max_macro_step: float | None = None, name: str | None = None,
+                 adapt_every_s: float = 0.25):
         if not isinstance(scene, Scene):
             raise InputError(f"scene = {type(scene).__name__}; valid: a sim.coupled.Scene")
         if max_macro_step is not None and not (math.isfinite(max_macro_step) and max_macro_step > 0):
             raise InputError(f"max_macro_step = {max_macro_step!r} s; valid: a finite number > 0 s")
+        if not (math.isfinite(adapt_every_s) and adapt_every_s > 0):
+            raise InputError(f"adapt_every_s = {adapt_every_s!r} s; valid: a finite number > 0 s")
         self.scene = scene
+        self.adaptive = bool(scene.uses_dem and scene.fidelity.dem_dt_adaptive)
+        self.adapt_every_s = float(adapt_every_s)
+        self._t_adapt = 0.0
         if max_macro_step is None and scene.uses_dem:
             max_macro_step = getattr(scene.fidelity, "max_macro_step", None)
         self.max_macro_step = max_macro_step
@@ -193,7 +206,7 @@ class CoupledSpecimen:
         st = self._st
         return CoupledState(st.eta.copy(), st.etad.copy(), float(st.gb), float(st.gv), float(st.Fp),
                             float(st.t), st.dem.copy() if st.dem is not None else None, float(st.H), self._k,
-                            float(st.Mp))
+                            float(st.Mp), self._t_adapt)
 
     def _rebuild(self, s: CoupledState, H: float) -> None:
         """A new stepper of macro step ``H`` holding state ``s``."""
@@ -231,6 +244,9 @@ class CoupledSpecimen:
             raise
         v1 = float(phi @ st.etad) + st.gv
         self._time = st.t
+        if self.adaptive and self._time - self._t_adapt >= self.adapt_every_s - 1e-12:
+            st.adapt_dem_step()
+            self._t_adapt = self._time
         return SpecimenStep(float(out.reaction_force[-1]), (v1 - v0) / dt)
 
     def get_state(self) -> CoupledState:
@@ -264,16 +280,19 @@ class CoupledSpecimen:
                                     base_velocity=state.base_velocity)
             if st.dem is not None:
                 st.dem = state.dem.copy()  # bit-identical continuation (not a re-created state)
+                st.n_sub = max(1, int(round(st.H / st.dem.dt)))  # the state's own (adapted) DEM step
+                st._work = None
             self._restore_into(st, state, dem_copied=True)
             self._st = st
         k = int(state.macro_per_substep)
         self._h, self._k = state.macro_step * k, k
         self._time = float(state.time)
+        self._t_adapt = float(state.adapt_clock)
 
     def reset(self) -> None:
         """Return to rest: zero relative motion, the base at rest, the scene's settled bed."""
         self._st, self._h, self._k = None, None, 1
-        self._time = 0.0
+        self._time = self._t_adapt = 0.0
 
     # ---- extras
     def ledger(self) -> dict:

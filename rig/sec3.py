@@ -104,7 +104,7 @@ from tmpd.rig.controller import ControllerSettings
 from tmpd.rig.coupled_specimen import CoupledSpecimen, linear_specimen
 from tmpd.rig.points import TaskPoint, at_least, integer_at_least, is_table, key, one_of, positive
 from tmpd.rig.shaker import Shaker
-from tmpd.rig.sine_test import PrescribedBase, run_stepped_sine
+from tmpd.rig.sine_test import AdaptivePlan, PrescribedBase, SteadyDwell, run_stepped_sine, run_swept_sine
 from tmpd.sim.configs import CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES, Config
 from tmpd.sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
 from tmpd.sim.errors import InputError
@@ -145,6 +145,13 @@ COLUMNS: dict[str, str] = {
     "t_end": "test time at the end of its measurement (s)",
     "cycles": "whole cycles measured",
     "fixed_drive": "the held drive of a fixed run (V; NaN otherwise)",
+    "stage": "grid (a given grid), coarse or peak<k> (an adaptive plan's coarse grid or its peak search in mode k's band), sweep (a swept-sine log row)",
+    "order": "run order of the point within its run (-1: not reached)",
+    "dwell_stop": "what ended the dwell: fixed (settled and min_dwell_s), steady (the steady-state rule), cap (max_dwell_s reached, not steady)",
+    "peak_frequency": "the peak search's result for this row's stage (Hz; NaN outside a peak stage)",
+    "peak_rms": "the RMS response at peak_frequency (m/s^2)",
+    "peak_resolution": "half width of the peak search's final bracket (Hz)",
+    "peak_at_edge": "the peak search's best point lies at its band's edge (the peak may lie outside)",
     "failure": "message of the stop (limit, abort band, DEM error) that ended this run; empty if none",
     "failure_limit": "what stopped the run (stroke, amplifier voltage, amplifier current, abort band, simulator); empty if none",
     "failure_frequency": "frequency at which it stopped (Hz; NaN if none)",
@@ -157,6 +164,10 @@ COLUMNS: dict[str, str] = {
 
 #: the specimens a run can ask for
 SPECIMENS = ("auto", "coupled")
+#: stepped or swept sine; a grid or an adaptive plan; a fixed or a steady-state dwell
+MODES = ("stepped", "swept")
+PLANS = ("grid", "adaptive")
+DWELLS = ("fixed", "steady")
 
 
 def _grid_ok(frequencies: Any) -> bool:
@@ -203,6 +214,23 @@ class Sec3Point(TaskPoint):
                         valid="an integer >= 0")
     inputs: dict | None = key(None, doc="input overrides (dotted keys, SI)", check=is_table, valid="a table")
     fidelity: dict | None = key(None, doc="data/fidelity.toml overrides", check=is_table, valid="a table")
+    mode: str = key("stepped", doc="stepped or swept sine", check=one_of(MODES), valid=", ".join(MODES))
+    plan: str = key("grid", doc="grid (the frequencies as given) or adaptive (coarse grid + a peak search per mode)",
+                    check=one_of(PLANS), valid=", ".join(PLANS))
+    xtol: float = key(0.01, unit="Hz", doc="adaptive plan: frequency resolution (half width of the final bracket)",
+                      check=positive, valid="a finite number > 0")
+    search_step: float = key(0.05, unit="Hz", doc="adaptive plan: first local steps of a peak search", check=positive,
+                             valid="a finite number > 0")
+    band_margin: float = key(0.03, unit="1", doc="widening of each mode's particles-fixed-to-free band (fraction)",
+                             check=at_least(0.0), valid="a finite number >= 0")
+    dwell: str = key("fixed", doc="fixed (settle, then min_dwell_s) or steady (the phasor rule, with a cap)",
+                     check=one_of(DWELLS), valid=", ".join(DWELLS))
+    max_dwell_s: float = key(20.0, unit="s", doc="steady dwell: the cap of one point's dwell", check=positive,
+                             valid="a finite number > 0")
+    near_tau: float = key(1.0, unit="1", doc="steady dwell: least dwell near a resonance, in decay times",
+                          check=at_least(0.0), valid="a finite number >= 0")
+    sweep_rate: float = key(1.0, unit="oct/min", doc="swept mode: logarithmic sweep rate", check=positive,
+                            valid="a finite number > 0")
 
 
 # --------------------------------------------------------------------------- inputs
@@ -287,8 +315,68 @@ def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, 
                                           **keys}), seed)
 
 
+def mode_bands(config: str, f: np.ndarray, margin: float, inputs: Mapping | None = None) -> tuple:
+    """Each mode's particles-fixed-to-free band (Hz) widened by ``margin`` on both sides, for the
+    modes whose band meets the range of ``f`` (Hz); clipped to that range."""
+    lo_f, hi_f = float(np.min(f)), float(np.max(f))
+    out = []
+    for lo, hi in modal_peak_frequencies(config, inputs).values():
+        a, b = min(lo, hi) * (1 - margin), max(lo, hi) * (1 + margin)
+        a, b = max(a, lo_f), min(b, hi_f)
+        if a < b:
+            out.append((a, b))
+    return tuple(out)
+
+
+def _plan(p: Sec3Point, f: np.ndarray, inputs: Mapping | None):
+    if p.plan == "grid":
+        return f
+    return AdaptivePlan(tuple(float(x) for x in f), mode_bands(p.config, f, p.band_margin, inputs), float(p.xtol),
+                        float(p.search_step))
+
+
+def _dwell(p: Sec3Point, scene, f: np.ndarray, inputs: Mapping | None) -> SteadyDwell | None:
+    if p.dwell == "fixed":
+        return None
+    fid = scene.fidelity
+    if p.max_dwell_s < 1.0 / float(np.min(f)):
+        raise InputError(f"max_dwell_s = {p.max_dwell_s!r} s; valid: at least one cycle of the lowest frequency "
+                         f"({1.0 / float(np.min(f)):.4g} s at {float(np.min(f)):g} Hz)")
+    d = SteadyDwell(scene.slowest_decay_time(), fid.steady_rtol, fid.steady_block_tau, int(fid.steady_cycles),
+                    int(fid.min_cycles), float(p.max_dwell_s), mode_bands(p.config, f, p.band_margin, inputs),
+                    float(p.near_tau))
+    d.check(float(np.min(f)))
+    return d
+
+
+_NAN_COLUMNS = ("rms_accel_abs", "tip_accel_amplitude", "base_accel", "base_rms", "control_error",
+                "transmissibility_rms", "closed_form_rms", "drive_voltage", "amplifier_voltage", "current_peak",
+                "displacement_pp", "time_to_converge", "overshoot", "t_start", "t_end", "cycles")
+
+
+def _point_row(p, modal, order: int) -> dict:
+    A = p.control_amplitude
+    T = abs(modal.transmissibility([p.frequency_hz])[0]) if modal is not None else math.nan
+    return dict(frequency=float(p.frequency_hz), measured=True, rms_accel_abs=p.response_rms,
+                tip_accel_amplitude=p.response_amplitude, base_accel=A, base_rms=p.control_rms,
+                control_error=p.control_error,
+                transmissibility_rms=p.response_rms / (A / math.sqrt(2)) if A > 0 else math.nan,
+                closed_form_rms=float(T * A / math.sqrt(2)), drive_voltage=p.drive_voltage,
+                amplifier_voltage=p.amplifier_voltage, current_peak=p.current_peak,
+                displacement_pp=p.displacement_pp, time_to_converge=p.time_to_converge,
+                converged=bool(p.converged), alarm=bool(p.alarm), overshoot=p.overshoot, t_start=p.t_start,
+                t_end=p.t_end, cycles=p.cycles, stage=p.stage, dwell_stop=p.dwell_stop, order=order)
+
+
+def _unmeasured_row(f: float, stage: str) -> dict:
+    row = dict(frequency=float(f), measured=False, converged=False, alarm=False, stage=stage, dwell_stop="",
+               order=-1)
+    row.update({k: math.nan for k in _NAN_COLUMNS})
+    return row
+
+
 def run_point(point: Sec3Point, seed: int = 0):
-    """One stepped-sine run of a Sec. 3 point; ``seed`` is the sensor-noise seed.
+    """One stepped- or swept-sine run of a Sec. 3 point; ``seed`` is the sensor-noise seed.
 
     Returns a :class:`pandas.DataFrame` with the columns of :data:`COLUMNS` plus
     ``fidelity_<key>`` for every fidelity setting; ``.attrs`` holds the driver's settings and
@@ -302,65 +390,66 @@ def run_point(point: Sec3Point, seed: int = 0):
     G = float(p.level)
     dwell, fixed_dwell = float(p.min_dwell_s), float(p.fixed_min_dwell_s)
     ctl = _controller(p.controller)
+    plan = _plan(p, f, p.inputs)
+    if p.mode == "swept" and (f.size < 2 or base == "fixed"):
+        raise InputError(f"mode = 'swept' with base = {base!r} and {f.size} frequencies; valid: base 'rig' or "
+                         "'ideal' and a range (the sweep runs from its first to its last frequency)")
     sc = build_scene(config, G, f, particles=p.particles, fidelity=p.fidelity, inputs=p.inputs, bed_seed=bed_seed)
+    steady = _dwell(p, sc, f, p.inputs)
     gravity = sc.inputs["gravity"]
     sp, sp_kind = make_specimen(sc, p.specimen)
-    kw = dict(controller=ctl, seed=int(seed), measure_cycles=int(p.measure_cycles), n_sub=int(p.n_sub))
+    kw = dict(controller=ctl, seed=int(seed), n_sub=int(p.n_sub))
+    skw = dict(kw, measure_cycles=int(p.measure_cycles), steady=steady)
     u_fixed = math.nan
     ref_failure = None
-    if base == "ideal":
-        res = run_stepped_sine(PrescribedBase(), sp, f, G, min_dwell_s=dwell, **kw)
-    elif base == "rig":
-        res = run_stepped_sine(_shaker(shaker, gravity), sp, f, G, min_dwell_s=dwell, **kw)
+    actuator = PrescribedBase() if base == "ideal" else _shaker(shaker, gravity)
+    if p.mode == "swept":
+        res = run_swept_sine(actuator, sp, float(f[0]), float(f[-1]), G, float(p.sweep_rate), law="log", **kw)
+    elif base in ("ideal", "rig"):
+        res = run_stepped_sine(actuator, sp, plan, G, min_dwell_s=dwell, **skw)
     else:
         f_ref = float(f[0]) if p.fixed_drive_at is None else float(p.fixed_drive_at)
-        ref = run_stepped_sine(_shaker(shaker, gravity), sp, [f_ref], G, min_dwell_s=0.0, **kw)
+        ref = run_stepped_sine(actuator, sp, [f_ref], G, min_dwell_s=0.0, **dict(skw, steady=None))
         if ref.points:
             u_fixed = ref.points[0].drive_voltage
-            res = run_stepped_sine(_shaker(shaker, gravity), sp, f, G, open_loop_drive=u_fixed,
-                                   min_dwell_s=max(dwell, fixed_dwell), **kw)
+            res = run_stepped_sine(_shaker(shaker, gravity), sp, plan, G, open_loop_drive=u_fixed,
+                                   min_dwell_s=max(dwell, fixed_dwell), **skw)
         else:
             res, ref_failure = ref, ref.failure
     fail = res.failure or ref_failure
-    # closed form at the achieved amplitude (linear specimens)
-    by_f = {}
-    for p in res.points:
-        by_f[round(p.frequency_hz, 9)] = p
-    rows = []
     fid = sc.fidelity.as_dict()
-    T = np.abs(sc.modal.transmissibility(f)) if not sc.uses_dem else np.full(f.size, np.nan)
+    modal = None if sc.uses_dem else sc.modal
     common = dict(config=config, particles=sc.particles, level=G, base=base, specimen=sp_kind, n_modes=sc.modal.n,
                   bed_seed=int(bed_seed) if sc.uses_dem else -1, noise_seed=int(seed), fixed_drive=u_fixed,
                   failure=fail["message"] if fail else "", failure_limit=fail["limit"] if fail else "",
                   failure_frequency=float(fail["frequency_hz"]) if fail else math.nan)
-    for i, fi in enumerate(f):
-        p = by_f.get(round(float(fi), 9))
-        row = dict(common, frequency=float(fi), measured=p is not None)
-        if p is None:
-            row.update({k: math.nan for k in ("rms_accel_abs", "tip_accel_amplitude", "base_accel", "base_rms",
-                                               "control_error", "transmissibility_rms", "closed_form_rms",
-                                               "drive_voltage", "amplifier_voltage", "current_peak",
-                                               "displacement_pp", "time_to_converge", "overshoot", "t_start",
-                                               "t_end", "cycles")})
-            row.update(converged=False, alarm=False)
-        else:
-            A = p.control_amplitude
-            row.update(rms_accel_abs=p.response_rms, tip_accel_amplitude=p.response_amplitude, base_accel=A,
-                       base_rms=p.control_rms, control_error=p.control_error,
-                       transmissibility_rms=p.response_rms / (A / math.sqrt(2)) if A > 0 else math.nan,
-                       closed_form_rms=float(T[i] * A / math.sqrt(2)), drive_voltage=p.drive_voltage,
-                       amplifier_voltage=p.amplifier_voltage, current_peak=p.current_peak,
-                       displacement_pp=p.displacement_pp, time_to_converge=p.time_to_converge,
-                       converged=bool(p.converged), alarm=bool(p.alarm), overshoot=p.overshoot,
-                       t_start=p.t_start, t_end=p.t_end, cycles=p.cycles)
-        rows.append(row)
+    rows = []
+    if p.mode == "stepped" and p.plan == "grid":
+        # one row per grid frequency, in grid order (points not reached after a stop: unmeasured)
+        by_f = {round(pt.frequency_hz, 9): (k, pt) for k, pt in enumerate(res.points)}
+        for fi in f:
+            hit = by_f.get(round(float(fi), 9))
+            rows.append(_point_row(hit[1], modal, hit[0]) if hit else _unmeasured_row(fi, "grid"))
+    else:
+        # every measured point in run order, then the coarse grid's points not reached
+        rows = [_point_row(pt, modal, k) for k, pt in enumerate(res.points)]
+        if p.mode == "stepped":
+            done = {round(pt.frequency_hz, 9) for pt in res.points if pt.stage == "coarse"}
+            rows += [_unmeasured_row(fi, "coarse") for fi in f if round(float(fi), 9) not in done]
+    peaks = {pk["stage"]: pk for pk in res.peaks}
+    for row in rows:
+        pk = peaks.get(row["stage"])
+        row.update(peak_frequency=pk["frequency"] if pk else math.nan, peak_rms=pk["amplitude"] if pk else math.nan,
+                   peak_resolution=pk["resolution"] if pk else math.nan,
+                   peak_at_edge=bool(pk["at_edge"]) if pk else False)
+    rows = [dict(common, **r) for r in rows]
     wall = time.perf_counter() - t_wall
     df = pd.DataFrame(rows)
     df["run_wall_s"] = wall
     for k, v in fid.items():
         df[f"fidelity_{k}"] = v
     df = df[[c for c in COLUMNS if c in df.columns] + [c for c in df.columns if c not in COLUMNS]]
-    df.attrs.update(settings=res.settings, failure=fail, shaker=res.shaker, specimen=res.specimen)
+    df.attrs.update(settings=res.settings, failure=fail, shaker=res.shaker, specimen=res.specimen, peaks=res.peaks)
     return df
 
 
@@ -369,8 +458,15 @@ def _validate(point: dict) -> None:
     p = Sec3Point.from_dict(point)
     f = grid(p.frequencies)
     inputs = _inputs(p.inputs)
-    Scene(inputs, p.config, Excitation("base", float(p.level), float(f[0])), Fidelity.load(**dict(p.fidelity or {})),
-          p.particles)
+    sc = Scene(inputs, p.config, Excitation("base", float(p.level), float(f[0])),
+               Fidelity.load(**dict(p.fidelity or {})), p.particles)
+    if p.mode == "swept" and (f.size < 2 or p.base == "fixed"):
+        raise InputError(f"mode = 'swept' with base = {p.base!r} and {f.size} frequencies; valid: base 'rig' or "
+                         "'ideal' and a range (the sweep runs from its first to its last frequency)")
+    plan = _plan(p, f, p.inputs)
+    if isinstance(plan, AdaptivePlan):
+        plan.check()
+    _dwell(p, sc, f, p.inputs)
     _controller(p.controller)
     _shaker(p.shaker, inputs["gravity"])
 

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -60,11 +60,15 @@ from tmpd.rig.sensors import SensorSet
 from tmpd.rig.shaker import DiscreteShaker, DriveFilter, RigStop, Shaker, ShakerLimitError
 from tmpd.rig.specimen import Specimen
 from tmpd.sim.errors import InputError
+from tmpd.sim.peaks import peak_search
 from tmpd.sim.signal import demodulate, last_cycles, sample_rms, track
+from tmpd.sim.steady import PhasorRule, block_cycles
 
 __all__ = [
+    "AdaptivePlan",
     "PrescribedBase",
     "PointLog",
+    "SteadyDwell",
     "SineTestResult",
     "run_stepped_sine",
     "run_swept_sine",
@@ -156,6 +160,10 @@ class PointLog:
     t_start, t_end : test time at the start of the point (a sweep row: of its window) and at
         the end of the window (s).
     cycles : whole cycles in the measurement window.
+    stage : the plan's stage: ``grid`` (a given grid), ``coarse`` or ``peak<k>`` (an adaptive plan's
+        coarse grid, or its peak search in band k), ``sweep``.
+    dwell_stop : what ended the dwell: ``fixed`` (settled and ``min_dwell_s``), ``steady`` (the
+        steady-state rule) or ``cap`` (the steady dwell's cap, not steady).
     """
 
     frequency_hz: float
@@ -178,6 +186,8 @@ class PointLog:
     t_start: float
     t_end: float
     cycles: float
+    stage: str = "grid"
+    dwell_stop: str = "fixed"
 
 
 @dataclass
@@ -197,6 +207,7 @@ class SineTestResult:
     wall_time_s: float
     shaker: str
     specimen: str
+    peaks: list[dict] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -416,6 +427,7 @@ class _Run:
         self.buf = _Buffers()
         self.trace: dict[str, list[float]] = {k: [] for k in ("t", "f", "amplitude", "drive", "error")}
         self.points: list[PointLog] = []
+        self.peaks: list[dict] = []
 
     def update(self, loop: AmplitudeLoop, amplitude: float, target: float, t: float, f: float,
                check_bands: bool) -> float:
@@ -479,26 +491,161 @@ def _run_guarded(run: _Run, body: Callable[[], None], mode: str, settings: dict[
     name = (f"{sh.exciter.name} on {sh.amplifier.name}" if isinstance(sh, Shaker) else sh.name)
     return SineTestResult(mode=mode, points=run.points, failure=failure, settings=settings,
                           trace=run.trace_arrays(), seed=run.seed, wall_time_s=_time.perf_counter() - t_wall,
-                          shaker=name, specimen=getattr(run.specimen, "name", type(run.specimen).__name__))
+                          shaker=name, specimen=getattr(run.specimen, "name", type(run.specimen).__name__),
+                          peaks=run.peaks)
 
 
 # --------------------------------------------------------------------------- stepped sine
 
+@dataclass(frozen=True)
+class SteadyDwell:
+    """End each stepped-sine point's dwell by steady state instead of a fixed time.
+
+    The rule is Sec. 4's (:class:`sim.steady.PhasorRule`, ``data/fidelity.toml``): per drive cycle,
+    the phasor of the response channel relative to the control channel (the measured
+    transmissibility, so the loop's own corrections of the drive do not count as a transient); the
+    mean phasors of the last blocks of ``B = max(block_cycles, ceil(block_tau tau_c))`` cycles (``tau_c``
+    = ``decay_time_s`` in cycles of the point's frequency) bound the transient left, steady when
+    within ``rtol`` of the amplitude for half a block running. A point ends its dwell when that rule
+    has passed, the loop has settled, and, inside a ``resonance_bands`` band, ``near_tau`` decay times
+    have passed since the point's start; or at ``cap_s`` (the point is then logged
+    ``dwell_stop = "cap"``, not steady). Each point runs on from the previous one's state.
+
+    Attributes
+    ----------
+    decay_time_s : float  Slowest modal decay time 1/(zeta omega) of the specimen (s).
+    rtol : float  Relative tolerance of the rule (1).
+    block_tau : float  Block length in decay times (1).
+    block_cycles : int  Shortest block (cycles).
+    min_cycles : int  No verdict before this many cycles of the point (count).
+    cap_s : float  Longest dwell of one point, from its start (s).
+    resonance_bands : tuple of (low, high)  Bands (Hz) treated as near a resonance.
+    near_tau : float  Least dwell inside a band, in decay times (1).
+    """
+
+    decay_time_s: float
+    rtol: float = 0.01
+    block_tau: float = 0.3
+    block_cycles: int = 5
+    min_cycles: int = 10
+    cap_s: float = 20.0
+    resonance_bands: tuple = ()
+    near_tau: float = 1.0
+
+    def check(self, f_min: float) -> None:
+        """One-line errors for a bad dwell rule; ``f_min`` (Hz) the lowest test frequency."""
+        def bad(name, v, valid):
+            raise InputError(f"steady dwell {name} = {v!r}; valid: {valid}")
+        if not (math.isfinite(self.decay_time_s) and self.decay_time_s > 0):
+            bad("decay_time_s", self.decay_time_s, "a finite time > 0 s (the specimen needs damping)")
+        if not (0 < self.rtol < 0.5):
+            bad("rtol", self.rtol, "0 < rtol < 0.5")
+        if not (math.isfinite(self.block_tau) and self.block_tau > 0):
+            bad("block_tau", self.block_tau, "a finite number > 0")
+        for name in ("block_cycles", "min_cycles"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                bad(name, v, "an integer >= 1")
+        if not (math.isfinite(self.cap_s) and self.cap_s >= 1.0 / f_min):
+            bad("cap_s", self.cap_s, f"a finite time of at least one cycle of the lowest frequency "
+                f"({1.0 / f_min:.4g} s at {f_min:g} Hz)")
+        if not (math.isfinite(self.near_tau) and self.near_tau >= 0):
+            bad("near_tau", self.near_tau, "a finite number >= 0")
+        for b in self.resonance_bands:
+            if len(b) != 2 or not (0 < b[0] <= b[1]):
+                bad("resonance_bands", self.resonance_bands, "(low, high) pairs in Hz, 0 < low <= high")
+
+    def rule(self, f: float) -> PhasorRule:
+        tau_c = self.decay_time_s * f
+        return PhasorRule(block_cycles(tau_c, self.block_tau, self.block_cycles), tau_c, self.rtol, self.min_cycles)
+
+    def least_dwell(self, f: float) -> float:
+        """Least dwell at ``f`` (s): ``near_tau`` decay times inside a resonance band, else 0."""
+        near = any(lo <= f <= hi for lo, hi in self.resonance_bands)
+        return self.near_tau * self.decay_time_s if near else 0.0
+
+
+@dataclass(frozen=True)
+class AdaptivePlan:
+    """An adaptive stepped sine: a coarse grid, then a peak search inside each band.
+
+    The coarse grid runs in ascending order; then, band by band, :func:`sim.peaks.peak_search`
+    (parabolic steps on ``1/A^2`` with golden-section safeguards) maximises the response RMS with
+    the loop closed, from the coarse point of largest response inside the band (the band's middle
+    if none lies in it), its first steps ``step`` either side, to a bracket of half width ``xtol``
+    (the stated resolution). Every point runs on from the previous one's state.
+
+    Attributes
+    ----------
+    coarse : tuple of float  The coarse grid (Hz), ascending.
+    bands : tuple of (low, high)  Where to search a peak (Hz), one search each.
+    xtol : float  Frequency resolution: half width of the final bracket (Hz).
+    step : float  First local steps of a search (Hz).
+    """
+
+    coarse: tuple
+    bands: tuple
+    xtol: float = 0.01
+    step: float = 0.05
+
+    def check(self) -> None:
+        f = np.asarray(self.coarse, dtype=float)
+        if f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(np.diff(f) <= 0):
+            raise InputError(f"adaptive plan coarse = {list(self.coarse)!r}; valid: increasing frequencies > 0 Hz")
+        if not (math.isfinite(self.xtol) and self.xtol > 0):
+            raise InputError(f"adaptive plan xtol = {self.xtol!r} Hz; valid: a finite number > 0 Hz")
+        if not (math.isfinite(self.step) and self.step > 0):
+            raise InputError(f"adaptive plan step = {self.step!r} Hz; valid: a finite number > 0 Hz")
+        for b in self.bands:
+            if len(b) != 2 or not (0 < b[0] < b[1] and math.isfinite(b[1])):
+                raise InputError(f"adaptive plan bands = {list(self.bands)!r}; valid: (low, high) pairs in Hz, "
+                                 "0 < low < high")
+
+    @property
+    def span(self) -> np.ndarray:
+        """Every frequency the plan may visit, for the pre-flight checks (Hz)."""
+        edges = [x for b in self.bands for x in b]
+        return np.unique(np.concatenate([np.asarray(self.coarse, float), np.asarray(edges, float)]))
+
+    def run(self, measure: Callable[[float, str], PointLog]) -> list[dict]:
+        """Run the plan through ``measure(f, stage)``; the peaks found, one dict per band."""
+        coarse = [measure(float(f), "coarse") for f in self.coarse]
+        peaks = []
+        for k, (lo, hi) in enumerate(self.bands, 1):
+            inside = [p for p in coarse if lo <= p.frequency_hz <= hi]
+            start = max(inside, key=lambda p: p.response_rms).frequency_hz if inside else 0.5 * (lo + hi)
+            stage = f"peak{k}"
+            known = {float(start): p for p in inside if p.frequency_hz == start}  # measured already
+
+            def evaluate(f, best, stage=stage, known=known):
+                pt = known.pop(float(f), None) or measure(float(f), stage)
+                return pt.response_rms, pt
+
+            res = peak_search(evaluate, float(lo), float(hi), self.xtol, start=float(start),
+                              step=min(self.step, 0.25 * (hi - lo)))
+            peaks.append(dict(stage=stage, band_low=float(lo), band_high=float(hi), frequency=res.frequency,
+                              amplitude=res.amplitude, resolution=res.resolution, at_edge=res.at_edge,
+                              n_runs=res.n_runs))
+        return peaks
+
+
 def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
-                     frequencies_hz: Sequence[float], target: float | Callable[[float], float], *,
+                     frequencies_hz: Sequence[float] | AdaptivePlan, target: float | Callable[[float], float], *,
                      controller: ControllerSettings | None = None,
                      open_loop_drive: float | None = None,
                      sensors: SensorSet | None = None, seed: int = 0,
                      measure_cycles: int = 10, min_dwell_s: float = 0.0,
+                     steady: SteadyDwell | None = None,
                      dt: float | None = None, n_sub: int = 1,
                      drive_filter: DriveFilter | None = DriveFilter()) -> SineTestResult:
-    """Stepped-sine test at ``frequencies_hz`` (in the given order).
+    """Stepped-sine test at ``frequencies_hz`` (in the given order) or by an :class:`AdaptivePlan`.
 
     Parameters
     ----------
     shaker : Shaker or PrescribedBase
     specimen : Specimen  (reset to rest at the start).
-    frequencies_hz : list of float  Test frequencies (Hz), in test order.
+    frequencies_hz : list of float or AdaptivePlan  Test frequencies (Hz), in test order; or a
+        coarse grid with a peak search in each band (``SineTestResult.peaks``).
     target : float or callable  Control amplitude (m/s^2 peak), or a function of frequency.
     controller : ControllerSettings  Loop, bands and pre-test (default settings if None).
     open_loop_drive : float, optional  If given, no loop: this fixed drive amplitude (V) at
@@ -508,6 +655,9 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
     seed : int  Noise seed (same seed, same result).
     measure_cycles : int  Whole cycles in each measurement window.
     min_dwell_s : float  Least time at each point before its measurement (s).
+    steady : SteadyDwell, optional  End each dwell by steady state (with a cap); the measurement
+        window is then the last ``max(measure_cycles, block)`` cycles of the dwell (the rule judges
+        the block's mean). None: settle, then measure ``measure_cycles`` more cycles.
     dt : float  Co-simulation step (s); default the acquisition's sample period.
     n_sub : int  Substeps per step handed to the specimen.
     drive_filter : DriveFilter or None  The DAC's reconstruction filter ahead of the
@@ -518,9 +668,16 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
     SineTestResult  (never raises for a hardware limit or the abort band: see ``failure``).
     """
     t_wall = _time.perf_counter()
-    freqs = np.asarray(frequencies_hz, dtype=float).reshape(-1)
-    if freqs.size == 0 or not np.all(np.isfinite(freqs)) or np.any(freqs <= 0):
-        raise InputError(f"frequencies_hz = {frequencies_hz!r}; valid: one or more frequencies > 0 Hz")
+    plan = frequencies_hz if isinstance(frequencies_hz, AdaptivePlan) else None
+    if plan is not None:
+        plan.check()
+        freqs = plan.span
+        first = float(plan.coarse[0])
+    else:
+        freqs = np.asarray(frequencies_hz, dtype=float).reshape(-1)
+        if freqs.size == 0 or not np.all(np.isfinite(freqs)) or np.any(freqs <= 0):
+            raise InputError(f"frequencies_hz = {frequencies_hz!r}; valid: one or more frequencies > 0 Hz")
+        first = float(freqs[0])
     tgt = _target_fn(target)
     if int(measure_cycles) != measure_cycles or measure_cycles < 1:
         raise InputError(f"measure_cycles = {measure_cycles!r}; valid: an integer >= 1")
@@ -528,6 +685,8 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
         raise InputError(f"min_dwell_s = {min_dwell_s!r} s; valid: >= 0 s")
     if open_loop_drive is not None and not (math.isfinite(open_loop_drive) and open_loop_drive > 0):
         raise InputError(f"open_loop_drive = {open_loop_drive!r} V; valid: > 0 V")
+    if steady is not None:
+        steady.check(float(np.min(freqs)))
     run = _Run(shaker, specimen, controller, sensors, seed, dt, n_sub, drive_filter)
     specimen.reset()
     fmax = 0.5 * (1.0 / run.dt)
@@ -536,14 +695,15 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
                          f"frequency {fmax:g} Hz of the co-simulation step")
     settings = _settings_dict(controller=run.ctl, open_loop_drive=open_loop_drive, drive_filter=drive_filter,
                               measure_cycles=measure_cycles, min_dwell_s=min_dwell_s, dt=run.dt,
-                              n_sub=n_sub, frequencies_hz=freqs.tolist())
+                              n_sub=n_sub, steady=steady, plan=plan,
+                              frequencies_hz=None if plan is not None else freqs.tolist())
     c = run.ctl
+    state: dict[str, Any] = {}
 
-    def body() -> None:
-        _preflight_stroke(shaker, specimen, freqs, tgt)
+    def start() -> None:
         theta = 0.0
         if open_loop_drive is None:
-            u_star, theta = run.pretest(float(freqs[0]), theta, tgt(float(freqs[0])))
+            u_star, theta = run.pretest(first, theta, tgt(first))
             loop = AmplitudeLoop(c, c.pretest_drive, run.sim.t)
             # start-up: ramp at the compression rate from the pre-test level to startup_db
             # below the estimated drive, then close the loop
@@ -551,55 +711,84 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
             amp = loop.drive
         else:
             loop = None
-            t_ol0, ramp = run.sim.t, 2.0 / float(freqs[0])
+            t_ol0, ramp = run.sim.t, 2.0 / first
 
             def amp(t):
                 return open_loop_drive * np.clip((np.asarray(t) - t_ol0) / ramp, 0.0, 1.0)
+        state.update(theta=theta, loop=loop, amp=amp)
 
-        for f in freqs:
-            f = float(f)
-            T = tgt(f)
-            run.buf.clear()
-            t_pt, th_pt = run.sim.t, theta
+    def measure(f: float, stage: str = "grid") -> PointLog:
+        """One point at ``f`` (Hz), phase-continuous from the previous one; logged and returned."""
+        loop, amp, theta = state["loop"], state["amp"], state["theta"]
+        T = tgt(f)
+        run.buf.clear()
+        t_pt, th_pt = run.sim.t, theta
 
-            def phase(t, f=f, th0=th_pt, t0=t_pt):
-                return np.full_like(t, f), th0 + 2 * np.pi * f * (t - t0)
+        def phase(t, f=f, th0=th_pt, t0=t_pt):
+            return np.full_like(t, f), th0 + 2 * np.pi * f * (t - t0)
 
-            nb = run.block(f)
-            keep = nb * (c.tracking_cycles + 2)
-            streak, entered, ttc, converged = 0, math.nan, math.nan, False
-            side, overshoot = 0.0, 0.0
-            # settle: loop active, bands not checked (a new step starts off target);
-            # open loop: dwell only
-            while True:
-                run.buf.add(*run.sim.run(nb, phase, amp))
-                t_now = run.sim.t
-                if loop is None:
-                    if t_now - t_pt >= max(min_dwell_s, 2.0 / f):
-                        break
-                    continue
-                if loop.ramping(t_now):
-                    continue
-                _, th, cc, *_ = run.buf.arrays(keep_last=keep)
-                est = track(cc, th, c.tracking_cycles)
-                if est is None:
-                    continue
-                rel = run.update(loop, est.amplitude, T, t_now, f, check_bands=False)
-                side = side or (-1.0 if rel < 0 else 1.0)
-                overshoot = max(overshoot, -side * rel)
-                if abs(rel) <= c.settle_tolerance:
-                    entered = t_now if streak == 0 else entered
-                    streak += 1
-                else:
-                    streak = 0
-                if streak >= c.settle_confirm and t_now - t_pt >= min_dwell_s:
-                    converged, ttc = True, entered - t_pt
+        nb = run.block(f)
+        keep = nb * (c.tracking_cycles + 2)
+        n_cycles = int(measure_cycles)
+        if steady is not None:
+            # the rule judges block means, so the measurement is over a block at least
+            rule, least = steady.rule(f), max(min_dwell_s, steady.least_dwell(f))
+            n_cycles = max(n_cycles, rule.block)
+            keep = max(keep, nb * (n_cycles + 2))
+        streak, entered, ttc, converged = 0, math.nan, math.nan, False
+        side, overshoot = 0.0, 0.0
+        verdict, dwell_stop = None, "fixed"
+        # settle: loop active, bands not checked (a new step starts off target);
+        # open loop: dwell only; with a steady dwell also until the response is steady
+        while True:
+            run.buf.add(*run.sim.run(nb, phase, amp))
+            t_now = run.sim.t
+            if steady is not None:
+                _, th, cc, rr, *_ = run.buf.arrays(keep_last=keep)
+                i = last_cycles(th, 1)
+                if th[-1] - th[0] >= 2 * np.pi and th.size - i >= 3:
+                    ec, er = demodulate(cc[i:], th[i:]), demodulate(rr[i:], th[i:])
+                    if ec.amplitude > 0:
+                        verdict = rule.add(er.amplitude / ec.amplitude * np.exp(1j * (er.phase - ec.phase))) \
+                            or verdict
+                if t_now - t_pt >= steady.cap_s:
+                    dwell_stop = "cap"
                     break
-                if t_now - t_pt > c.max_settle_s:
-                    if abs(db(1.0 + rel)) > c.abort_db:
-                        raise ControlAbort("abort band", abs(db(1.0 + rel)), c.abort_db, "dB", f, t_now,
-                                           detail=f"not settled within {c.max_settle_s:g} s")
+            if loop is None:
+                if t_now - t_pt >= max(min_dwell_s, 2.0 / f) and (
+                        steady is None or (verdict == "steady" and t_now - t_pt >= least)):
+                    dwell_stop = "steady" if steady is not None else dwell_stop
                     break
+                continue
+            if loop.ramping(t_now):
+                continue
+            _, th, cc, *_ = run.buf.arrays(keep_last=keep)
+            est = track(cc, th, c.tracking_cycles)
+            if est is None:
+                continue
+            rel = run.update(loop, est.amplitude, T, t_now, f, check_bands=False)
+            side = side or (-1.0 if rel < 0 else 1.0)
+            overshoot = max(overshoot, -side * rel)
+            if abs(rel) <= c.settle_tolerance:
+                entered = t_now if streak == 0 else entered
+                streak += 1
+            else:
+                streak = 0
+            settled = streak >= c.settle_confirm and t_now - t_pt >= min_dwell_s
+            if settled and not converged:
+                converged, ttc = True, entered - t_pt
+            if steady is None and settled:
+                break
+            if steady is not None and converged and streak >= 1 and verdict == "steady" and t_now - t_pt >= least:
+                dwell_stop = "steady"
+                break
+            if t_now - t_pt > c.max_settle_s and not converged:
+                if abs(db(1.0 + rel)) > c.abort_db:
+                    raise ControlAbort("abort band", abs(db(1.0 + rel)), c.abort_db, "dB", f, t_now,
+                                       detail=f"not settled within {c.max_settle_s:g} s")
+                if steady is None:
+                    break
+        if steady is None:
             # measure: whole cycles with the loop running and the bands checked
             run.buf.clear()
             run.stepper.reset_peaks()
@@ -615,13 +804,25 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
                     if est is not None:
                         rel = run.update(loop, est.amplitude, T, run.sim.t, f, check_bands=True)
                         overshoot = max(overshoot, -side * rel) if side else overshoot
-            pt = _measure(run.buf, measure_cycles, T, run.stepper, run.gain, t_pt, ttc,
-                          converged, c.alarm_db, overshoot if loop is not None else math.nan)
-            if loop is not None and abs(db(pt.control_amplitude / T)) > c.abort_db:
-                raise ControlAbort("abort band", abs(db(pt.control_amplitude / T)), c.abort_db, "dB", f,
-                                   run.sim.t, detail="over the measurement window")
-            run.points.append(pt)
-            theta = float(phase(np.array([run.sim.t]))[1][0])
+        pt = _measure(run.buf, n_cycles, T, run.stepper, run.gain, t_pt, ttc,
+                      converged, c.alarm_db, overshoot if loop is not None else math.nan)
+        pt.stage, pt.dwell_stop = stage, dwell_stop
+        run.stepper.reset_peaks()
+        if loop is not None and abs(db(pt.control_amplitude / T)) > c.abort_db:
+            raise ControlAbort("abort band", abs(db(pt.control_amplitude / T)), c.abort_db, "dB", f,
+                               run.sim.t, detail="over the measurement window")
+        run.points.append(pt)
+        state["theta"] = float(phase(np.array([run.sim.t]))[1][0])
+        return pt
+
+    def body() -> None:
+        _preflight_stroke(shaker, specimen, freqs, tgt)
+        start()
+        if plan is None:
+            for f in freqs:
+                measure(float(f))
+        else:
+            run.peaks.extend(plan.run(measure))
 
     return _run_guarded(run, body, "stepped" if open_loop_drive is None else "stepped, open loop",
                         settings, t_wall)
@@ -743,6 +944,7 @@ def run_swept_sine(shaker: Shaker | PrescribedBase, specimen: Specimen, f_start:
                 pt = _measure(run.buf, c.tracking_cycles, T, run.stepper, run.gain, None,
                               ttc_first if first else math.nan, True, c.alarm_db)
                 first = False
+                pt.stage = "sweep"
                 run.points.append(pt)
                 run.stepper.reset_peaks()
 

@@ -53,6 +53,7 @@ TIERS: dict[str, str] = {
     "rig/test_rig_sine_test.py": "reference",
     "rig/test_rig_specimen.py": "reference",
     "rig/test_sec3_campaign.py": "reference",
+    "rig/test_sec3_plan.py": "reference",
     "rig/test_sec3_specimen.py": "reference",
     "test_beam.py": "reference",
     "test_cli_modes.py": "invariant",
