@@ -45,6 +45,7 @@ from tmpd.analysis.accuracy import choose, compare
 from tmpd.analysis.bounds import SIMULATED_CHECKS, check_modal
 from tmpd.analysis.energy import table3, table4
 from tmpd.analysis.frf import find_peak, frequency_shift, shift_trend, suppression_ratio
+from tmpd.analysis.sec3 import sec3_claims, sec3_peaks, sec3_shift
 from tmpd.analysis.results import BENCHMARKS, CAMPAIGNS, BenchFiles, CampaignTable, ResultSet, StoredCheck, campaign_command
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import UNITS
@@ -717,6 +718,16 @@ class Fig15:
 
 
 @dataclass
+class Sec3:
+    """The Sec. 3 table's peaks (with uncertainty), their shift with level and the claims table
+    (:mod:`analysis.sec3`); empty frames where the table cannot give them."""
+
+    peaks: Any
+    shift: Any
+    claims: Any
+
+
+@dataclass
 class Bench:
     """The speed-vs-error benchmark: source file, per-setting summary, per-point table, the setting
     :func:`analysis.accuracy.choose` picks (None when the summary lacks :data:`BENCH_COLUMNS`), the
@@ -792,6 +803,15 @@ class Context:
         curves = fig10_curves(self.rs.get("fig10"))
         peaks = fig10_peaks(curves)
         return Fig10(curves, peaks, {cfg: peak_value(p) for cfg, p in peaks.items()})
+
+    @cached_property
+    def sec3(self) -> Sec3:
+        t = self.rs.get("sec3").frame
+        peaks = sec3_peaks(t)
+        shift = sec3_shift(peaks) if not peaks.empty else peaks.iloc[:0]
+        errors = {m: float(self.paper[f"sec3.resonance_error_mode{m}"].value) for m in (1, 2)
+                  if f"sec3.resonance_error_mode{m}" in self.paper}
+        return Sec3(peaks, shift, sec3_claims(t, peaks, shift, errors))
 
     @cached_property
     def fig11(self) -> Fig11:

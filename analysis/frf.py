@@ -57,6 +57,7 @@ unrefined with ``at_edge=True`` and infinite resolution.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any, Callable, Hashable, Iterable, Mapping, Sequence
 
@@ -79,6 +80,7 @@ __all__ = [
     "frequency_shift",
     "shift_trend",
     "suppression_ratio",
+    "peak_scatter_width",
 ]
 
 #: sub-grid interpolation methods of :func:`find_peak`
@@ -660,6 +662,42 @@ def peak_table(
             raise InputError(f"curve {where}: {exc}") from None
         rows.extend({**ident, **p.to_row()} for p in peaks)
     return pd.DataFrame(rows, columns=[*keys, *PEAK_COLUMNS])
+
+
+def peak_scatter_width(frequency: object, amplitude: object, rtol: float, n_points: int = 5) -> float:
+    """Half width (Hz) of the frequencies whose response lies within ``rtol`` of the peak's.
+
+    A peak located from responses that each carry a relative scatter ``rtol`` (1; the steady-state
+    rule's tolerance) cannot be placed closer than where the response falls by that much. Near a
+    resonance ``g = 1/A^2`` is close to a parabola ``g0 + c (f - f0)^2`` (exactly so in f^2 for one
+    linear mode; :mod:`sim.peaks`), so ``A >= (1 - rtol) A0`` for
+    ``|f - f0| <= sqrt((1/(1 - rtol)^2 - 1) g0 / c)``. The parabola is fitted by least squares to
+    the ``n_points`` measured points nearest the largest (at least three distinct frequencies,
+    repeated frequencies averaged). Returns inf if the fit has no minimum (too few points or no
+    curvature: the peak is not resolved by them).
+    """
+    f = np.asarray(frequency, dtype=float).reshape(-1)
+    a = np.asarray(amplitude, dtype=float).reshape(-1)
+    if f.shape != a.shape or not (np.all(np.isfinite(f)) and np.all(np.isfinite(a)) and np.all(a > 0)):
+        raise InputError(f"frequency, amplitude of {f.size} and {a.size} values; valid: one finite amplitude > 0 "
+                         "per finite frequency (Hz)")
+    if not (0 < rtol < 1):
+        raise InputError(f"rtol = {rtol!r}; valid: 0 < rtol < 1")
+    u = pd.Series(a).groupby(f).mean()
+    f, a = u.index.to_numpy(float), u.to_numpy(float)
+    if f.size < 3:
+        return float("inf")
+    j = int(np.argmax(a))
+    near = np.argsort(np.abs(f - f[j]), kind="mergesort")[: max(3, int(n_points))]
+    g = 1.0 / a[near] ** 2
+    x = f[near] - f[j]
+    c2, c1, c0 = np.polyfit(x, g, 2)
+    if not (c2 > 0):
+        return float("inf")
+    g0 = c0 - c1 * c1 / (4 * c2)
+    if not (g0 > 0):
+        return float("inf")
+    return float(math.sqrt((1.0 / (1.0 - rtol) ** 2 - 1.0) * g0 / c2))
 
 
 # --------------------------------------------------------------------------- shift with level

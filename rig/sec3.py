@@ -97,7 +97,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from tmpd.analysis.frf import frequency_shift, peak_table
+from tmpd.analysis.sec3 import sec3_inputs, modal_peak_frequencies, mode_bands, sec3_peaks, sec3_shift
 from tmpd.rig.campaign.spec import expand_range
 from tmpd.rig.campaign.tasks import register_task
 from tmpd.rig.controller import ControllerSettings
@@ -105,11 +105,10 @@ from tmpd.rig.coupled_specimen import CoupledSpecimen, linear_specimen
 from tmpd.rig.points import TaskPoint, at_least, integer_at_least, is_table, key, one_of, positive
 from tmpd.rig.shaker import Shaker
 from tmpd.rig.sine_test import AdaptivePlan, PrescribedBase, SteadyDwell, run_stepped_sine, run_swept_sine
-from tmpd.sim.configs import CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES, Config
+from tmpd.sim.configs import AUTO, CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES, Config
 from tmpd.sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
 from tmpd.sim.errors import InputError
-from tmpd.sim.parameters import data_dir, load_inputs, read_toml
-from tmpd.sim.structure import build
+from tmpd.sim.parameters import data_dir, read_toml
 
 __all__ = ["BASES", "COLUMNS", "SEC3_PANELS", "build_scene", "campaign_controller", "make_specimen", "run_sec3",
            "sec3_sine", "modal_peak_frequencies", "peak_grid", "sec3_peaks", "sec3_shift", "plot_sec3",
@@ -229,6 +228,7 @@ class Sec3Point(TaskPoint):
                              valid="a finite number > 0")
     near_tau: float = key(1.0, unit="1", doc="steady dwell: least dwell near a resonance, in decay times",
                           check=at_least(0.0), valid="a finite number >= 0")
+    point_name: str | None = key(None, doc="label of the point (carried to the table, no effect)")
     sweep_rate: float = key(1.0, unit="oct/min", doc="swept mode: logarithmic sweep rate", check=positive,
                             valid="a finite number > 0")
 
@@ -249,13 +249,6 @@ def grid(frequencies: Any) -> np.ndarray:
     return f
 
 
-def _inputs(overrides: Mapping | None):
-    inputs = load_inputs()
-    if overrides:
-        inputs = inputs.replace(note="sec3 point", **{k.replace(".", "__"): v for k, v in dict(overrides).items()})
-    return inputs
-
-
 def build_scene(config: str, level: float, frequencies: Sequence[float], *, particles: str = "free",
                 fidelity: Mapping | None = None, inputs: Mapping | None = None, bed_seed: int = 0):
     """The :class:`sim.coupled.Scene` of one run.
@@ -265,7 +258,7 @@ def build_scene(config: str, level: float, frequencies: Sequence[float], *, part
     ``particles = "auto"``, whether the bed can lift off there (else it runs glued).
     """
     f = grid(frequencies)
-    inp = _inputs(inputs)
+    inp = sec3_inputs(inputs)
     fid = Fidelity.load(**dict(fidelity or {}))
     fw = float(f[0])
     if Config.parse(config).has_particles and particles != GLUED and f.size > 1:
@@ -315,24 +308,12 @@ def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, 
                                           **keys}), seed)
 
 
-def mode_bands(config: str, f: np.ndarray, margin: float, inputs: Mapping | None = None) -> tuple:
-    """Each mode's particles-fixed-to-free band (Hz) widened by ``margin`` on both sides, for the
-    modes whose band meets the range of ``f`` (Hz); clipped to that range."""
-    lo_f, hi_f = float(np.min(f)), float(np.max(f))
-    out = []
-    for lo, hi in modal_peak_frequencies(config, inputs).values():
-        a, b = min(lo, hi) * (1 - margin), max(lo, hi) * (1 + margin)
-        a, b = max(a, lo_f), min(b, hi_f)
-        if a < b:
-            out.append((a, b))
-    return tuple(out)
-
-
 def _plan(p: Sec3Point, f: np.ndarray, inputs: Mapping | None):
     if p.plan == "grid":
         return f
-    return AdaptivePlan(tuple(float(x) for x in f), mode_bands(p.config, f, p.band_margin, inputs), float(p.xtol),
-                        float(p.search_step))
+    bands = mode_bands(p.config, f, p.band_margin, inputs)
+    return AdaptivePlan(tuple(float(x) for x in f), tuple(bands.values()), float(p.xtol), float(p.search_step),
+                        tuple(bands))
 
 
 def _dwell(p: Sec3Point, scene, f: np.ndarray, inputs: Mapping | None) -> SteadyDwell | None:
@@ -343,7 +324,7 @@ def _dwell(p: Sec3Point, scene, f: np.ndarray, inputs: Mapping | None) -> Steady
         raise InputError(f"max_dwell_s = {p.max_dwell_s!r} s; valid: at least one cycle of the lowest frequency "
                          f"({1.0 / float(np.min(f)):.4g} s at {float(np.min(f)):g} Hz)")
     d = SteadyDwell(scene.slowest_decay_time(), fid.steady_rtol, fid.steady_block_tau, int(fid.steady_cycles),
-                    int(fid.min_cycles), float(p.max_dwell_s), mode_bands(p.config, f, p.band_margin, inputs),
+                    int(fid.min_cycles), float(p.max_dwell_s), tuple(mode_bands(p.config, f, p.band_margin, inputs).values()),
                     float(p.near_tau))
     d.check(float(np.min(f)))
     return d
@@ -375,6 +356,51 @@ def _unmeasured_row(f: float, stage: str) -> dict:
     return row
 
 
+def lift_off(config: str, level: float, frequencies, fidelity: Mapping | None = None,
+             inputs: Mapping | None = None) -> np.ndarray:
+    """Where the bed can lift off: True at each frequency (Hz) whose glued-bed steady state has an
+    enclosure acceleration amplitude of at least ``fidelity.liftoff_fraction`` x g at the base
+    acceleration ``level`` (m/s^2); the test of :class:`sim.coupled.Scene`'s ``particles = "auto"``."""
+    f = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    inp = sec3_inputs(inputs)
+    fid = Fidelity.load(**dict(fidelity or {}))
+    sc = Scene(inp, config, Excitation("base", float(level), float(f[0])), fid, GLUED)
+    lim = fid.liftoff_fraction * inp["gravity"]
+    out = []
+    for fi in f:
+        sc.excitation = Excitation("base", float(level), float(fi))
+        out.append(sc.enclosure_accel_amplitude() >= lim)
+    return np.asarray(out, dtype=bool)
+
+
+def _parts(p: Sec3Point, f: np.ndarray, plan):
+    """The runs of a point: ``[(particles, plan)]``. With particles = "auto", a stepped adaptive plan
+    on configuration 2 or 4 is split (model only what each point needs): the coarse points and the
+    peak-search bands where the bed cannot lift off (:func:`lift_off`, bands sampled every 0.01 Hz)
+    run on the glued model, the rest with the DEM, each as one phase-continuous run."""
+    if not (p.particles == AUTO and Config.parse(p.config).has_particles and p.mode == "stepped"
+            and isinstance(plan, AdaptivePlan) and p.base in ("ideal", "rig")):
+        return [(p.particles, plan)]
+    lifts = lift_off(p.config, p.level, f, p.fidelity, p.inputs)
+    free_band = [bool(np.any(lift_off(p.config, p.level, np.arange(lo, hi + 1e-9, 0.01), p.fidelity, p.inputs)))
+                 for lo, hi in plan.bands]
+    inp = sec3_inputs(p.inputs)
+    glued = Scene(inp, p.config, Excitation("base", float(p.level), float(f[0])),
+                  Fidelity.load(**dict(p.fidelity or {})), GLUED)
+    parts = []
+    for particles, want in ((GLUED, False), (FREE, True)):
+        coarse = tuple(float(x) for x, l in zip(f, lifts) if l == want)
+        keep = [k for k, fb in enumerate(free_band) if fb == want]
+        starts = ()
+        if want:   # a DEM search starts at the glued model's peak in its band (closed form)
+            fine = [np.arange(plan.bands[k][0], plan.bands[k][1] + 1e-9, 0.005) for k in keep]
+            starts = tuple(float(x[np.argmax(np.abs(glued.modal.transmissibility(x)))]) for x in fine)
+        if coarse or keep:
+            parts.append((particles, AdaptivePlan(coarse, tuple(plan.bands[k] for k in keep), plan.xtol, plan.step,
+                                                  tuple(plan.labels[k] for k in keep), starts)))
+    return parts
+
+
 def run_point(point: Sec3Point, seed: int = 0):
     """One stepped- or swept-sine run of a Sec. 3 point; ``seed`` is the sensor-noise seed.
 
@@ -385,79 +411,95 @@ def run_point(point: Sec3Point, seed: int = 0):
 
     t_wall = time.perf_counter()
     p = point
-    config, base, bed_seed, shaker = p.config, p.base, p.bed_seed, p.shaker
+    config, base, bed_seed = p.config, p.base, p.bed_seed
     f = grid(p.frequencies)
     G = float(p.level)
     dwell, fixed_dwell = float(p.min_dwell_s), float(p.fixed_min_dwell_s)
     ctl = _controller(p.controller)
-    plan = _plan(p, f, p.inputs)
     if p.mode == "swept" and (f.size < 2 or base == "fixed"):
         raise InputError(f"mode = 'swept' with base = {base!r} and {f.size} frequencies; valid: base 'rig' or "
                          "'ideal' and a range (the sweep runs from its first to its last frequency)")
-    sc = build_scene(config, G, f, particles=p.particles, fidelity=p.fidelity, inputs=p.inputs, bed_seed=bed_seed)
-    steady = _dwell(p, sc, f, p.inputs)
-    gravity = sc.inputs["gravity"]
-    sp, sp_kind = make_specimen(sc, p.specimen)
-    kw = dict(controller=ctl, seed=int(seed), n_sub=int(p.n_sub))
-    skw = dict(kw, measure_cycles=int(p.measure_cycles), steady=steady)
-    u_fixed = math.nan
-    ref_failure = None
-    actuator = PrescribedBase() if base == "ideal" else _shaker(shaker, gravity)
-    if p.mode == "swept":
-        res = run_swept_sine(actuator, sp, float(f[0]), float(f[-1]), G, float(p.sweep_rate), law="log", **kw)
-    elif base in ("ideal", "rig"):
-        res = run_stepped_sine(actuator, sp, plan, G, min_dwell_s=dwell, **skw)
-    else:
-        f_ref = float(f[0]) if p.fixed_drive_at is None else float(p.fixed_drive_at)
-        ref = run_stepped_sine(actuator, sp, [f_ref], G, min_dwell_s=0.0, **dict(skw, steady=None))
-        if ref.points:
-            u_fixed = ref.points[0].drive_voltage
-            res = run_stepped_sine(_shaker(shaker, gravity), sp, plan, G, open_loop_drive=u_fixed,
-                                   min_dwell_s=max(dwell, fixed_dwell), **skw)
-        else:
-            res, ref_failure = ref, ref.failure
-    fail = res.failure or ref_failure
-    fid = sc.fidelity.as_dict()
-    modal = None if sc.uses_dem else sc.modal
-    common = dict(config=config, particles=sc.particles, level=G, base=base, specimen=sp_kind, n_modes=sc.modal.n,
-                  bed_seed=int(bed_seed) if sc.uses_dem else -1, noise_seed=int(seed), fixed_drive=u_fixed,
-                  failure=fail["message"] if fail else "", failure_limit=fail["limit"] if fail else "",
-                  failure_frequency=float(fail["frequency_hz"]) if fail else math.nan)
+    whole = _plan(p, f, p.inputs)
+    runs = []
+    for particles, plan in _parts(p, f, whole):
+        span = plan.span if isinstance(plan, AdaptivePlan) else f
+        sc = build_scene(config, G, span if span.size else f, particles=particles, fidelity=p.fidelity,
+                         inputs=p.inputs, bed_seed=bed_seed)
+        res, u_fixed = _drive(p, sc, plan, f, G, ctl, seed, dwell, fixed_dwell)
+        runs.append((sc, res, u_fixed))
+    fail = next((r[1].failure for r in runs if r[1].failure), None)
+    sc0 = runs[-1][0]
+    fid = sc0.fidelity.as_dict()
     rows = []
-    if p.mode == "stepped" and p.plan == "grid":
-        # one row per grid frequency, in grid order (points not reached after a stop: unmeasured)
-        by_f = {round(pt.frequency_hz, 9): (k, pt) for k, pt in enumerate(res.points)}
-        for fi in f:
-            hit = by_f.get(round(float(fi), 9))
-            rows.append(_point_row(hit[1], modal, hit[0]) if hit else _unmeasured_row(fi, "grid"))
-    else:
-        # every measured point in run order, then the coarse grid's points not reached
-        rows = [_point_row(pt, modal, k) for k, pt in enumerate(res.points)]
-        if p.mode == "stepped":
-            done = {round(pt.frequency_hz, 9) for pt in res.points if pt.stage == "coarse"}
-            rows += [_unmeasured_row(fi, "coarse") for fi in f if round(float(fi), 9) not in done]
-    peaks = {pk["stage"]: pk for pk in res.peaks}
-    for row in rows:
-        pk = peaks.get(row["stage"])
-        row.update(peak_frequency=pk["frequency"] if pk else math.nan, peak_rms=pk["amplitude"] if pk else math.nan,
-                   peak_resolution=pk["resolution"] if pk else math.nan,
-                   peak_at_edge=bool(pk["at_edge"]) if pk else False)
-    rows = [dict(common, **r) for r in rows]
+    for sc, res, u_fixed in runs:
+        modal = None if sc.uses_dem else sc.modal
+        common = dict(config=config, particles=sc.particles, level=G, base=base,
+                      specimen="coupled" if sc.uses_dem or p.specimen == "coupled" else "modal", n_modes=sc.modal.n,
+                      bed_seed=int(bed_seed) if sc.uses_dem else -1, noise_seed=int(seed), fixed_drive=u_fixed,
+                      failure=fail["message"] if fail else "", failure_limit=fail["limit"] if fail else "",
+                      failure_frequency=float(fail["frequency_hz"]) if fail else math.nan)
+        part = []
+        if p.mode == "stepped" and p.plan == "grid":
+            # one row per grid frequency, in grid order (points not reached after a stop: unmeasured)
+            by_f = {round(pt.frequency_hz, 9): (k, pt) for k, pt in enumerate(res.points)}
+            for fi in f:
+                hit = by_f.get(round(float(fi), 9))
+                part.append(_point_row(hit[1], modal, hit[0]) if hit else _unmeasured_row(fi, "grid"))
+        else:
+            # every measured point in run order, then the coarse grid's points not reached
+            part = [_point_row(pt, modal, k) for k, pt in enumerate(res.points)]
+            plan_coarse = res.settings.get("plan") or {}
+            if p.mode == "stepped":
+                done = {round(pt.frequency_hz, 9) for pt in res.points if pt.stage == "coarse"}
+                part += [_unmeasured_row(fi, "coarse") for fi in plan_coarse.get("coarse", ())
+                         if round(float(fi), 9) not in done]
+        peaks = {pk["stage"]: pk for pk in res.peaks}
+        for row in part:
+            pk = peaks.get(row["stage"])
+            row.update(peak_frequency=pk["frequency"] if pk else math.nan,
+                       peak_rms=pk["amplitude"] if pk else math.nan,
+                       peak_resolution=pk["resolution"] if pk else math.nan,
+                       peak_at_edge=bool(pk["at_edge"]) if pk else False)
+        rows += [dict(common, **r) for r in part]
     wall = time.perf_counter() - t_wall
     df = pd.DataFrame(rows)
     df["run_wall_s"] = wall
     for k, v in fid.items():
         df[f"fidelity_{k}"] = v
     df = df[[c for c in COLUMNS if c in df.columns] + [c for c in df.columns if c not in COLUMNS]]
-    df.attrs.update(settings=res.settings, failure=fail, shaker=res.shaker, specimen=res.specimen, peaks=res.peaks)
+    last = runs[-1][1]
+    df.attrs.update(settings=last.settings, failure=fail, shaker=last.shaker, specimen=last.specimen,
+                    peaks=[pk for _, r, _ in runs for pk in r.peaks])
     return df
+
+
+def _drive(p: Sec3Point, sc, plan, f: np.ndarray, G: float, ctl, seed: int, dwell: float, fixed_dwell: float):
+    """One driver run of a point on scene ``sc``: ``(SineTestResult, fixed drive or NaN)``."""
+    steady = _dwell(p, sc, f, p.inputs)
+    sp, _ = make_specimen(sc, p.specimen)
+    kw = dict(controller=ctl, seed=int(seed), n_sub=int(p.n_sub))
+    skw = dict(kw, measure_cycles=int(p.measure_cycles), steady=steady)
+    gravity = sc.inputs["gravity"]
+    actuator = PrescribedBase() if p.base == "ideal" else _shaker(p.shaker, gravity)
+    if p.mode == "swept":
+        return run_swept_sine(actuator, sp, float(f[0]), float(f[-1]), G, float(p.sweep_rate), law="log", **kw), \
+            math.nan
+    if p.base in ("ideal", "rig"):
+        return run_stepped_sine(actuator, sp, plan, G, min_dwell_s=dwell, **skw), math.nan
+    f_ref = float(f[0]) if p.fixed_drive_at is None else float(p.fixed_drive_at)
+    ref = run_stepped_sine(actuator, sp, [f_ref], G, min_dwell_s=0.0, **dict(skw, steady=None))
+    if not ref.points:
+        return ref, math.nan
+    u_fixed = ref.points[0].drive_voltage
+    return run_stepped_sine(_shaker(p.shaker, gravity), sp, plan, G, open_loop_drive=u_fixed,
+                            min_dwell_s=max(dwell, fixed_dwell), **skw), u_fixed
 
 
 # --------------------------------------------------------------------------- campaign task
 def _validate(point: dict) -> None:
     p = Sec3Point.from_dict(point)
     f = grid(p.frequencies)
-    inputs = _inputs(p.inputs)
+    inputs = sec3_inputs(p.inputs)
     sc = Scene(inputs, p.config, Excitation("base", float(p.level), float(f[0])),
                Fidelity.load(**dict(p.fidelity or {})), p.particles)
     if p.mode == "swept" and (f.size < 2 or p.base == "fixed"):
@@ -474,7 +516,9 @@ def _validate(point: dict) -> None:
 @register_task("sec3_sine", validate=_validate)
 def sec3_sine(point: dict, seed: int):
     """One Sec. 3 stepped-sine run (module docstring): rows per grid frequency."""
-    df = run_point(Sec3Point.from_dict(point), seed)
+    p = Sec3Point.from_dict(point)
+    df = run_point(p, seed)
+    df["point_name"] = p.point_name or ""
     # table-valued inputs (the grid, controller and shaker overrides) as JSON text, so that the
     # campaign table keeps them as plain columns
     for k, v in point.items():
@@ -498,68 +542,12 @@ def campaign_controller(config: str = "baseline", base: str = "rig") -> dict:
 
 
 # --------------------------------------------------------------------------- peaks and shift
-def modal_peak_frequencies(config: str, inputs: Mapping | None = None, n_modes: int = 2) -> dict:
-    """Natural frequencies (Hz) of the modes in 4–12 Hz: ``{mode: (f_fixed, f_free)}``.
-
-    ``f_fixed`` with the particles glued to the floor, ``f_free`` with no particle in contact
-    (the same number for configurations without particles).
-    """
-    inp = _inputs(inputs)
-    free = build(inp, config, "detached").beam.modes(n_modes).frequency
-    fixed = build(inp, config, GLUED).beam.modes(n_modes).frequency if Config.parse(config).has_particles else free
-    return {k + 1: (float(fixed[k]), float(free[k])) for k in range(n_modes) if 4.0 <= free[k] <= 12.0}
-
-
 def peak_grid(config: str, step_hz: float, half_points: int, inputs: Mapping | None = None) -> list[float]:
     """A grid of multiples of ``step_hz`` (Hz): the ``half_points`` points either side of each
     natural frequency of ``config`` in 4–12 Hz (and the nearest one), ascending."""
     modes = modal_peak_frequencies(config, inputs)
     step = float(step_hz)
     return sorted({round(step * (round(f / step) + k), 9) for lo, f in modes.values() for k in range(-half_points, half_points + 1)})
-
-
-def sec3_peaks(table, *, value: str = "rms_accel_abs", margin: float = 0.03,
-               keys: Sequence[str] = ("config", "level", "base"), inputs: Mapping | None = None):
-    """Refined resonance peaks of every curve of a Sec. 3 table (:func:`analysis.frf.peak_table`).
-
-    Each mode is sought in the band between its particles-fixed and particles-free natural
-    frequency (:func:`modal_peak_frequencies`) widened by ``margin`` on both sides; a mode whose
-    band holds no point of a curve's grid is not sought on that curve.  Rows not measured are
-    left out.  Returns the peak table (columns ``keys``, ``mode``, ``frequency``,
-    ``amplitude``, ``resolution``, ..., see :func:`analysis.frf.peak_table`) plus
-    ``f_fixed`` and ``f_free`` (Hz).
-    """
-
-    t = table[table["measured"].astype(bool)] if "measured" in table.columns else table
-    t = t.rename(columns={value: "_value"})[list(keys) + ["frequency", "_value"]].dropna()
-    refs = {c: modal_peak_frequencies(c, inputs) for c in t["config"].unique()}
-    parts = []
-    for _, curve in t.groupby(list(keys), sort=True):
-        f = curve["frequency"].to_numpy(float)
-        bands = {m: (lo * (1 - margin), hi * (1 + margin)) for m, (lo, hi) in refs[curve["config"].iloc[0]].items()}
-        bands = {m: b for m, b in bands.items() if np.any((f >= b[0]) & (f <= b[1]))}   # modes the grid covers
-        if bands:
-            parts.append(peak_table(curve, bands, keys=keys, value="_value"))
-    cols = list(keys) + ["mode", "frequency", "amplitude"]
-    out = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
-    out["f_fixed"] = [refs[c][m][0] for c, m in zip(out["config"], out["mode"])]
-    out["f_free"] = [refs[c][m][1] for c, m in zip(out["config"], out["mode"])]
-    return out
-
-
-def sec3_shift(peaks):
-    """Peak frequency against level per (config, base, mode) (:func:`analysis.frf.frequency_shift`)
-    with ``position`` = (f − f_fixed)/(f_free − f_fixed) for the configurations with particles
-    (0: bed locked to the floor, 1: no particle in contact), NaN for the others."""
-
-    parts = []
-    for (cfg, base), p in peaks.groupby(["config", "base"], sort=True):
-        lim = {int(m): (float(a), float(b)) for m, a, b in zip(p["mode"], p["f_fixed"], p["f_free"]) if a != b}
-        s = frequency_shift(p, keys=("config", "base", "mode"), limits=lim if lim else None)
-        if "position" not in s.columns:
-            s["position"] = math.nan
-        parts.append(s)
-    return pd.concat(parts, ignore_index=True)
 
 
 # --------------------------------------------------------------------------- figures

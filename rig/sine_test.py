@@ -581,16 +581,22 @@ class AdaptivePlan:
     bands : tuple of (low, high)  Where to search a peak (Hz), one search each.
     xtol : float  Frequency resolution: half width of the final bracket (Hz).
     step : float  First local steps of a search (Hz).
+    labels : tuple  A label per band (e.g. the mode number): the search's stage is ``peak<label>``;
+        default 1, 2, ...
+    starts : tuple  A start per band (Hz, or None: the coarse point of largest response in the band,
+        else the band's middle), e.g. the peak of another run over the same band.
     """
 
     coarse: tuple
     bands: tuple
     xtol: float = 0.01
     step: float = 0.05
+    labels: tuple = ()
+    starts: tuple = ()
 
     def check(self) -> None:
         f = np.asarray(self.coarse, dtype=float)
-        if f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(np.diff(f) <= 0):
+        if (f.size == 0 and not self.bands) or not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(np.diff(f) <= 0):
             raise InputError(f"adaptive plan coarse = {list(self.coarse)!r}; valid: increasing frequencies > 0 Hz")
         if not (math.isfinite(self.xtol) and self.xtol > 0):
             raise InputError(f"adaptive plan xtol = {self.xtol!r} Hz; valid: a finite number > 0 Hz")
@@ -600,6 +606,27 @@ class AdaptivePlan:
             if len(b) != 2 or not (0 < b[0] < b[1] and math.isfinite(b[1])):
                 raise InputError(f"adaptive plan bands = {list(self.bands)!r}; valid: (low, high) pairs in Hz, "
                                  "0 < low < high")
+        for name in ("labels", "starts"):
+            v = getattr(self, name)
+            if v and len(v) != len(self.bands):
+                raise InputError(f"adaptive plan {name} = {list(v)!r}; valid: one per band ({len(self.bands)})")
+        for b, x in zip(self.bands, self.starts):
+            if x is not None and not (b[0] <= x <= b[1]):
+                raise InputError(f"adaptive plan start {x!r} Hz; valid: inside its band [{b[0]!r}, {b[1]!r}] Hz")
+
+    def start(self, k: int, coarse: Sequence[PointLog] = ()) -> float:
+        """Where band ``k`` (from 0)'s search starts (Hz): the given start, else the coarse point of
+        largest response inside the band, else the band's middle."""
+        lo, hi = self.bands[k]
+        if self.starts and self.starts[k] is not None:
+            return float(self.starts[k])
+        inside = [p for p in coarse if lo <= p.frequency_hz <= hi]
+        return max(inside, key=lambda p: p.response_rms).frequency_hz if inside else 0.5 * (lo + hi)
+
+    @property
+    def first(self) -> float:
+        """The plan's first frequency (Hz)."""
+        return float(self.coarse[0]) if len(self.coarse) else self.start(0)
 
     @property
     def span(self) -> np.ndarray:
@@ -613,8 +640,8 @@ class AdaptivePlan:
         peaks = []
         for k, (lo, hi) in enumerate(self.bands, 1):
             inside = [p for p in coarse if lo <= p.frequency_hz <= hi]
-            start = max(inside, key=lambda p: p.response_rms).frequency_hz if inside else 0.5 * (lo + hi)
-            stage = f"peak{k}"
+            start = self.start(k - 1, coarse)
+            stage = f"peak{self.labels[k - 1] if self.labels else k}"
             known = {float(start): p for p in inside if p.frequency_hz == start}  # measured already
 
             def evaluate(f, best, stage=stage, known=known):
@@ -672,7 +699,7 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
     if plan is not None:
         plan.check()
         freqs = plan.span
-        first = float(plan.coarse[0])
+        first = plan.first
     else:
         freqs = np.asarray(frequencies_hz, dtype=float).reshape(-1)
         if freqs.size == 0 or not np.all(np.isfinite(freqs)) or np.any(freqs <= 0):

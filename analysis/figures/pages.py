@@ -324,7 +324,8 @@ def calibration_page(book, ctx) -> None:
 #: and the particles-free absorber
 SEC3_PANELS = ((("baseline", "pd"), "(a) PD"), (("baseline", "absorber", "tmpd"), "(b) TMPD"))
 #: line style per Sec. 3 base drive (rig/sec3.py: rig = shaker + loop, ideal = prescribed base, fixed = no loop)
-BASE_STYLE = {"rig": dict(ls="-", marker="o", ms=2.5), "ideal": dict(ls="--"), "fixed": dict(ls=":")}
+BASE_STYLE = {"rig": dict(ls="-", marker="o", ms=2.5), "ideal": dict(ls="--", marker=".", ms=2.5),
+              "fixed": dict(ls=":")}
 
 
 def sec3_pages(book, ctx) -> None:
@@ -393,6 +394,7 @@ def sec3_pages(book, ctx) -> None:
             pos = axes[0].get_position()
             fig.legend(list(entries.values()), list(entries), loc="lower center", ncol=3, fontsize=6.8,
                        frameon=False, bbox_to_anchor=(0.5 * (pos.x0 + pos.x1), pos.y1 + 0.025))
+    _sec3_peak_page(book, ctx, t)
     if "control_error" not in df.columns:
         missing_page(book, "Sec. 3 control-loop performance", f"column control_error in {t.path.name}",
                      [ctx.command("sec3")], ["The rig campaign table has no control_error."])
@@ -400,24 +402,85 @@ def sec3_pages(book, ctx) -> None:
     err = df["control_error"].astype(float)
     rig = df[df["base"] == "rig"] if "base" in df.columns else df
     worst = float(np.nanmax(np.abs(rig["control_error"].astype(float)))) if len(rig) else float("nan")
+    fixed = df[df["base"] == "fixed"] if "base" in df.columns else df.iloc[:0]
     cap = [f"What to look at: the relative deviation of the achieved base acceleration from its target at every measured "
-           f"point, for the closed loop ('rig', filled markers) and, where stored, the shaker at a fixed drive ('fixed', "
-           f"open markers); the loop's bound is +/-2 % (green band). Worst |error| with the loop: "
-           f"{100 * worst:.2f} % over {len(rig)} points; all bases: {int(err.notna().sum())} points.",
-           _quick_tag(ctx, "sec3")]
+           f"point. Left, the closed loop ('rig') on its own scale, with the loop's +/-2 % bound (green band); right, the "
+           f"shaker at a fixed drive ('fixed', open markers: the drive the loop needed at the first frequency), whose "
+           f"errors are two orders of magnitude larger. Worst |error| with the loop: {100 * worst:.2f} % over {len(rig)} "
+           f"points; all bases: {int(err.notna().sum())} points.", _quick_tag(ctx, "sec3")]
     with book.page("Sec. 3 control-loop performance", cap) as (fig, rect):
-        ax = fig.add_axes((rect[0] + 0.05, rect[1] + 0.08, rect[2] - rect[0] - 0.32, rect[3] - rect[1] - 0.12))
-        for (cfg, base), g in df.groupby(["config", "base"] if "base" in df.columns else ["config", "config"]):
-            st = STYLE.get(cfg, {})
-            ax.plot(g["frequency"], 100 * g["control_error"].astype(float), ls="none", marker=st.get("marker", "o"),
-                    ms=3.5, color=st.get("color"), mfc="none" if base == "fixed" else st.get("color"),
-                    label=st.get("label", cfg).split(" (")[0] + ("" if base == cfg else f", {base}"))
-        ax.axhspan(-2, 2, color="#d9f2d9", alpha=0.6, label="+/-2 %")
-        ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel("control error (%)")
-        ax.set_title("Achieved base acceleration / target - 1", fontsize=9)
-        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-        ax.grid(alpha=0.3)
+        w = rect[2] - rect[0]
+        panels = ((rig, (rect[0] + 0.04, rect[1] + 0.08, 0.42 * w, rect[3] - rect[1] - 0.14), "closed loop (rig)"),
+                  (fixed, (rect[0] + 0.04 + 0.53 * w, rect[1] + 0.08, 0.42 * w, rect[3] - rect[1] - 0.14),
+                   "fixed drive, no loop"))
+        for sel, box, name in panels:
+            ax = fig.add_axes(box)
+            for cfg, g in sel.groupby("config"):
+                st = STYLE.get(cfg, {})
+                ax.plot(g["frequency"], 100 * g["control_error"].astype(float), ls="none", marker=st.get("marker", "o"),
+                        ms=3.0, color=st.get("color"), mfc="none" if name.startswith("fixed") else st.get("color"),
+                        label=st.get("label", cfg).split(" (")[0])
+            ax.axhspan(-2, 2, color="#d9f2d9", alpha=0.6, label="+/-2 %")
+            if name.startswith("closed"):
+                lim = max(2.5, 1.15 * 100 * worst) if math.isfinite(worst) else 2.5
+                ax.set_ylim(-lim, lim)
+            ax.set_xlabel("frequency (Hz)", fontsize=8)
+            ax.set_ylabel("control error (%)", fontsize=8)
+            ax.set_title(f"Achieved base acceleration / target - 1: {name}", fontsize=9)
+            ax.tick_params(labelsize=7)
+            if not sel.empty:
+                ax.legend(fontsize=6.5, loc="best")
+            else:
+                ax.text(0.5, 0.5, "no points stored", transform=ax.transAxes, ha="center", fontsize=8)
+            ax.grid(alpha=0.3)
+
+
+def _sec3_peak_page(book, ctx, t) -> None:
+    """Sec. 3 peaks with their uncertainty, the shift with level, and the paper's claims (Sec. 3.2)."""
+    title = "Sec. 3 peak frequencies, their shift with level, and the paper's claims"
+    d = ctx.sec3
+    pk, sh, cl = d.peaks, d.shift, d.claims
+    if pk.empty:
+        missing_page(book, title, f"peaks in {t.path.name}", [ctx.command("sec3")],
+                     ["No curve of the table reaches a mode's band."])
+        return
+    cap = ["What to look at: every resonance peak of the Sec. 3 curves (adaptive plan: the closed-loop peak "
+           "search's result, its uncertainty the bracket's half width and the frequency span within the steady "
+           "dwell's tolerance of the peak, in quadrature; grid: the SDOF refinement's), the shift of the particle "
+           "configurations' peaks from the lowest level with its uncertainty, and whether it points toward the "
+           "particles-free frequency (Sec. 3.2) by more than that uncertainty; then the paper's Sec. 3.2 claims, one "
+           "per row, each with the numbers behind the verdict.", _quick_tag(ctx, "sec3")]
+    rows = []
+    key_cols = ["config", "base", "mode"]
+    shift_by = {(r.config, r.base, int(r.mode), round(float(r.level), 9)): r for r in sh.itertuples()} \
+        if "shift_uncertainty" in sh.columns else {}
+    for (cfg, base, mode), g in pk.sort_values(key_cols + ["level"]).groupby(key_cols, sort=False):
+        f_fix, f_free = float(g["f_fixed"].iloc[0]), float(g["f_free"].iloc[0])
+        for r in g.itertuples():
+            s = shift_by.get((cfg, base, int(mode), round(float(r.level), 9)))
+            shift = "" if s is None or s.shift_uncertainty == 0 else \
+                f"{1e3 * s.shift:+.1f} +/- {1e3 * s.shift_uncertainty:.1f}"
+            toward = "" if s is None or s.toward_free is None else ("yes" if s.toward_free else "no")
+            sig = "" if s is None or s.shift_uncertainty == 0 else ("yes" if s.significant else "no")
+            unc = f"{1e3 * r.uncertainty:.1f}" if math.isfinite(r.uncertainty) else "unresolved"
+            rows.append([cfg, base, int(mode), f"{r.level:g}", f"{r.frequency:.4f}", unc, r.method,
+                         f"{f_fix:.3f} / {f_free:.3f}" if f_fix != f_free else f"{f_fix:.3f}", shift, toward, sig])
+    with book.page(title, cap) as (fig, rect):
+        left, bottom, right, top = rect
+        n = len(rows)
+        split = top - min(0.6, 0.03 + 0.0155 * (n + 2)) * (top - bottom) / 0.8
+        draw_table(fig, (left, split, right, top),
+                   ["config", "base", "mode", "G (m/s^2)", "peak (Hz)", "+/- (mHz)", "method", "fixed / free (Hz)",
+                    "shift (mHz)", "toward free", "> uncertainty"], rows,
+                   widths=[0.8, 0.6, 0.5, 0.8, 0.9, 0.9, 0.7, 1.4, 1.3, 0.9, 1.0], fontsize=6.5,
+                   row_height=0.16, title="Peaks and their shift from the lowest level")
+        crow = [[r.claim, r.base, "-" if r.holds is None else ("yes" if r.holds else "no"), r.detail]
+                for r in cl.itertuples()]
+        col = [[None, None, None if r.holds is None else ("#d9f2d9" if r.holds else "#f7d4d4"), None]
+               for r in cl.itertuples()]
+        draw_table(fig, (left, bottom, right, split - 0.02), ["claim (Sec. 3.2)", "base", "holds", "numbers"], crow,
+                   widths=[3.2, 0.5, 0.5, 6.2], fontsize=6.2, colours=col, row_height=0.3,
+                   title="The paper's claims", wrap_lines={0: 2, 3: 3})
 
 
 # ----------------------------------------------------------------------------------------- Fig. 10

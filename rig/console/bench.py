@@ -4,7 +4,8 @@
 (:func:`rig.bench.dem.bench_dem`, beside LAMMPS with ``--lammps``).  ``tmpd bench accuracy``:
 speed against error of the fidelity settings (:func:`rig.bench.accuracy.bench_accuracy`).
 ``tmpd bench steady``: the steady-state rules against long records
-(:func:`rig.bench.steady.bench_steady`).
+(:func:`rig.bench.steady.bench_steady`).  ``tmpd bench dwell``: Sec. 3's steady-state dwell against
+the 20-s-dwell-from-rest reference (:func:`rig.bench.dwell.bench_dwell`).
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from pathlib import Path
 from tmpd.analysis.jsonio import dumps
 from tmpd.rig.bench.accuracy import bench_accuracy
 from tmpd.rig.bench.dem import BENCHES, bench_dem, lammps_executable
+from tmpd.rig.bench.dwell import bench_dwell
 from tmpd.rig.bench.steady import bench_steady
 from tmpd.rig.console.common import positive_int
 from tmpd.sim.errors import InputError
@@ -25,7 +27,8 @@ from tmpd.sim.errors import InputError
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("which", choices=BENCHES,
                         help="what to benchmark: dem (the DEM engine), accuracy (fidelity settings: speed against error), "
-                             "steady (the steady-state rules against long records)")
+                             "steady (the steady-state rules against long records), dwell (Sec. 3's steady-state dwell against "
+                             "the 20 s dwell from rest)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     parser.add_argument("--steps", type=int, default=None,
                         help="timed steps per level (default: one whole drive cycle)")
@@ -63,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
         return _run_steady(args)
     if args.which == "accuracy":
         return _run_accuracy(args)
+    if args.which == "dwell":
+        return _run_dwell(args)
     return _run_dem(args)
 
 
@@ -112,6 +117,26 @@ def _run_accuracy(args: argparse.Namespace) -> int:
               + ", ".join(sorted(per['point_name'].unique())))
     print(f"fastest within {100 * args.tolerance:g} % at every point: {chosen or 'none'}")
     print("written: " + ", ".join(str(f) for f in res["files"]))
+    return 0
+
+
+def _run_dwell(args: argparse.Namespace) -> int:
+    res = bench_dwell(args.workers, args.out, args.analyse_only)
+    rows = res["rows"]
+    if args.json:
+        print(dumps({"table": str(res["table"]), "file": str(res["file"]), "failed": res["failed"],
+                     "rows": rows.to_dict(orient="records")}))
+        return 0
+    print("Sec. 3 dwell: the plan (steady-state rule, from the previous point's state) against 20 s from rest")
+    print(f"  {'config':6s} {'G':>5s} {'Hz':>6s} {'plan':>7s} {'reference':>10s} {'plan/ref-1':>10s} {'dwell s':>8s} stop")
+    for r in rows.itertuples():
+        print(f"  {r.config:6s} {r.level:5.2f} {r.frequency:6.2f} {r.particles:>7s} {r.reference_rms:10.4f} "
+              f"{100 * r.error:+9.2f}% {r.plan_dwell_s:8.1f} {r.dwell_stop}")
+    if len(rows):
+        print(f"  worst |error| {100 * rows['error'].abs().max():.2f} % over {len(rows)} points")
+    if res["failed"]:
+        print(f"  {res['failed']} points failed")
+    print(f"written: {res['file']}")
     return 0
 
 
