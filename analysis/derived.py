@@ -45,7 +45,7 @@ from tmpd.analysis.accuracy import choose, compare
 from tmpd.analysis.bounds import SIMULATED_CHECKS, check_modal
 from tmpd.analysis.energy import table3, table4
 from tmpd.analysis.frf import find_peak, frequency_shift, shift_trend, suppression_ratio
-from tmpd.analysis.sec3 import sec3_claims, sec3_peaks, sec3_shift
+from tmpd.analysis.sec3 import sec3_claims, sec3_peaks, sec3_shift, sweep_comparison
 from tmpd.analysis.results import BENCHMARKS, CAMPAIGNS, BenchFiles, CampaignTable, ResultSet, StoredCheck, campaign_command
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import UNITS
@@ -812,6 +812,15 @@ class Context:
         errors = {m: float(self.paper[f"sec3.resonance_error_mode{m}"].value) for m in (1, 2)
                   if f"sec3.resonance_error_mode{m}" in self.paper}
         return Sec3(peaks, shift, sec3_claims(t, peaks, shift, errors))
+
+    @cached_property
+    def sec3_sweep(self):
+        """:func:`analysis.sec3.sweep_comparison` of the sweep table against the stepped Sec. 3 table
+        (None without the latter)."""
+        st = self.rs.get("sec3")
+        if st is None:
+            return None
+        return sweep_comparison(self.rs.get("sec3_sweep").frame, st.frame)
 
     @cached_property
     def fig11(self) -> Fig11:

@@ -32,6 +32,7 @@ from tmpd.sim.parameters import data_dir, load_results
 #: campaign name -> what it replicates; the order of the report
 CAMPAIGNS: dict[str, str] = {
     "sec3": "Sec. 3 rig campaign (Figs. 7-9): shaker, sine controller, base excitation",
+    "sec3_sweep": "Sec. 3 swept sine at three rates beside the stepped sine, G = 0.30 m/s^2",
     "fig10": "Fig. 10: frequency responses of the four configurations, A = 0.11 N",
     "fig11": "Fig. 11: suppression ratio per force level, modes 1 and 2",
     "table3": "Table 3, Figs. 12-13: energies over the first 10 s at the response peaks",

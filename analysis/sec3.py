@@ -18,7 +18,7 @@ from tmpd.sim.configs import GLUED, Config
 from tmpd.sim.parameters import load_inputs
 from tmpd.sim.structure import build
 
-__all__ = ["sec3_inputs", "modal_peak_frequencies", "mode_bands", "sec3_peaks", "sec3_shift", "sec3_claims", "dwell_comparison"]
+__all__ = ["sec3_inputs", "modal_peak_frequencies", "mode_bands", "sec3_peaks", "sec3_shift", "sec3_claims", "dwell_comparison", "sweep_comparison"]
 
 
 def sec3_inputs(overrides: Mapping | None):
@@ -165,7 +165,8 @@ def sec3_claims(table, peaks, shift, resonance_errors: Mapping[int, float] | Non
 
     ``table`` the campaign table, ``peaks`` = :func:`sec3_peaks` (with uncertainty), ``shift`` =
     :func:`sec3_shift` of them, ``resonance_errors`` the paper's ``{mode: %}`` (its simulation
-    against its test for "the undamped baseline", read as configuration 3: data/paper_results.toml).
+    against its test for "the undamped baseline", read as configuration 3: data/paper_results.toml), as
+    fractions (0.0126 for 1.26 %).
     Returns rows ``claim``, ``base``, ``holds`` (True, False, or None where the table cannot tell),
     ``detail`` (the numbers behind the verdict).
     """
@@ -178,7 +179,7 @@ def sec3_claims(table, peaks, shift, resonance_errors: Mapping[int, float] | Non
             s = shift[(shift["config"] == cfg) & (shift["base"] == base) & (shift["mode"] == mode)] \
                 if "toward_free" in shift.columns else shift.iloc[:0]
             moved = s[~np.isclose(s["level"], s["level"].min())] if len(s) else s
-            claim = f"{name}: the peak shifts toward the particles-free frequency as G rises"
+            claim = f"{name}: peak shifts toward the particles-free frequency as G rises"
             if len(s) < 2:
                 rows.append(dict(claim=claim, base=base, holds=None, detail="fewer than two levels with a peak"))
                 continue
@@ -196,7 +197,7 @@ def sec3_claims(table, peaks, shift, resonance_errors: Mapping[int, float] | Non
         if levels:
             lo = levels[0]
             a, p = peak_rms.get(("absorber", lo, base)), peak_rms.get(("pd", lo, base))
-            claim = f"At G = {lo:g} m/s^2 the undamped absorber suppresses better than the PD"
+            claim = f"G = {lo:g} m/s^2: the undamped absorber suppresses better than the PD"
             if a is None or p is None:
                 rows.append(dict(claim=claim, base=base, holds=None, detail="absorber or PD missing at that level"))
             else:
@@ -210,23 +211,23 @@ def sec3_claims(table, peaks, shift, resonance_errors: Mapping[int, float] | Non
             best.append(min(vals, key=vals.get) == "tmpd")
             per.append(f"G = {lv:g}: " + ", ".join(f"{c} {v:.3g}" for c, v in vals.items()))
         ok = all(best) if best else None
-        rows.append(dict(claim="The TMPD suppresses most (lowest largest RMS tip acceleration at every level)",
+        rows.append(dict(claim="The TMPD suppresses most (lowest peak RMS at every level)",
                          base=base, holds=ok if per else None, detail="; ".join(per) or "configurations missing"))
         if resonance_errors:
             pk = peaks[(peaks["config"] == "absorber") & (peaks["base"] == base)]
             ref = modal_peak_frequencies("absorber")
             for mode, paper in sorted(resonance_errors.items()):
                 q = pk[pk["mode"] == mode]
-                claim = f"Resonance {mode} of the undamped structure (configuration 3) against the modal analysis"
+                claim = f"Configuration 3, resonance {mode}: rig vs modal analysis"
                 if q.empty:
                     rows.append(dict(claim=claim, base=base, holds=None, detail="no peak"))
                     continue
                 f_n = ref[mode][1]
                 err = 100 * (q["frequency"].to_numpy(float) / f_n - 1)
-                rows.append(dict(claim=claim, base=base, holds=bool(np.all(np.abs(err) <= abs(paper))),
+                rows.append(dict(claim=claim, base=base, holds=bool(np.all(np.abs(err) <= 100 * abs(paper))),
                                  detail=(f"{', '.join(f'{e:+.2f}' for e in err)} % at G = "
-                                         f"{', '.join(f'{v:g}' for v in q['level'])} (f_n = {f_n:.3f} Hz); the "
-                                         f"paper's simulation vs its test: {paper:g} %")))
+                                         f"{', '.join(f'{v:g}' for v in q['level'])} (f_n = {f_n:.3f} Hz); within the "
+                                         f"paper's simulation-vs-test error {100 * paper:g} %?")))
     return pd.DataFrame(rows, columns=["claim", "base", "holds", "detail"])
 
 
@@ -256,3 +257,36 @@ def dwell_comparison(table) -> pd.DataFrame:
                          plan_dwell_s=float(q["t_end"] - q["t_start"]), dwell_stop=str(q["dwell_stop"])))
     return pd.DataFrame(rows, columns=["config", "level", "frequency", "particles", "reference_rms", "plan_rms",
                                        "error", "plan_dwell_s", "dwell_stop"])
+
+
+def sweep_comparison(sweep, stepped, margin: float = 0.08) -> pd.DataFrame:
+    """Swept-sine peaks against the stepped sine's at the same configuration, level and base.
+
+    ``sweep`` holds the rows of the swept runs (``sine = "swept"``, one per loop update, with
+    ``sweep_rate`` in oct/min), ``stepped`` a stepped table (the Sec. 3 campaign). In each mode's band
+    widened by ``margin`` (a sweep drags a lightly damped peak beyond the band), the sweep's peak is
+    its largest logged RMS and the frequency it was logged at (the window's centre); the stepped peak
+    is :func:`sec3_peaks`'. Returns ``config``, ``level``, ``base``, ``mode``, ``sweep_rate``,
+    ``f_sweep``, ``f_stepped`` (Hz), ``frequency_error`` (f_sweep / f_stepped - 1), ``rms_sweep``,
+    ``rms_stepped`` (m/s^2), ``rms_ratio``.
+    """
+    sw = sweep[sweep["measured"].astype(bool)] if "measured" in sweep.columns else sweep
+    st_peaks = sec3_peaks(stepped)
+    rows = []
+    for (cfg, lv, base, rate), g in sw.groupby(["config", "level", "base", "sweep_rate"], sort=True):
+        for mode, (lo, hi) in modal_peak_frequencies(cfg).items():
+            a, b = min(lo, hi) * (1 - margin), max(lo, hi) * (1 + margin)
+            band = g[(g["frequency"] >= a) & (g["frequency"] <= b)]
+            if band.empty:
+                continue
+            j = band["rms_accel_abs"].idxmax()
+            ref = st_peaks[(st_peaks["config"] == cfg) & np.isclose(st_peaks["level"], lv) &
+                           (st_peaks["base"] == base) & (st_peaks["mode"] == mode)]
+            f_st = float(ref["frequency"].iloc[0]) if len(ref) else math.nan
+            a_st = float(ref["amplitude"].iloc[0]) if len(ref) else math.nan
+            f_sw, a_sw = float(band.loc[j, "frequency"]), float(band.loc[j, "rms_accel_abs"])
+            rows.append(dict(config=cfg, level=float(lv), base=base, mode=int(mode), sweep_rate=float(rate),
+                             f_sweep=f_sw, f_stepped=f_st, frequency_error=f_sw / f_st - 1, rms_sweep=a_sw,
+                             rms_stepped=a_st, rms_ratio=a_sw / a_st))
+    return pd.DataFrame(rows, columns=["config", "level", "base", "mode", "sweep_rate", "f_sweep", "f_stepped",
+                                       "frequency_error", "rms_sweep", "rms_stepped", "rms_ratio"])

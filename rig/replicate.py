@@ -27,7 +27,9 @@ from tmpd.rig.check import run_checks as _run_bounds
 from tmpd.sim.errors import InputError
 
 #: the campaigns of the replica, in the paper's order
-REPLICA = ("sec3", "fig10", "fig11", "table3", "fig14", "table4", "fig15")
+REPLICA = ("sec3", "sec3_sweep", "fig10", "fig11", "table3", "fig14", "table4", "fig15")
+#: campaigns of the full replica only (``--quick`` leaves them out: the main job's time)
+FULL_ONLY = ("sec3_sweep",)
 
 
 def replicate(quick: bool = False, out: str | Path = "results", workers: int | None = None,
@@ -47,6 +49,10 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
     report = Path(report) if report is not None else Path("reports") / f"tmpd-replica{'-quick' if quick else ''}.pdf"
     runs, absent = [], {}
     for name in REPLICA:
+        if quick and name in FULL_ONLY:
+            absent[name] = "full replica only (tmpd replicate without --quick)"
+            print(f"tmpd replicate: {name}: skipped, {absent[name]}", file=stream)
+            continue
         f = campaign_file(name)
         if not f.is_file():
             absent[name] = f"data/campaigns/{name}.toml does not exist yet"

@@ -145,6 +145,10 @@ COLUMNS: dict[str, str] = {
     "cycles": "whole cycles measured",
     "fixed_drive": "the held drive of a fixed run (V; NaN otherwise)",
     "stage": "grid (a given grid), coarse or peak<k> (an adaptive plan's coarse grid or its peak search in mode k's band), sweep (a swept-sine log row)",
+    "sine": "stepped or swept",
+    "plan": "grid or adaptive (stepped sine; empty for a sweep)",
+    "dwell": "fixed or steady",
+    "sweep_rate": "logarithmic sweep rate (oct/min; NaN for a stepped sine)",
     "order": "run order of the point within its run (-1: not reached)",
     "dwell_stop": "what ended the dwell: fixed (settled and min_dwell_s), steady (the steady-state rule), cap (max_dwell_s reached, not steady)",
     "peak_frequency": "the peak search's result for this row's stage (Hz; NaN outside a peak stage)",
@@ -163,8 +167,8 @@ COLUMNS: dict[str, str] = {
 
 #: the specimens a run can ask for
 SPECIMENS = ("auto", "coupled")
-#: stepped or swept sine; a grid or an adaptive plan; a fixed or a steady-state dwell
-MODES = ("stepped", "swept")
+#: stepped or swept sine (key sine); a grid or an adaptive plan; a fixed or a steady-state dwell
+SINES = ("stepped", "swept")
 PLANS = ("grid", "adaptive")
 DWELLS = ("fixed", "steady")
 
@@ -213,7 +217,7 @@ class Sec3Point(TaskPoint):
                         valid="an integer >= 0")
     inputs: dict | None = key(None, doc="input overrides (dotted keys, SI)", check=is_table, valid="a table")
     fidelity: dict | None = key(None, doc="data/fidelity.toml overrides", check=is_table, valid="a table")
-    mode: str = key("stepped", doc="stepped or swept sine", check=one_of(MODES), valid=", ".join(MODES))
+    sine: str = key("stepped", doc="stepped or swept sine", check=one_of(SINES), valid=", ".join(SINES))
     plan: str = key("grid", doc="grid (the frequencies as given) or adaptive (coarse grid + a peak search per mode)",
                     check=one_of(PLANS), valid=", ".join(PLANS))
     xtol: float = key(0.01, unit="Hz", doc="adaptive plan: frequency resolution (half width of the final bracket)",
@@ -378,7 +382,7 @@ def _parts(p: Sec3Point, f: np.ndarray, plan):
     on configuration 2 or 4 is split (model only what each point needs): the coarse points and the
     peak-search bands where the bed cannot lift off (:func:`lift_off`, bands sampled every 0.01 Hz)
     run on the glued model, the rest with the DEM, each as one phase-continuous run."""
-    if not (p.particles == AUTO and Config.parse(p.config).has_particles and p.mode == "stepped"
+    if not (p.particles == AUTO and Config.parse(p.config).has_particles and p.sine == "stepped"
             and isinstance(plan, AdaptivePlan) and p.base in ("ideal", "rig")):
         return [(p.particles, plan)]
     lifts = lift_off(p.config, p.level, f, p.fidelity, p.inputs)
@@ -416,8 +420,8 @@ def run_point(point: Sec3Point, seed: int = 0):
     G = float(p.level)
     dwell, fixed_dwell = float(p.min_dwell_s), float(p.fixed_min_dwell_s)
     ctl = _controller(p.controller)
-    if p.mode == "swept" and (f.size < 2 or base == "fixed"):
-        raise InputError(f"mode = 'swept' with base = {base!r} and {f.size} frequencies; valid: base 'rig' or "
+    if p.sine == "swept" and (f.size < 2 or base == "fixed"):
+        raise InputError(f"sine = 'swept' with base = {base!r} and {f.size} frequencies; valid: base 'rig' or "
                          "'ideal' and a range (the sweep runs from its first to its last frequency)")
     whole = _plan(p, f, p.inputs)
     runs = []
@@ -439,7 +443,7 @@ def run_point(point: Sec3Point, seed: int = 0):
                       failure=fail["message"] if fail else "", failure_limit=fail["limit"] if fail else "",
                       failure_frequency=float(fail["frequency_hz"]) if fail else math.nan)
         part = []
-        if p.mode == "stepped" and p.plan == "grid":
+        if p.sine == "stepped" and p.plan == "grid":
             # one row per grid frequency, in grid order (points not reached after a stop: unmeasured)
             by_f = {round(pt.frequency_hz, 9): (k, pt) for k, pt in enumerate(res.points)}
             for fi in f:
@@ -449,7 +453,7 @@ def run_point(point: Sec3Point, seed: int = 0):
             # every measured point in run order, then the coarse grid's points not reached
             part = [_point_row(pt, modal, k) for k, pt in enumerate(res.points)]
             plan_coarse = res.settings.get("plan") or {}
-            if p.mode == "stepped":
+            if p.sine == "stepped":
                 done = {round(pt.frequency_hz, 9) for pt in res.points if pt.stage == "coarse"}
                 part += [_unmeasured_row(fi, "coarse") for fi in plan_coarse.get("coarse", ())
                          if round(float(fi), 9) not in done]
@@ -463,6 +467,8 @@ def run_point(point: Sec3Point, seed: int = 0):
         rows += [dict(common, **r) for r in part]
     wall = time.perf_counter() - t_wall
     df = pd.DataFrame(rows)
+    df["sine"], df["plan"], df["dwell"] = p.sine, p.plan if p.sine == "stepped" else "", p.dwell
+    df["sweep_rate"] = float(p.sweep_rate) if p.sine == "swept" else math.nan
     df["run_wall_s"] = wall
     for k, v in fid.items():
         df[f"fidelity_{k}"] = v
@@ -481,7 +487,7 @@ def _drive(p: Sec3Point, sc, plan, f: np.ndarray, G: float, ctl, seed: int, dwel
     skw = dict(kw, measure_cycles=int(p.measure_cycles), steady=steady)
     gravity = sc.inputs["gravity"]
     actuator = PrescribedBase() if p.base == "ideal" else _shaker(p.shaker, gravity)
-    if p.mode == "swept":
+    if p.sine == "swept":
         return run_swept_sine(actuator, sp, float(f[0]), float(f[-1]), G, float(p.sweep_rate), law="log", **kw), \
             math.nan
     if p.base in ("ideal", "rig"):
@@ -502,8 +508,8 @@ def _validate(point: dict) -> None:
     inputs = sec3_inputs(p.inputs)
     sc = Scene(inputs, p.config, Excitation("base", float(p.level), float(f[0])),
                Fidelity.load(**dict(p.fidelity or {})), p.particles)
-    if p.mode == "swept" and (f.size < 2 or p.base == "fixed"):
-        raise InputError(f"mode = 'swept' with base = {p.base!r} and {f.size} frequencies; valid: base 'rig' or "
+    if p.sine == "swept" and (f.size < 2 or p.base == "fixed"):
+        raise InputError(f"sine = 'swept' with base = {p.base!r} and {f.size} frequencies; valid: base 'rig' or "
                          "'ideal' and a range (the sweep runs from its first to its last frequency)")
     plan = _plan(p, f, p.inputs)
     if isinstance(plan, AdaptivePlan):

@@ -454,6 +454,7 @@ def _sec3_peak_page(book, ctx, t) -> None:
     key_cols = ["config", "base", "mode"]
     shift_by = {(r.config, r.base, int(r.mode), round(float(r.level), 9)): r for r in sh.itertuples()} \
         if "shift_uncertainty" in sh.columns else {}
+    pk = pk[pk["config"].isin(["pd", "tmpd"])]   # the shifts; the linear ones' peaks are in the claims
     for (cfg, base, mode), g in pk.sort_values(key_cols + ["level"]).groupby(key_cols, sort=False):
         f_fix, f_free = float(g["f_fixed"].iloc[0]), float(g["f_free"].iloc[0])
         for r in g.itertuples():
@@ -467,20 +468,73 @@ def _sec3_peak_page(book, ctx, t) -> None:
                          f"{f_fix:.3f} / {f_free:.3f}" if f_fix != f_free else f"{f_fix:.3f}", shift, toward, sig])
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
-        n = len(rows)
-        split = top - min(0.6, 0.03 + 0.0155 * (n + 2)) * (top - bottom) / 0.8
+        split = bottom + 0.52 * (top - bottom)
         draw_table(fig, (left, split, right, top),
                    ["config", "base", "mode", "G (m/s^2)", "peak (Hz)", "+/- (mHz)", "method", "fixed / free (Hz)",
                     "shift (mHz)", "toward free", "> uncertainty"], rows,
                    widths=[0.8, 0.6, 0.5, 0.8, 0.9, 0.9, 0.7, 1.4, 1.3, 0.9, 1.0], fontsize=6.5,
-                   row_height=0.16, title="Peaks and their shift from the lowest level")
+                   title="Peaks of configurations 2 and 4 and their shift from the lowest level")
         crow = [[r.claim, r.base, "-" if r.holds is None else ("yes" if r.holds else "no"), r.detail]
                 for r in cl.itertuples()]
         col = [[None, None, None if r.holds is None else ("#d9f2d9" if r.holds else "#f7d4d4"), None]
                for r in cl.itertuples()]
-        draw_table(fig, (left, bottom, right, split - 0.02), ["claim (Sec. 3.2)", "base", "holds", "numbers"], crow,
-                   widths=[3.2, 0.5, 0.5, 6.2], fontsize=6.2, colours=col, row_height=0.3,
-                   title="The paper's claims", wrap_lines={0: 2, 3: 3})
+        draw_table(fig, (left, bottom, right, split - 0.03), ["claim (Sec. 3.2)", "base", "holds", "numbers"], crow,
+                   widths=[3.4, 0.45, 0.45, 6.1], fontsize=5.8, colours=col, row_height=0.19,
+                   title="The paper's claims")
+
+
+def sec3_sweep_page(book, ctx) -> None:
+    """The swept sine at three rates beside the stepped sine (Sec. 3.1's "swept sine mode")."""
+    title = "Sec. 3 swept sine beside the stepped sine"
+    t = ctx.rs.get("sec3_sweep")
+    if t is None:
+        _missing(book, ctx, "sec3_sweep", title,
+                 ["The paper ran its test 'in swept sine mode' (Sec. 3.1) without stating the rate; this page compares "
+                  "logarithmic sweeps at three rates with the stepped sine at the same level."])
+        return
+    df = t.frame
+    st = ctx.rs.get("sec3")
+    cmp_ = ctx.sec3_sweep
+    lv = float(df["level"].iloc[0])
+    cap = [f"What to look at: the RMS tip acceleration logged during logarithmic sweeps (4 -> 12 Hz, rig, G = {lv:g} "
+           "m/s^2; one point per loop update) at three rates, beside the stepped sine's curve at the same level (black). A "
+           "sweep through a lightly damped resonance lags: its peak comes late (above the stepped peak when sweeping up) "
+           "and low, the more so the faster the sweep; the table gives each peak's frequency error and RMS ratio against "
+           "the stepped sine. The paper's sim-vs-test resonance errors (1.26 % / 2.62 %) are what a sweep at the rate whose "
+           "errors match would explain." + ("" if st is not None else " The stepped table is not stored: no reference."),
+           _quick_tag(ctx, "sec3_sweep")]
+    cfgs = [c for c in ("baseline", "pd", "absorber", "tmpd") if c in set(df["config"])]
+    rates = sorted(df["sweep_rate"].dropna().unique())
+    colours = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
+    with book.page(title, cap) as (fig, rect):
+        left, bottom, right, top = rect
+        split = bottom + 0.42 * (top - bottom)
+        gs = _grid(fig, (left, split + 0.03, right, top - 0.02), 2, 2, hspace=0.5, wspace=0.2)
+        for i, cfg in enumerate(cfgs[:4]):
+            ax = fig.add_subplot(gs[i // 2, i % 2])
+            if st is not None:
+                ref = st.frame
+                ref = ref[(ref["config"] == cfg) & (ref["base"] == "rig") & np.isclose(ref["level"], lv)
+                          & ref["measured"].astype(bool)].sort_values("frequency")
+                ax.plot(ref["frequency"], ref["rms_accel_abs"], color="k", lw=1.0, marker="o", ms=2, label="stepped")
+            for k, r in enumerate(rates):
+                g = df[(df["config"] == cfg) & np.isclose(df["sweep_rate"], r)].sort_values("frequency")
+                ax.plot(g["frequency"], g["rms_accel_abs"], color=colours[k % 4], lw=0.9, label=f"{r:g} oct/min")
+            ax.set_yscale("log")
+            _plain_log(ax)
+            ax.set_title(STYLE.get(cfg, {}).get("label", cfg), fontsize=9)
+            ax.set_xlabel("frequency (Hz)", fontsize=8)
+            ax.set_ylabel("RMS tip accel. (m/s^2)", fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=6.5)
+        if cmp_ is not None and len(cmp_):
+            rows = [[r.config, int(r.mode), f"{r.sweep_rate:g}", f"{r.f_sweep:.3f}", f"{r.f_stepped:.3f}",
+                     f"{100 * r.frequency_error:+.2f}", f"{r.rms_ratio:.3f}"] for r in cmp_.itertuples()]
+            draw_table(fig, (left, bottom, right, split - 0.03),
+                       ["config", "mode", "rate (oct/min)", "sweep peak (Hz)", "stepped peak (Hz)", "frequency error (%)",
+                        "RMS sweep / stepped"], rows, fontsize=6.5, row_height=0.15,
+                       title="Sweep peaks against the stepped sine")
 
 
 # ----------------------------------------------------------------------------------------- Fig. 10
@@ -1094,6 +1148,6 @@ def comparison_pages(book, ctx) -> None:
 
 
 #: the report's pages, in order
-PAGES = (title_page, inputs_pages, modal_page, calibration_page, sec3_pages, fig10_page, fig11_page,
+PAGES = (title_page, inputs_pages, modal_page, calibration_page, sec3_pages, sec3_sweep_page, fig10_page, fig11_page,
          energy_history_page, table3_pages, fig14_page, fig15_page, closure_page, bench_page, bounds_page,
          comparison_pages)

@@ -66,14 +66,20 @@ def test_campaign_file_levels_grid_and_cases():
     for c in full.sweep["case"]:
         assert c["frequencies"]["start"] == inputs["sec3.sweep_start"]
         assert c["frequencies"]["stop"] == inputs["sec3.sweep_stop"]
-        assert c["min_dwell_s"] == inputs["sec3.sim_duration"]        # the paper's 20 s per point
-        assert c["controller"] == {"loop_windows": 4.0}
+        assert c["dwell"] == "steady"                                   # the paper's 20 s is the cap
+        assert c.get("max_dwell_s", 20.0) == inputs["sec3.sim_duration"]
+        assert c["plan"] == ("grid" if c["base"] == "fixed" else "adaptive")
+        if c["base"] == "rig":
+            assert c["controller"] == {"loop_windows": 4.0}
+        if c["config"] in ("pd", "tmpd"):
+            assert c["particles"] == "auto"
     q = {(c["config"], c["base"], c["level"]) for c in quick.sweep["case"]}
-    assert {(c, b) for c, b, _ in q} == pairs - {("pd", "rig")}
-    for c in ("baseline", "absorber"):
-        assert {G for cc, b, G in q if cc == c and b in ("rig", "ideal")} == set(levels)
-    assert {G for c, b, G in q if c == "tmpd" and b == "ideal"} == set(levels)
-    assert len(plan(full)) == 30 and len(plan(quick)) == 19
+    assert {(c, b) for c, b, _ in q} == pairs - {("pd", "ideal"), ("tmpd", "ideal")}
+    for c in ("baseline", "absorber", "pd", "tmpd"):   # the whole band at every level, on the rig
+        assert {G for cc, b, G in q if cc == c and b == "rig"} == set(levels)
+    for c in quick.sweep["case"]:
+        assert c["frequencies"] == {"start": 4.0, "stop": 12.0, "step": 0.5}
+    assert len(plan(full)) == 30 and len(plan(quick)) == 20
     assert quick.fidelity["stiffness_scale"] < 1
     from tmpd.rig.sec3 import campaign_controller
 

@@ -89,8 +89,8 @@ def test_adaptive_dem_test_is_bit_identical_when_rerun():
     (dict(plan="adaptive", xtol=-0.01), "xtol"),
     (dict(plan="adaptive", search_step=0.0), "search_step"),
     (dict(dwell="steady", max_dwell_s=0.1), "max_dwell_s"),
-    (dict(mode="swept", sweep_rate=-1.0), "sweep_rate"),
-    (dict(mode="swept", frequencies=[5.0]), "swept"),
+    (dict(sine="swept", sweep_rate=-1.0), "sweep_rate"),
+    (dict(sine="swept", frequencies=[5.0]), "swept"),
     (dict(plan="sparse"), "plan"),
 ])
 def test_a_bad_plan_is_a_one_line_error_before_any_simulation(monkeypatch, bad, field):
@@ -107,3 +107,41 @@ def test_a_bad_plan_is_a_one_line_error_before_any_simulation(monkeypatch, bad, 
     assert "\n" not in msg and field in msg, msg
     with pytest.raises(InputError):
         run_sec3(**point)
+
+
+def test_auto_particles_split_the_plan_where_the_bed_can_lift_off():
+    """Configurations 2 and 4 with particles = auto: the coarse points and bands where the glued bed
+    stays below lift-off run glued, the rest with the DEM (no simulation here)."""
+    f = np.arange(4.0, 12.01, 0.5)
+    for cfg, level in (("tmpd", 0.15), ("pd", 0.30)):
+        p = sec3.Sec3Point.from_dict(dict(config=cfg, level=level, base="ideal", frequencies=list(f), plan="adaptive",
+                                          particles="auto"))
+        whole = sec3._plan(p, f, None)
+        parts = dict(sec3._parts(p, f, whole))
+        lifts = sec3.lift_off(cfg, level, f)
+        assert lifts.any() or parts[sec3.FREE].coarse == ()
+        assert set(parts[sec3.GLUED].coarse) == {float(x) for x, l in zip(f, lifts) if not l}
+        assert set(parts.get(sec3.FREE, whole).coarse) | set(parts[sec3.GLUED].coarse) == set(f)
+        free = parts[sec3.FREE]
+        assert free.bands and all(lo <= s <= hi for (lo, hi), s in zip(free.bands, free.starts))
+        # every band with a lift-off frequency is searched with the DEM, from the glued model's peak there
+        for (lo, hi), lab in zip(whole.bands, whole.labels):
+            fine = np.arange(lo, hi + 1e-9, 0.01)
+            assert (lab in free.labels) == bool(sec3.lift_off(cfg, level, fine).any())
+
+
+@pytest.mark.slow  # a stepped adaptive run and two sweeps, about 15 s
+def test_a_faster_sweep_drags_the_peak_further_and_lower():
+    """Sweep physics on the linear absorber: an upward sweep through a lightly damped resonance logs
+    its peak late (above the stepped peak) and low, the more so the faster it sweeps."""
+    from tmpd.analysis.sec3 import sweep_comparison
+
+    common = dict(config="absorber", level=0.3, base="ideal", frequencies={"start": 5.0, "stop": 11.0, "step": 0.5},
+                  controller=FAST)
+    stepped = run_sec3(**common, plan="adaptive", dwell="steady", xtol=0.005)
+    sweeps = pd.concat([run_sec3(**common, sine="swept", sweep_rate=r) for r in (2.0, 8.0)], ignore_index=True)
+    c = sweep_comparison(sweeps, stepped).set_index(["mode", "sweep_rate"])
+    for mode in (1, 2):
+        slow, fast = c.loc[(mode, 2.0)], c.loc[(mode, 8.0)]
+        assert 0 < slow["frequency_error"] < fast["frequency_error"], c
+        assert fast["rms_ratio"] < slow["rms_ratio"] < 1.0, c
