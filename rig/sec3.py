@@ -8,13 +8,22 @@ frequency (Figs. 7–9), experiment beside simulation.  Here the experiment is t
 (:mod:`rig.shaker`, :mod:`rig.sensors`, :mod:`rig.controller`, a stepped sine of
 :func:`rig.sine_test.run_stepped_sine`) and the simulation the same points with an ideal
 prescribed base (:class:`rig.sine_test.PrescribedBase`: same sensors, tracking filter and loop,
-no shaker).  The stepped sine replaces the paper's sweep: a sweep fast enough to run holds the
-level only away from the resonances (``tests/rig/test_rig_sine_test.py``).
+no shaker).  The test is a stepped sine by default (``sine = "stepped"``); ``sine = "swept"`` runs
+the paper's logarithmic sweep (:func:`rig.sine_test.run_swept_sine`, ``sweep_rate`` in oct/min),
+whose lag through these lightly damped resonances the report's sweep page measures.
 
-One campaign point is one stepped-sine run, ``(config, level, base)`` over the whole frequency
-grid in ascending order (phase-continuous from point to point, as on a real controller), and
-returns one row per grid frequency.  The campaign task is ``rig.sec3:sec3_sine``
-(``data/campaigns/sec3.toml``).
+One campaign point is one test, ``(config, level, base)`` over the whole band, phase-continuous
+from point to point as on a real controller.  ``plan = "grid"`` runs the given frequencies in
+order and returns one row per grid frequency; ``plan = "adaptive"`` runs them as a coarse grid,
+then a closed-loop peak search inside each mode's particles-fixed-to-free band
+(:class:`rig.sine_test.AdaptivePlan`, resolution ``xtol``) and returns one row per measured point
+in run order (``stage``: ``coarse`` or ``peak<mode>``; ``order``).  ``dwell = "steady"`` ends each
+point's dwell by Sec. 4's steady-state rule (:class:`rig.sine_test.SteadyDwell`: at least
+``near_tau`` decay times inside a mode band, capped at ``max_dwell_s``), ``dwell = "fixed"``
+settles the loop and waits ``min_dwell_s``.  With ``particles = "auto"`` a stepped adaptive plan
+of configuration 2 or 4 runs the points where the glued bed cannot lift off (:func:`lift_off`) on
+the glued model and the rest with the DEM, as two runs.  The campaign task is
+``rig.sec3:sec3_sine`` (``data/campaigns/sec3.toml``, ``sec3_sweep.toml``).
 
 The specimen
 ------------
@@ -53,6 +62,16 @@ The keys of :class:`Sec3Point` (their defaults, units and checks there):
 ``controller``       table of :class:`rig.controller.ControllerSettings` overrides
 ``shaker``           table of :meth:`rig.shaker.Shaker.from_toml` overrides (e.g. ``voltage_limit``)
 ``bed_seed``         seed of the settled particle bed (default 0)
+``sine``             stepped (default) | swept
+``plan``             grid (default) | adaptive
+``xtol``, ``search_step``  adaptive plan: resolution and first local steps of a peak search (Hz,
+                     defaults 0.01 and 0.05)
+``band_margin``      widening of each mode's particles-fixed-to-free band (fraction, default 0.03)
+``dwell``            fixed (default) | steady
+``max_dwell_s``, ``near_tau``  steady dwell: cap (s, default 20) and least dwell near a resonance
+                     (decay times, default 1)
+``sweep_rate``       swept sine: logarithmic rate (oct/min, default 1)
+``point_name``       a label carried into the rows
 ``inputs``           table of input overrides (dotted keys, SI)
 ``fidelity``         table of ``data/fidelity.toml`` overrides (the DEM's stiffness, time step and
                      ``max_macro_step``, the number of modes; ``steps_per_cycle`` and the
@@ -62,18 +81,20 @@ A hardware limit, the controller's abort band or a DEM error ends the run: the r
 so far are kept, the rest of the grid is returned with ``measured = False``, and every row of
 the run carries the stop's message in ``failure`` (the campaign point is still "ok").
 
-Result columns (one row per grid frequency)
--------------------------------------------
+Result columns (one row per grid frequency or measured point)
+-------------------------------------------------------------
 See :data:`COLUMNS`; each is described there with its unit.  The campaign task adds the
 table-valued inputs it was given (``frequencies``, ``controller``, ``shaker``, ``inputs``) as
 JSON text columns.
 
 Analysis and figures
 --------------------
-:func:`sec3_peaks` refines the resonance peaks of every ``(config, level, base)`` curve inside
-each mode's particles-fixed-to-free band (:func:`analysis.frf.peak_table`); :func:`sec3_shift`
-tabulates the peak frequency against level with its position in that band (the paper's
-observation: toward the particles-free frequency as the level rises).  :func:`plot_sec3` draws
+:func:`sec3_peaks` (:mod:`analysis.sec3`) gives the resonance peaks of every ``(config, level,
+base)`` curve with their uncertainty: the peak search's where there is one, else the SDOF
+refinement inside each mode's particles-fixed-to-free band (:func:`analysis.frf.peak_table`);
+:func:`sec3_shift` tabulates the peak frequency against level with its position in that band, its
+uncertainty and its sign (the paper's observation: toward the particles-free frequency as the
+level rises); :func:`analysis.sec3.sec3_claims` checks the paper's Sec. 3.2 claims.  :func:`plot_sec3` draws
 Figs. 7–9 (rig solid, ideal base dashed; one row per level) into a Figure or an array of Axes;
 :func:`plot_control_error` the loop against the fixed drive.  For example::
 

@@ -775,9 +775,8 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
                 i = last_cycles(th, 1)
                 if th[-1] - th[0] >= 2 * np.pi and th.size - i >= 3:
                     ec, er = demodulate(cc[i:], th[i:]), demodulate(rr[i:], th[i:])
-                    if ec.amplitude > 0:
-                        verdict = rule.add(er.amplitude / ec.amplitude * np.exp(1j * (er.phase - ec.phase))) \
-                            or verdict
+                    if ec.amplitude > 0:   # the rule's verdict on this cycle (it persists inside the rule)
+                        verdict = rule.add(er.amplitude / ec.amplitude * np.exp(1j * (er.phase - ec.phase)))
                 if t_now - t_pt >= steady.cap_s:
                     dwell_stop = "cap"
                     break
