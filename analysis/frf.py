@@ -692,7 +692,7 @@ def peak_scatter_width(frequency: object, amplitude: object, rtol: float, n_poin
     g = 1.0 / a[near] ** 2
     x = f[near] - f[j]
     c2, c1, c0 = np.polyfit(x, g, 2)
-    if not (c2 > 0):
+    if not (c2 * np.ptp(x) ** 2 > 1e-9 * abs(c0)):   # no curvature the points resolve
         return float("inf")
     g0 = c0 - c1 * c1 / (4 * c2)
     if not (g0 > 0):

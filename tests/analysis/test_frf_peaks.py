@@ -11,6 +11,8 @@ one or two.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -450,3 +452,21 @@ if __name__ == "__main__":  # print the measured interpolation errors
             print(measure_sdof_errors(method, order).to_string(index=False, float_format="%.3g"))
     print("\nsdof (order 0) on a two-mode curve (primary + tuned absorber, zeta 0.005 / 0.02):")
     print(measure_two_dof_errors().to_string(index=False, float_format="%.3g"))
+
+
+def test_peak_scatter_width_is_where_the_response_falls_by_the_scatter():
+    """On a response with 1/A^2 = g0 + c (f - f0)^2 the width is exact: A >= (1 - rtol) A0 within
+    sqrt(((1 - rtol)^-2 - 1) g0 / c) of f0; repeated frequencies are averaged; no curvature: inf."""
+    from tmpd.analysis.frf import peak_scatter_width
+
+    g0, c, f0, rtol = 4.0, 900.0, 7.1, 0.01
+    f = np.array([7.0, 7.05, 7.1, 7.1, 7.12, 7.2, 7.3])
+    a = 1.0 / np.sqrt(g0 + c * (f - f0) ** 2)
+    want = math.sqrt(((1 - rtol) ** -2 - 1) * g0 / c)
+    assert peak_scatter_width(f, a, rtol) == pytest.approx(want, rel=1e-9)
+    # the half width at (1 - rtol) of the peak, checked on the curve itself
+    assert 1.0 / math.sqrt(g0 + c * want**2) == pytest.approx((1 - rtol) / math.sqrt(g0), rel=1e-12)
+    assert peak_scatter_width([7.0, 7.1, 7.2], [1.0, 1.0, 1.0], rtol) == math.inf
+    assert peak_scatter_width([7.0, 7.1], [1.0, 2.0], rtol) == math.inf
+    with pytest.raises(InputError):
+        peak_scatter_width([7.0, 7.1, 7.2], [1.0, -1.0, 1.0], rtol)

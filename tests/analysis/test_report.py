@@ -261,10 +261,10 @@ def test_replicate_runs_every_campaign_then_the_report(replicated):
     root, results, summary, rep = replicated
     assert summary["ok"]
     assert [c["campaign"] for c in summary["campaigns"]] == ["fig10", "fig11", "table3", "fig14", "table4", "fig15"]
-    assert summary["absent"] == {"sec3": "data/campaigns/sec3.toml does not exist yet"}
+    assert summary["absent"] == {name: f"data/campaigns/{name}.toml does not exist yet" for name in ("sec3", "sec3_sweep")}
     assert all(c["failed"] == 0 and c["run"] == c["total"] for c in summary["campaigns"])
     assert summary["report"]["page_count"] == len(rep.pages) and rep.pdf == root / "reports" / "r.pdf"
-    assert summary["report"]["missing"] == {}  # sec3 is stored although its file is absent
+    assert set(summary["report"]["missing"]) == {"sec3_sweep"}  # sec3 is stored although its file is absent
     assert (results / "fig11" / "fig11.parquet").is_file()
     # the CI bounds were stored beside the results, and the report says so
     stored = json.loads((results / "check.json").read_text())
