@@ -777,14 +777,16 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
                     ec, er = demodulate(cc[i:], th[i:]), demodulate(rr[i:], th[i:])
                     if ec.amplitude > 0:   # the rule's verdict on this cycle (it persists inside the rule)
                         verdict = rule.add(er.amplitude / ec.amplitude * np.exp(1j * (er.phase - ec.phase)))
-                if t_now - t_pt >= steady.cap_s:
-                    dwell_stop = "cap"
-                    break
             if loop is None:
-                if t_now - t_pt >= max(min_dwell_s, 2.0 / f) and (
-                        steady is None or (verdict == "steady" and t_now - t_pt >= least)):
-                    dwell_stop = "steady" if steady is not None else dwell_stop
-                    break
+                if t_now - t_pt >= max(min_dwell_s, 2.0 / f):
+                    if steady is None:
+                        break
+                    if verdict == "steady" and t_now - t_pt >= least:
+                        dwell_stop = "steady"
+                        break
+                    if t_now - t_pt >= steady.cap_s:
+                        dwell_stop = "cap"
+                        break
                 continue
             if loop.ramping(t_now):
                 continue
@@ -803,17 +805,24 @@ def run_stepped_sine(shaker: Shaker | PrescribedBase, specimen: Specimen,
             settled = streak >= c.settle_confirm and t_now - t_pt >= min_dwell_s
             if settled and not converged:
                 converged, ttc = True, entered - t_pt
-            if steady is None and settled:
-                break
-            if steady is not None and converged and streak >= 1 and verdict == "steady" and t_now - t_pt >= least:
-                dwell_stop = "steady"
-                break
+            if steady is None:
+                if settled:
+                    break
+            else:
+                # the loop within its tolerance over the whole measurement window, the response steady
+                held = streak >= max(c.settle_confirm, n_cycles - c.tracking_cycles + 1)
+                if held and verdict == "steady" and t_now - t_pt >= least:
+                    dwell_stop = "steady"
+                    break
+                if (settled and t_now - t_pt >= steady.cap_s) or t_now - t_pt > max(c.max_settle_s, steady.cap_s):
+                    dwell_stop = "cap"
+                    break
             if t_now - t_pt > c.max_settle_s and not converged:
                 if abs(db(1.0 + rel)) > c.abort_db:
                     raise ControlAbort("abort band", abs(db(1.0 + rel)), c.abort_db, "dB", f, t_now,
                                        detail=f"not settled within {c.max_settle_s:g} s")
-                if steady is None:
-                    break
+                dwell_stop = "fixed" if steady is None else "cap"
+                break
         if steady is None:
             # measure: whole cycles with the loop running and the bands checked
             run.buf.clear()

@@ -196,15 +196,22 @@ def test_loop_and_fixed_drive_on_the_whole_quick_grid(config, level):
 
 
 def _peaks_agree(rig: pd.DataFrame, config: str) -> None:
-    step = float(np.diff(rig["frequency"]).min())
+    """Grid curves: the peaks within half a grid step of the modal ones; adaptive curves (a peak
+    search per mode): within the search's stated resolution (plus the scatter of the RMS on a flat
+    top, 5 mHz)."""
     peaks = sec3_peaks(rig, keys=("config",))
     modes = modal_peak_frequencies(config)
     assert sorted(peaks["mode"]) == sorted(modes)
     for _, p in peaks.iterrows():
         f_modal = modes[int(p["mode"])][1]
         assert not p["at_edge"]
-        assert abs(p["grid_frequency"] - f_modal) <= step / 2 + 1e-9
-        assert abs(p["frequency"] - f_modal) <= step / 2
+        if p["method"] == "search":
+            assert p["resolution"] <= 0.01 + 1e-9
+            assert abs(p["frequency"] - f_modal) <= p["resolution"] + 0.005, (p["frequency"], f_modal)
+        else:
+            step = float(np.diff(np.sort(rig["frequency"].unique())).min())
+            assert abs(p["grid_frequency"] - f_modal) <= step / 2 + 1e-9
+            assert abs(p["frequency"] - f_modal) <= step / 2
 
 
 @pytest.mark.slow  # stepped sines through the shaker, 15-45 s each
