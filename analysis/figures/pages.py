@@ -468,7 +468,7 @@ def _sec3_peak_page(book, ctx, t) -> None:
                          f"{f_fix:.3f} / {f_free:.3f}" if f_fix != f_free else f"{f_fix:.3f}", shift, toward, sig])
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
-        split = bottom + 0.52 * (top - bottom)
+        split = bottom + 0.47 * (top - bottom)
         draw_table(fig, (left, split, right, top),
                    ["config", "base", "mode", "G (m/s^2)", "peak (Hz)", "+/- (mHz)", "method", "fixed / free (Hz)",
                     "shift (mHz)", "toward free", "> uncertainty"], rows,
