@@ -64,12 +64,12 @@ The keys of :class:`Sec3Point` (their defaults, units and checks there):
 ``bed_seed``         seed of the settled particle bed (default 0)
 ``sine``             stepped (default) | swept
 ``plan``             grid (default) | adaptive
-``xtol``, ``search_step``  adaptive plan: resolution and first local steps of a peak search (Hz,
-                     defaults 0.01 and 0.05)
+``xtol``             adaptive plan: resolution, the final bracket's half width (Hz, default 0.01)
+``search_step``      adaptive plan: first local steps of a peak search (Hz, default 0.05)
 ``band_margin``      widening of each mode's particles-fixed-to-free band (fraction, default 0.03)
 ``dwell``            fixed (default) | steady
-``max_dwell_s``, ``near_tau``  steady dwell: cap (s, default 20) and least dwell near a resonance
-                     (decay times, default 1)
+``max_dwell_s``      steady dwell: the cap of one point's dwell (s, default 20)
+``near_tau``         steady dwell: least dwell near a resonance (decay times, default 1)
 ``sweep_rate``       swept sine: logarithmic rate (oct/min, default 1)
 ``point_name``       a label carried into the rows
 ``inputs``           table of input overrides (dotted keys, SI)
