@@ -268,7 +268,8 @@ def sweep_comparison(sweep, stepped, margin: float = 0.08) -> pd.DataFrame:
     its largest logged RMS and the frequency it was logged at (the window's centre); the stepped peak
     is :func:`sec3_peaks`'. Returns ``config``, ``level``, ``base``, ``mode``, ``sweep_rate``,
     ``f_sweep``, ``f_stepped`` (Hz), ``frequency_error`` (f_sweep / f_stepped - 1), ``rms_sweep``,
-    ``rms_stepped`` (m/s^2), ``rms_ratio``.
+    ``rms_stepped`` (m/s^2), ``rms_ratio``, ``complete`` (the sweep passed the whole band; a sweep that
+    a limit or the abort band stopped before it has NaN values and the stop in ``stopped``).
     """
     sw = sweep[sweep["measured"].astype(bool)] if "measured" in sweep.columns else sweep
     st_peaks = sec3_peaks(stepped)
@@ -279,6 +280,14 @@ def sweep_comparison(sweep, stepped, margin: float = 0.08) -> pd.DataFrame:
             band = g[(g["frequency"] >= a) & (g["frequency"] <= b)]
             if band.empty:
                 continue
+            passed = float(g["frequency"].max()) >= b   # the sweep went through the whole band
+            if not passed:
+                stop = str(g["failure"].iloc[0]) if "failure" in g.columns else ""
+                rows.append(dict(config=cfg, level=float(lv), base=base, mode=int(mode), sweep_rate=float(rate),
+                                 f_sweep=math.nan, f_stepped=math.nan, frequency_error=math.nan, rms_sweep=math.nan,
+                                 rms_stepped=math.nan, rms_ratio=math.nan, complete=False,
+                                 stopped=f"stopped at {float(g['frequency'].max()):.2f} Hz" + (f": {stop}" if stop else "")))
+                continue
             j = band["rms_accel_abs"].idxmax()
             ref = st_peaks[(st_peaks["config"] == cfg) & np.isclose(st_peaks["level"], lv) &
                            (st_peaks["base"] == base) & (st_peaks["mode"] == mode)]
@@ -287,6 +296,7 @@ def sweep_comparison(sweep, stepped, margin: float = 0.08) -> pd.DataFrame:
             f_sw, a_sw = float(band.loc[j, "frequency"]), float(band.loc[j, "rms_accel_abs"])
             rows.append(dict(config=cfg, level=float(lv), base=base, mode=int(mode), sweep_rate=float(rate),
                              f_sweep=f_sw, f_stepped=f_st, frequency_error=f_sw / f_st - 1, rms_sweep=a_sw,
-                             rms_stepped=a_st, rms_ratio=a_sw / a_st))
+                             rms_stepped=a_st, rms_ratio=a_sw / a_st, complete=True, stopped=""))
     return pd.DataFrame(rows, columns=["config", "level", "base", "mode", "sweep_rate", "f_sweep", "f_stepped",
-                                       "frequency_error", "rms_sweep", "rms_stepped", "rms_ratio"])
+                                       "frequency_error", "rms_sweep", "rms_stepped", "rms_ratio", "complete",
+                                       "stopped"])

@@ -530,7 +530,8 @@ def sec3_sweep_page(book, ctx) -> None:
             ax.legend(fontsize=6.5)
         if cmp_ is not None and len(cmp_):
             rows = [[r.config, int(r.mode), f"{r.sweep_rate:g}", f"{r.f_sweep:.3f}", f"{r.f_stepped:.3f}",
-                     f"{100 * r.frequency_error:+.2f}", f"{r.rms_ratio:.3f}"] for r in cmp_.itertuples()]
+                     f"{100 * r.frequency_error:+.2f}", f"{r.rms_ratio:.3f}"] if r.complete else
+                    [r.config, int(r.mode), f"{r.sweep_rate:g}", r.stopped, "", "", ""] for r in cmp_.itertuples()]
             draw_table(fig, (left, bottom, right, split - 0.03),
                        ["config", "mode", "rate (oct/min)", "sweep peak (Hz)", "stepped peak (Hz)", "frequency error (%)",
                         "RMS sweep / stepped"], rows, fontsize=6.5, row_height=0.15,
