@@ -500,16 +500,17 @@ def sec3_sweep_page(book, ctx) -> None:
            "m/s^2; one point per loop update) at three rates, beside the stepped sine's curve at the same level (black). A "
            "sweep through a lightly damped resonance lags: its peak comes late (above the stepped peak when sweeping up) "
            "and low, the more so the faster the sweep; the table gives each peak's frequency error and RMS ratio against "
-           "the stepped sine. The paper's sim-vs-test resonance errors (1.26 % / 2.62 %) are what a sweep at the rate whose "
-           "errors match would explain." + ("" if st is not None else " The stepped table is not stored: no reference."),
+           "the stepped sine. A sweep the loop cannot follow ends at the controller's abort band: the table says where. "
+           "The paper's sim-vs-test resonance errors (1.26 % / 2.62 %) are what a sweep at the rate whose errors match "
+           "would explain." + ("" if st is not None else " The stepped table is not stored: no reference."),
            _quick_tag(ctx, "sec3_sweep")]
     cfgs = [c for c in ("baseline", "pd", "absorber", "tmpd") if c in set(df["config"])]
     rates = sorted(df["sweep_rate"].dropna().unique())
     colours = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
     with book.page(title, cap) as (fig, rect):
         left, bottom, right, top = rect
-        split = bottom + 0.42 * (top - bottom)
-        gs = _grid(fig, (left, split + 0.03, right, top - 0.02), 2, 2, hspace=0.5, wspace=0.2)
+        split = bottom + 0.40 * (top - bottom)
+        gs = _grid(fig, (left, split + 0.05, right, top - 0.02), 2, 2, hspace=0.85, wspace=0.2)
         for i, cfg in enumerate(cfgs[:4]):
             ax = fig.add_subplot(gs[i // 2, i % 2])
             if st is not None:
