@@ -280,9 +280,8 @@ def sweep_comparison(sweep, stepped, margin: float = 0.08) -> pd.DataFrame:
             band = g[(g["frequency"] >= a) & (g["frequency"] <= b)]
             if band.empty:
                 continue
-            passed = float(g["frequency"].max()) >= b   # the sweep went through the whole band
-            if not passed:
-                stop = str(g["failure"].iloc[0]) if "failure" in g.columns else ""
+            stop = str(g["failure"].iloc[0]) if "failure" in g.columns else ""
+            if stop and float(g["frequency"].max()) < b:   # a limit or the abort band ended it inside the band
                 rows.append(dict(config=cfg, level=float(lv), base=base, mode=int(mode), sweep_rate=float(rate),
                                  f_sweep=math.nan, f_stepped=math.nan, frequency_error=math.nan, rms_sweep=math.nan,
                                  rms_stepped=math.nan, rms_ratio=math.nan, complete=False,
