@@ -333,6 +333,12 @@ def run_sec3(config: str, level: float, frequencies: Any, base: str = "rig", *, 
                                           **keys}), seed)
 
 
+def _check_sweep(p: Sec3Point, f: np.ndarray) -> None:
+    if p.sine == "swept" and (f.size < 2 or p.base == "fixed"):
+        raise InputError(f"sine = 'swept' with base = {p.base!r} and {f.size} frequencies; valid: base 'rig' or "
+                         "'ideal' and a range (the sweep runs from its first to its last frequency)")
+
+
 def _plan(p: Sec3Point, f: np.ndarray, inputs: Mapping | None):
     if p.plan == "grid":
         return f
@@ -441,9 +447,7 @@ def run_point(point: Sec3Point, seed: int = 0):
     G = float(p.level)
     dwell, fixed_dwell = float(p.min_dwell_s), float(p.fixed_min_dwell_s)
     ctl = _controller(p.controller)
-    if p.sine == "swept" and (f.size < 2 or base == "fixed"):
-        raise InputError(f"sine = 'swept' with base = {base!r} and {f.size} frequencies; valid: base 'rig' or "
-                         "'ideal' and a range (the sweep runs from its first to its last frequency)")
+    _check_sweep(p, f)
     whole = _plan(p, f, p.inputs)
     runs = []
     for particles, plan in _parts(p, f, whole):
@@ -451,12 +455,12 @@ def run_point(point: Sec3Point, seed: int = 0):
         sc = build_scene(config, G, span if span.size else f, particles=particles, fidelity=p.fidelity,
                          inputs=p.inputs, bed_seed=bed_seed)
         res, u_fixed = _drive(p, sc, plan, f, G, ctl, seed, dwell, fixed_dwell)
-        runs.append((sc, res, u_fixed))
-    fail = next((r[1].failure for r in runs if r[1].failure), None)
+        runs.append((sc, plan, res, u_fixed))
+    fail = next((r[2].failure for r in runs if r[2].failure), None)
     sc0 = runs[-1][0]
     fid = sc0.fidelity.as_dict()
     rows = []
-    for sc, res, u_fixed in runs:
+    for sc, plan, res, u_fixed in runs:
         modal = None if sc.uses_dem else sc.modal
         common = dict(config=config, particles=sc.particles, level=G, base=base,
                       specimen="coupled" if sc.uses_dem or p.specimen == "coupled" else "modal", n_modes=sc.modal.n,
@@ -473,10 +477,9 @@ def run_point(point: Sec3Point, seed: int = 0):
         else:
             # every measured point in run order, then the coarse grid's points not reached
             part = [_point_row(pt, modal, k) for k, pt in enumerate(res.points)]
-            plan_coarse = res.settings.get("plan") or {}
             if p.sine == "stepped":
                 done = {round(pt.frequency_hz, 9) for pt in res.points if pt.stage == "coarse"}
-                part += [_unmeasured_row(fi, "coarse") for fi in plan_coarse.get("coarse", ())
+                part += [_unmeasured_row(fi, "coarse") for fi in plan.coarse
                          if round(float(fi), 9) not in done]
         peaks = {pk["stage"]: pk for pk in res.peaks}
         for row in part:
@@ -494,9 +497,9 @@ def run_point(point: Sec3Point, seed: int = 0):
     for k, v in fid.items():
         df[f"fidelity_{k}"] = v
     df = df[[c for c in COLUMNS if c in df.columns] + [c for c in df.columns if c not in COLUMNS]]
-    last = runs[-1][1]
+    last = runs[-1][2]
     df.attrs.update(settings=last.settings, failure=fail, shaker=last.shaker, specimen=last.specimen,
-                    peaks=[pk for _, r, _ in runs for pk in r.peaks])
+                    peaks=[pk for *_, r, _ in runs for pk in r.peaks])
     return df
 
 
@@ -529,9 +532,7 @@ def _validate(point: dict) -> None:
     inputs = sec3_inputs(p.inputs)
     sc = Scene(inputs, p.config, Excitation("base", float(p.level), float(f[0])),
                Fidelity.load(**dict(p.fidelity or {})), p.particles)
-    if p.sine == "swept" and (f.size < 2 or p.base == "fixed"):
-        raise InputError(f"sine = 'swept' with base = {p.base!r} and {f.size} frequencies; valid: base 'rig' or "
-                         "'ideal' and a range (the sweep runs from its first to its last frequency)")
+    _check_sweep(p, f)
     plan = _plan(p, f, p.inputs)
     if isinstance(plan, AdaptivePlan):
         plan.check()

@@ -639,10 +639,9 @@ class AdaptivePlan:
         coarse = [measure(float(f), "coarse") for f in self.coarse]
         peaks = []
         for k, (lo, hi) in enumerate(self.bands, 1):
-            inside = [p for p in coarse if lo <= p.frequency_hz <= hi]
             start = self.start(k - 1, coarse)
             stage = f"peak{self.labels[k - 1] if self.labels else k}"
-            known = {float(start): p for p in inside if p.frequency_hz == start}  # measured already
+            known = {float(start): p for p in coarse if p.frequency_hz == start}  # measured already
 
             def evaluate(f, best, stage=stage, known=known):
                 pt = known.pop(float(f), None) or measure(float(f), stage)
