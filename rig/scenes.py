@@ -80,11 +80,9 @@ particle state, the next level's start).
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
@@ -97,8 +95,9 @@ from tmpd.rig.points import TaskPoint, at_least, integer_at_least, is_bool, is_t
 from tmpd.sim.configs import CONFIGURATIONS, FREE, SCENE_PARTICLES, Config
 from tmpd.sim.coupled import Excitation, Fidelity, Scene, settled_bed_height, state_from_json, state_to_json
 from tmpd.sim.errors import InputError
-from tmpd.sim.parameters import Inputs, data_dir, load_inputs
+from tmpd.sim.parameters import Inputs, load_inputs
 from tmpd.sim.peaks import peak_search
+from tmpd.sim.provenance import file_digest, model_digest
 from tmpd.sim.structure import build
 
 _GAMMA = (lambda v: positive(v) and v < 100, "an enclosure height/length ratio in (0, 100)")
@@ -251,23 +250,10 @@ def _validate_peak(point: dict) -> None:
 
 
 def _context() -> dict:
-    """What every scene result depends on besides its point: the data files and the simulator's code.
-
-    Hashes of ``data/*.toml`` (inputs, assumptions, calibration, fidelity defaults), of the
-    sources under ``sim/`` and of this module (the search, its starts and pruning); a change to any
-    reruns the stored points (from the same seeds).
-    """
-
-    def digest(files):
-        h = hashlib.sha256()
-        for f in sorted(files):
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
-        return h.hexdigest()[:16]
-
-    sim_dir = Path(__file__).resolve().parent.parent / "sim"
-    return {"data": digest(data_dir().glob("*.toml")), "sim": digest(sim_dir.rglob("*.py")),
-            "dem_numerics": digest(sim_dir.glob("dem/*.toml")), "task": digest([Path(__file__).resolve()])}
+    """What every scene result depends on besides its point: the model (:func:`sim.provenance.model_digest`:
+    the data files, the simulator's sources, the DEM's numerics) and this module (the search, its
+    starts and pruning); a change to any reruns the stored points (from the same seeds)."""
+    return {**model_digest(), "task": file_digest(__file__)}
 
 
 def _run(scene, point: _SceneKeys, start: dict | None = None, stop_below=None):

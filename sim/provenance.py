@@ -27,3 +27,33 @@ def code_version() -> dict:
     except (OSError, subprocess.SubprocessError):
         pass
     return info
+
+
+def _digest(files) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    for f in sorted(files):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def model_digest() -> dict:
+    """What every simulated result depends on besides its inputs: hashes of the data files
+    (``data/*.toml``: inputs, assumptions, calibration, fidelity defaults; ``$TMPD_DATA_DIR`` if set),
+    of the simulator's sources (``sim/**/*.py``) and of the DEM's numerics files (``sim/dem/*.toml``).
+
+    A stored result whose digest differs was computed by another model. The campaign tasks add
+    their own module's hash (:func:`file_digest`) to make the point keys' context.
+    """
+    from tmpd.sim.parameters import data_dir
+
+    sim_dir = Path(__file__).resolve().parent
+    return {"data": _digest(data_dir().glob("*.toml")), "sim": _digest(sim_dir.rglob("*.py")),
+            "dem_numerics": _digest(sim_dir.glob("dem/*.toml"))}
+
+
+def file_digest(path: str | Path) -> str:
+    """The 16-hex-digit hash of one file (name and bytes), as :func:`model_digest` hashes each group."""
+    return _digest([Path(path).resolve()])
