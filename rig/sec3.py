@@ -541,7 +541,20 @@ def _validate(point: dict) -> None:
     _shaker(p.shaker, inputs["gravity"])
 
 
-@register_task("sec3_sine", validate=_validate)
+def _context() -> dict:
+    """What every Sec. 3 result depends on besides its point: the model (:func:`sim.provenance.model_digest`)
+    and the rig modules it simulates with; a change to any reruns the stored points (from the same seeds)."""
+    from pathlib import Path
+
+    from tmpd.sim.provenance import files_digest, model_digest
+
+    here = Path(__file__).resolve().parent
+    rig = ("sec3.py", "shaker.py", "controller.py", "sensors.py", "sine_test.py", "specimen.py",
+           "coupled_specimen.py", "points.py")
+    return {**model_digest(), "rig": files_digest(here / name for name in rig)}
+
+
+@register_task("sec3_sine", validate=_validate, context=_context)
 def sec3_sine(point: dict, seed: int):
     """One Sec. 3 stepped-sine run (module docstring): rows per grid frequency."""
     p = Sec3Point.from_dict(point)

@@ -57,3 +57,9 @@ def model_digest() -> dict:
 def file_digest(path: str | Path) -> str:
     """The 16-hex-digit hash of one file (name and bytes), as :func:`model_digest` hashes each group."""
     return _digest([Path(path).resolve()])
+
+
+def files_digest(paths) -> str:
+    """The 16-hex-digit hash of several files (names and bytes, in name order), as one group of
+    :func:`model_digest`; e.g. the rig modules a campaign task simulates with."""
+    return _digest([Path(p).resolve() for p in paths])
