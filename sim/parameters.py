@@ -187,15 +187,31 @@ def _flatten(table: Mapping, prefix: str = "") -> Iterator[tuple[str, dict]]:
 
 
 def read_toml(path: str | Path, what: str = "data file") -> dict:
-    """Parse a TOML file; a missing or malformed file is an :class:`InputError` naming it."""
+    """Parse a TOML file; a missing, malformed or non-UTF-8 (binary) file, or a number that overflows
+    a float, is an :class:`InputError` naming it."""
     path = Path(path)
+
+    def _finite_float(text: str) -> float:  # a finite literal that overflows (1e999) would read as inf
+        x = float(text)
+        if math.isinf(x) and text.lstrip("+-") != "inf":
+            raise OverflowError(text)
+        return x
+
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            return tomllib.load(fh, parse_float=_finite_float)
     except FileNotFoundError:
         raise InputError(f"{path}: {what} not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: {what} is a directory; valid: a TOML file") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: malformed TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: {what} is not UTF-8 text (byte {exc.start}: {exc.reason}); "
+                         "valid: a TOML text file") from None
+    except OverflowError as exc:
+        raise InputError(f"{path}: the number {exc} overflows a float (it would read as inf); "
+                         "valid: a finite number, |x| < 1.8e308") from None
 
 
 def convert(value, unit: str, spec: Spec, where: str):

@@ -71,7 +71,7 @@ class JobQueue:
     whose chain has the most work left, estimated as the jobs left in the chain (this one and those
     waiting on it) times the chain's mean cost per job so far (the ``cost`` given to
     :meth:`release`, s), or the mean over every chain where it has none yet; ties keep the order
-    given. The longest chain sets a chained campaign's wall time, so it should never wait behind a
+    given. A key given twice is a :class:`ValueError`. The longest chain sets a chained campaign's wall time, so it should never wait behind a
     shorter one (:attr:`prioritised`; the local process executor then keeps no more jobs submitted
     than it has workers, else the submitted ones would run in submission order; Dask's keeps its
     window, its scheduler orders what is submitted).
@@ -83,6 +83,10 @@ class JobQueue:
         self._order: dict[str, int] = {}
         results = results or {}
         for n, job in enumerate(jobs):
+            if job.key in self._order:  # the executors key jobs (and Dask its futures) by job key
+                raise ValueError(f"job key {job.key!r} given twice (jobs {self._order[job.key]} and {n}: "
+                                 f"{job.label}); every job needs its own key (the campaign's plan refuses "
+                                 "duplicate points)")
             self._order[job.key] = n
             if job.after is None:
                 self._ready.append((n, job))

@@ -74,6 +74,7 @@ from typing import Any
 
 from tmpd.sim.errors import InputError
 
+from .faults import environment_fault
 from .tasks import TaskKind, TaskRef, check_keys, import_modules, parse_task_ref, resolve
 
 TOP_KEYS = ("campaign", "scene", "sweep", "fidelity", "quick")
@@ -231,6 +232,42 @@ def _no_datetimes(where: str, value: Any) -> None:
             _no_datetimes(f"{where}[{i}]", v)
 
 
+class _Overflowed(float):
+    """A TOML float literal too large for a double (``1e999``): read as inf, remembered as written."""
+
+    text = ""
+
+    def __new__(cls, text: str):
+        self = super().__new__(cls, "-inf" if text.lstrip().startswith("-") else "inf")
+        self.text = text
+        return self
+
+
+def _parse_float(text: str) -> float:
+    """``tomllib``'s float parser, except that a finite literal that overflows (``1e999``) is marked
+    (:class:`_Overflowed`) so that :func:`_no_overflow` can refuse it naming its key; the literals
+    ``inf`` and ``nan`` stay valid inputs."""
+    x = float(text)
+    if math.isinf(x) and text.lstrip("+-") != "inf":
+        return _Overflowed(text)
+    return x
+
+
+def _no_overflow(where: str, value: Any) -> None:
+    """Refuse a float literal beyond a double's range and an integer beyond 64 bits (TOML's own range)."""
+    if isinstance(value, _Overflowed):
+        raise InputError(f"{where} = {value.text}: overflows a float (it would read as inf); "
+                         "valid: a finite number, |x| < 1.8e308")
+    if isinstance(value, int) and not isinstance(value, bool) and not -2**63 <= value < 2**63:
+        raise InputError(f"{where} = {value}: beyond a 64-bit integer; valid: |n| < 2**63")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _no_overflow(f"{where}.{k}", v)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _no_overflow(f"{where}[{i}]", v)
+
+
 def _table(doc: dict, key: str, where: str = "") -> dict:
     value = doc.get(key, {})
     name = f"{where}.{key}" if where else key
@@ -243,16 +280,12 @@ def _is_number(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def expand_range(where: str, spec: dict) -> list:
-    """Values of ``{start, stop, step}``, stop included (within 1e-9 of a step).
-
-    Integer ``start``, ``stop`` and ``step`` give ints; otherwise floats rounded
-    to 12 significant decimals so that ``0.1 + 2*0.1`` reads as ``0.3``.
-    """
+def range_count(where: str, spec: dict) -> int:
+    """The number of values of ``{start, stop, step}`` (checked like :func:`expand_range`, nothing built)."""
     check_keys(where, spec, RANGE_KEYS, required=RANGE_KEYS)
     for k in RANGE_KEYS:
         v = spec[k]
-        if not _is_number(v) or not math.isfinite(v):
+        if not _is_number(v) or (isinstance(v, float) and not math.isfinite(v)):
             raise InputError(f"{where}.{k} = {v!r}: valid: a finite number")
     start, stop, step = spec["start"], spec["stop"], spec["step"]
     if step <= 0:
@@ -260,15 +293,30 @@ def expand_range(where: str, spec: dict) -> list:
     if stop < start:
         raise InputError(f"{where}.stop = {stop!r} < start = {start!r}: valid: stop >= start")
     if all(isinstance(spec[k], int) for k in RANGE_KEYS):
-        values: list = list(range(start, stop + 1, step))
-    else:
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
-        if n > MAX_POINTS:
-            raise InputError(f"{where}: {n} values; valid: at most {MAX_POINTS}")
-        values = [float(f"{start + i * step:.12g}") for i in range(n)]
-    if len(values) > MAX_POINTS:
-        raise InputError(f"{where}: {len(values)} values; valid: at most {MAX_POINTS}")
-    return values
+        return (stop - start) // step + 1
+    try:
+        span = (stop - start) / step
+    except OverflowError:
+        span = math.inf
+    if not math.isfinite(span):
+        raise InputError(f"{where}: (stop - start) / step overflows; valid: at most {MAX_POINTS} values")
+    return int(math.floor(span + 1e-9)) + 1
+
+
+def expand_range(where: str, spec: dict) -> list:
+    """Values of ``{start, stop, step}``, stop included (within 1e-9 of a step).
+
+    Integer ``start``, ``stop`` and ``step`` give ints; otherwise floats rounded
+    to 12 significant decimals so that ``0.1 + 2*0.1`` reads as ``0.3``.  The count is
+    checked against :data:`MAX_POINTS` before any value is built.
+    """
+    n = range_count(where, spec)
+    if n > MAX_POINTS:
+        raise InputError(f"{where}: {n} values; valid: at most {MAX_POINTS}")
+    start, stop, step = spec["start"], spec["stop"], spec["step"]
+    if all(isinstance(spec[k], int) for k in RANGE_KEYS):
+        return list(range(start, stop + 1, step))
+    return [float(f"{start + i * step:.12g}") for i in range(n)]
 
 
 def expand_sweep(where: str, spec: Any) -> list:
@@ -297,6 +345,9 @@ def expand_sweep(where: str, spec: Any) -> list:
                         raise InputError(f"{here}.{k}: reserved name; set fidelity in [fidelity]")
                 values.append(dict(item))
             else:
+                n = range_count(here, item)
+                if len(values) + n > MAX_POINTS:
+                    raise InputError(f"{where}: {len(values) + n} values or more; valid: at most {MAX_POINTS}")
                 values.extend(expand_range(here, item))
         elif isinstance(item, list):
             raise InputError(f"{here} = {item!r}: nested list; {form}")
@@ -339,16 +390,22 @@ def load_campaign(path: str | Path, *, quick: bool = False) -> Campaign:
     path = Path(path)
     try:
         with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
+            doc = tomllib.load(fh, parse_float=_parse_float)
     except FileNotFoundError:
         raise InputError(f"campaign file {str(path)!r}: no such file") from None
     except IsADirectoryError:
         raise InputError(f"campaign file {str(path)!r}: is a directory") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"campaign file {str(path)!r}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"campaign file {str(path)!r}: not UTF-8 text (byte {exc.start}: {exc.reason}); "
+                         "valid: a TOML text file") from None
+    except OSError as exc:
+        raise environment_fault("reading the campaign file", exc, path) from exc
     check_keys("", doc, TOP_KEYS)
     for k, v in doc.items():
         _no_datetimes(k, v)
+        _no_overflow(k, v)
     _check_quick(doc)
     if quick:
         doc = _merge_quick(doc)
@@ -403,6 +460,10 @@ def load_campaign(path: str | Path, *, quick: bool = False) -> Campaign:
                 raise InputError(f"{where}: sets {k!r}, which {set_by[k]} also sets; set it in one place")
             set_by[k] = where
         sweep[key] = values
+        n = replicates * math.prod(len(v) for v in sweep.values())
+        if n > MAX_POINTS:  # refused before the next key is expanded, and before any point is
+            raise InputError(f"sweep: {n} points up to {where} ({' x '.join(str(len(v)) for v in sweep.values())}"
+                             f" x {replicates} replicates); valid: at most {MAX_POINTS}")
     chain = camp.get("chain")
     if chain is not None:
         if not isinstance(chain, str) or chain not in sweep or chain in bundle_keys:
@@ -442,9 +503,12 @@ class _Files:
             raise InputError(f"{where} = {value!r}: file not found (looked for {p})")
         if p not in self._sha:
             h = hashlib.sha256()
-            with open(p, "rb") as fh:
-                for chunk in iter(lambda: fh.read(1 << 20), b""):
-                    h.update(chunk)
+            try:
+                with open(p, "rb") as fh:
+                    for chunk in iter(lambda: fh.read(1 << 20), b""):
+                        h.update(chunk)
+            except OSError as exc:
+                raise environment_fault(f"reading the file of {where}", exc, p) from exc
             self._sha[p] = h.hexdigest()
         return str(p), {"file_sha256": self._sha[p]}
 
@@ -506,15 +570,50 @@ def points(campaign: Campaign) -> list[Point]:
     return out
 
 
+def _combo(campaign: Campaign, index: int) -> tuple[int, ...]:
+    """The sweep positions (one per swept key, in file order) of the point at ``index``."""
+    rest = index // campaign.replicates
+    out = []
+    for key in reversed(list(campaign.sweep)):
+        n = len(campaign.sweep[key])
+        out.append(rest % n)
+        rest //= n
+    return tuple(reversed(out))
+
+
+def check_unique(campaign: Campaign, pts: list[Point]) -> None:
+    """Refuse two points with the same key (the same inputs twice: ``[5.0, 5.0]``, ``[5, 5.0]``, two
+    files of the same content), naming the sweep key, the value and the positions.
+
+    They would run twice and give duplicate rows (and the executors key their jobs by point key)."""
+    seen: dict[str, Point] = {}
+    for p in pts:
+        q = seen.setdefault(p.key, p)
+        if q is p:
+            continue
+        a, b = _combo(campaign, q.index), _combo(campaign, p.index)
+        diff = [(k, i, j) for k, i, j in zip(campaign.sweep, a, b) if i != j]
+        if diff:
+            k, i, j = diff[0]
+            what = (f"sweep.{k}[{i}] = {campaign.sweep[k][i]!r} and sweep.{k}[{j}] = {campaign.sweep[k][j]!r} "
+                    "are the same input")
+        else:  # pragma: no cover - the replicate enters the key
+            what = "the same inputs"
+        raise InputError(f"{what}: points {q.index} and {p.index} ({p.label()}) would be the same point, "
+                         f"run twice; valid: each value once")
+
+
 def plan(campaign: Campaign) -> list[Point]:
     """Expand and validate every point with the task's ``validate`` hook, before anything runs.
 
     Raises
     ------
     InputError
-        The first point the task refuses, with the point's position and label.
+        Two points with the same key (:func:`check_unique`), or the first point the task refuses,
+        with the point's position and label.
     """
     pts = points(campaign)
+    check_unique(campaign, pts)
     hook = campaign.kind.validate
     if hook is not None:
         for p in pts:

@@ -216,11 +216,17 @@ def _to_frame(result: Any):
     return frame
 
 
-def frame_to_parquet(frame) -> bytes:
-    """Serialise a DataFrame to Parquet bytes (pyarrow, no index)."""
+def frame_to_parquet(frame, metadata: Mapping | None = None) -> bytes:
+    """Serialise a DataFrame to Parquet bytes (pyarrow, no index); ``metadata`` (bytes or str keys and
+    values) is added to the schema metadata, beside pandas' own."""
 
     buf = io.BytesIO()
-    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), buf)
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    if metadata:
+        extra = {(k.encode() if isinstance(k, str) else k): (v.encode() if isinstance(v, str) else v)
+                 for k, v in metadata.items()}
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **extra})
+    pq.write_table(table, buf)
     return buf.getvalue()
 
 

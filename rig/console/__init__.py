@@ -8,10 +8,21 @@ Each subcommand is a module of this package (``tmpd.rig.console.<name>``) with t
 This package owns every parser and all printing; the lab (:mod:`rig`), the analysis
 (:mod:`analysis`) and the physics (:mod:`sim`) below it return results and raise errors.
 Only the module of the chosen subcommand is imported, so ``tmpd --help`` and ``tmpd X --help``
-stay fast.  Errors a user can fix (bad input, a malformed data file) are
-:class:`sim.errors.InputError` and print as one line without a traceback (exit 2); the
-project's own run-time stops (``sim.dem.DemError``, the rig's ``RigStop``) print one line too
-(exit 3); Ctrl-C exits 130.
+stay fast.
+
+Exit codes (every error is one line on stderr, without a traceback):
+
+===  ==========================================================================================
+0    done: every point, page or bound ok
+1    a failed point, page or bound (the others still ran; see the command's output)
+2    input error: :class:`sim.errors.InputError` (bad input, a malformed, binary or non-UTF-8
+     file, a number that overflows), ``tmpd X: error: ...``; also argparse's usage errors
+3    a run-time stop of the project's own (``sim.dem.DemError``, the rig's ``RigStop``: a
+     ``RuntimeError`` from a ``tmpd.`` module), ``tmpd X: stopped: ...``
+4    environment fault: the file system or OS refused (disk full, quota, permission,
+     read-only: an :class:`OSError`), ``tmpd X: environment fault: <what> (<path>): <strerror>``
+130  Ctrl-C
+===  ==========================================================================================
 """
 from __future__ import annotations
 
@@ -75,9 +86,26 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"tmpd {args.command}: stopped: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 3
+    except OverflowError as exc:  # a number given too large for a float (``--freq 1e999`` and the like)
+        print(f"tmpd {args.command}: error: a value out of range ({exc}); valid: finite numbers "
+              "of a sensible size", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"tmpd {args.command}: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader of stdout went away (``tmpd modes | head``): stop quietly
         sys.stdout = open(os.devnull, "w")
         return 141
+    except OSError as exc:
+        if exc.errno is None and not getattr(exc, "what", None):
+            raise  # not the file system or the OS saying no: keep the traceback
+        print(f"tmpd {args.command}: environment fault: {describe_os_error(exc)}", file=sys.stderr)
+        return 4
+
+
+def describe_os_error(exc: OSError) -> str:
+    """``<what> (<path>): <strerror>`` (``what``: the attribute set by the lab, else ``file access``)."""
+    what = getattr(exc, "what", None) or ("file access" if exc.filename else "operating-system call")
+    where = f" ({exc.filename})" if exc.filename else ""
+    strerror = exc.strerror or (os.strerror(exc.errno) if exc.errno else str(exc))
+    return f"{what}{where}: {strerror}"

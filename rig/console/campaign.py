@@ -1,13 +1,16 @@
 """``tmpd campaign FILE``: run or resume a campaign.
 
 Exit code 0 when every point is stored and valid, 1 when any point failed
-(the others still ran), 2 for bad input (one line naming the key), 130 on
-Ctrl-C (finished points are kept; rerun the same command to resume).
+(the others still ran), 2 for bad input (one line naming the key; also an unwritable
+``$TMPD_CACHE_DIR``), 4 for an environment fault (the output folder cannot be written: disk full,
+permission, read-only; when every failure of the run is one), 130 on Ctrl-C (finished points are
+kept; rerun the same command to resume).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from tmpd.rig.campaign.runner import run_campaign
 from tmpd.rig.console.common import positive_int
@@ -38,4 +41,7 @@ def run(args: argparse.Namespace) -> int:
               f"{summary.total - summary.skipped} to run; out {summary.out}")
     else:
         print(summary.text())
+    if summary.environment_only:
+        print(f"tmpd campaign: environment fault: {summary.environment_fault}", file=sys.stderr)
+        return 4
     return 0 if summary.ok else 1

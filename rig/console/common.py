@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from tmpd.sim.errors import InputError
 
@@ -15,6 +16,17 @@ def positive_int(text: str) -> int:
     if n < 1:
         raise argparse.ArgumentTypeError(f"{text!r}: valid: an integer >= 1")
     return n
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite number (``1e999``, which ``float`` reads as inf, and ``nan`` are refused)."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: valid: a finite number") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"{text!r}: valid: a finite number (|x| < 1.8e308)")
+    return x
 
 
 def parse_fidelity(items: list[str]) -> dict:
@@ -33,4 +45,8 @@ def parse_fidelity(items: list[str]) -> dict:
             out[k] = int(v) if v.strip().lstrip("-").isdigit() else float(v)
         except ValueError:
             out[k] = v.strip()  # a word (steady_rule)
+            continue
+        if isinstance(out[k], float) and math.isinf(out[k]) and v.strip().lstrip("+-").lower() not in ("inf", "infinity"):
+            raise InputError(f"--fidelity {item!r}: {v.strip()} overflows a float (it would read as inf); "
+                             "valid: a finite number, |x| < 1.8e308")
     return out

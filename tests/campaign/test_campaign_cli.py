@@ -56,7 +56,8 @@ def test_json_summary(tmp_path, capsys, only_campaign):
     out, err = capsys.readouterr()
     s = json.loads(out)
     assert set(s) == {"campaign", "file", "out", "table", "csv", "quick", "executor", "workers", "total", "run",
-                      "skipped", "failed", "recomputed", "wall_s", "failures", "code_version", "dry_run"}
+                      "skipped", "failed", "recomputed", "wall_s", "failures", "code_version", "dry_run",
+                      "stale", "environment_fault", "complete"}
     assert (s["campaign"], s["total"], s["run"], s["skipped"], s["failed"]) == ("j", 8, 8, 0, 0)
     assert s["table"].endswith("j.parquet") and "tmpd campaign: [8/8] ok" in err
 
