@@ -262,8 +262,9 @@ def table4_source(rs: ResultSet, level: float):
                 window = float(t.runs["sim_time"].max())
             span = f"the first {window:.3g} s" if window is not None else "a fixed window"
             return t, lv, f"table4 runs at {lv:g} N: {span} from rest at each peak, as Table 3"
+        why = "the stored table4 table is unusable" if "table4" in rs.failed else "no table4 campaign stored"
         return t, lv, (f"Fig. 14 peak runs at {lv:g} N, run to steady state from the last run's state, not over a "
-                       "fixed window (no table4 campaign stored)")
+                       f"fixed window ({why})")
     return None, None, ""
 
 
@@ -310,12 +311,15 @@ class Value:
     why: list | None = None  # per element of a list value: why it is None (None where it has a value)
 
 
-def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal: dict) -> dict[str, Value]:
-    """Every paper key the replica has a number for (see the module docstring for definitions).
+def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict,
+                   cal: dict) -> tuple[dict[str, Value], dict[str, str]]:
+    """Every paper key the replica has a number for (see the module docstring for definitions), and the
+    campaigns whose derivation failed.
 
     ``modal`` is :func:`analysis.modes_report.compute`'s result, ``defaults`` the full-fidelity
     settings, ``paper`` the paper's numbers (SI) and ``cal`` the ``[calibration]`` table of
-    ``data/calibrated.toml``.
+    ``data/calibrated.toml``.  Each campaign is derived on its own (:data:`REPLICA_PARTS`): one whose
+    table does not derive is returned as ``{campaign: "<error>"}`` and gives no value, the others go on.
     """
     out: dict[str, Value] = {}
     cal_note = (f"calibration residual: reading {cal.get('chosen', '?')}, rms {100 * cal.get('rms_error', float('nan')):.2f} %"
@@ -330,7 +334,20 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal:
         out[f"modal.absorber_fe_f{i}"] = Value(absorber["modes"][i - 1]["fe_hz"],
                                                "replica's own FE (Hermite, agrees with its analytic model); "
                                                "the paper's FE is an independent model it does not describe")
-    # Fig. 10
+    failed: dict[str, str] = {}
+    for name, part in REPLICA_PARTS:
+        if name in failed:
+            continue
+        try:
+            out.update(part(rs, defaults, paper, out))
+        except Exception as exc:  # noqa: BLE001 - one campaign's table must not lose the others' values
+            failed[name] = f"{type(exc).__name__}: {exc}"
+    return out, failed
+
+
+def _fig10_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
+    """Fig. 10 peaks and reductions (``done``: the values derived so far)."""
+    out: dict[str, Value] = {}
     t10 = rs.get("fig10")
     if t10 is not None:
         note = fidelity_note(t10, defaults)
@@ -355,7 +372,12 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal:
                     out[key] = Value(1 - peak_value(pk[cfg])[0] / b, "1 - peak / baseline peak (Fig. 10, peaks as above)")
                 else:
                     out[key] = Value(None, f"configuration {cfg} not in the stored fig10 table")
-    # Fig. 11 (peak search): optimum levels, ratios, crossings, peak frequencies at 0.11 N
+    return out
+
+
+def _fig11_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
+    """Fig. 11: optimum levels, ratios, crossings, peak frequencies at 0.11 N (``done``: the values derived so far)."""
+    out: dict[str, Value] = {}
     t11 = rs.get("fig11")
     if t11 is not None:
         note = fidelity_note(t11, defaults)
@@ -400,12 +422,24 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal:
                 res = row["peak_resolution"].iloc[0] if "peak_resolution" in row else float("nan")
                 out[key] = Value(float(row["peak_frequency"].iloc[0]),
                                  f"Fig. 11 peak search at {FIG10_LEVEL:g} N (resolution {res:.3g} Hz)" + (f"; {note}" if note else ""))
-    if "sec4.pd_peak_frequency" not in out and t10 is not None:
+    return out
+
+
+def _pd_frequency_from_fig10(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
+    """the PD peak frequency from the Fig. 10 grid when Fig. 11 gave none (``done``: the values derived so far)."""
+    out: dict[str, Value] = {}
+    t10 = rs.get("fig10")
+    if "sec4.pd_peak_frequency" not in done and t10 is not None:
         pk = fig10_peaks(fig10_curves(t10))
         if "pd" in pk:
             amp, f, how = peak_value(pk["pd"])
             out["sec4.pd_peak_frequency"] = Value(f, f"Fig. 10 grid, {how} (no Fig. 11 table)")
-    # Table 3 and Figs. 12-13
+    return out
+
+
+def _table3_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
+    """Table 3 and the Figs. 12-13 onsets (``done``: the values derived so far)."""
+    out: dict[str, Value] = {}
     t3 = rs.get("table3")
     if t3 is not None:
         note = fidelity_note(t3, defaults)
@@ -441,7 +475,12 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal:
                                        f"cycle at the end of the {tend:.3g}-s run" + (f"; {note}" if note else ""))
             else:
                 out[key] = Value(None, "the stored run has no particle ledger (particles glued or no DEM)")
-    # Table 4
+    return out
+
+
+def _table4_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
+    """Table 4 RE/WE (the table4 campaign, else the Fig. 14 runs) (``done``: the values derived so far)."""
+    out: dict[str, Value] = {}
     t4, lv4, how4 = table4_source(rs, paper["fig14.force"].value)
     tab = table4_frame(t4, lv4) if t4 is not None else None
     if tab is not None:
@@ -458,7 +497,12 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal:
             if any(v is not None for v in vals):
                 out[f"table4.re_we_mode{mode}"] = Value(vals, how4 + " (paper: level and window not stated)"
                                                         + (f"; {note}" if note else ""), why)
-    # Fig. 14
+    return out
+
+
+def _fig14_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
+    """Fig. 14 mode-1 peak frequencies (``done``: the values derived so far)."""
+    out: dict[str, Value] = {}
     t14 = rs.get("fig14")
     if t14 is not None:
         note = fidelity_note(t14, defaults)
@@ -476,7 +520,12 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal:
                                                           f"Fig. 14 peak search, mode 1, {lv:g} N" + (f"; {note}" if note else ""),
                                                           why)
             out["fig14.force"] = Value(lv, "level of the Fig. 14 peak frequencies")
-    # Fig. 15
+    return out
+
+
+def _fig15_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
+    """Fig. 15 critical filling ratios (``done``: the values derived so far)."""
+    out: dict[str, Value] = {}
     t15 = rs.get("fig15")
     if t15 is not None:
         note = fidelity_note(t15, defaults)
@@ -494,6 +543,12 @@ def replica_values(rs: ResultSet, modal: dict, defaults: dict, paper: dict, cal:
         out["fig15.critical_fill_mode2"] = Value(vals, f"end of the flat part (+{CRITICAL_RISE:.0%} rise), mode 2; "
                                                        f"grid {grid}" + (f"; {note}" if note else ""), why)
     return out
+
+
+#: the replica values' derivation, one step per campaign, in order: (campaign, step)
+REPLICA_PARTS = (("fig10", _fig10_values), ("fig11", _fig11_values), ("fig10", _pd_frequency_from_fig10),
+                 ("table3", _table3_values), ("table4", _table4_values), ("fig14", _fig14_values),
+                 ("fig15", _fig15_values))
 
 
 def closest_level(levels, target: float):
@@ -557,9 +612,15 @@ def ci_bounds(cfg: dict | None, problems: list[str], stored: StoredCheck | None)
     return rows, source, skipped
 
 
-def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units: dict) -> list[dict]:
+def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units: dict,
+                    failed: dict[str, str] | None = None) -> list[dict]:
     """Every number of ``paper_results.toml`` (``paper``, SI; ``units``: key -> the paper's unit) beside the
-    replica's, in the paper's units."""
+    replica's, in the paper's units.
+
+    ``failed`` is :func:`replica_values`' campaigns whose derivation failed: their rows say so.  Each
+    row's ``flags`` are the red flags (:func:`analysis.results.table_flags`) of the table its number
+    comes from (empty for the modal keys and for tables without any)."""
+    failed = failed or {}
     res = paper
     rows = []
     for key, entry in res.items():
@@ -572,12 +633,12 @@ def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units
             label = key if len(vals) == 1 else f"{key}[{coords[i] if coords else i}]"
             row = {"key": key, "label": label, "index": None if len(vals) == 1 else i, "unit": unit,
                    "paper": pv / factor, "replica": None, "abs_diff": None, "rel_diff": None,
-                   "status": "not computed", "note": "", "source": entry.note}
+                   "status": "not computed", "note": "", "source": entry.note, "flags": _row_flags(key, rs)}
             if key in COORDINATES:
                 t = rs.get(COORDINATES[key])
                 row["status"] = "coordinate"
                 if t is None:
-                    row["note"] = f"campaign {COORDINATES[key]} missing"
+                    row["note"] = rs.absent(COORDINATES[key])
                 else:
                     col = "gamma" if "gamma" in key else "level"
                     have = {round(float(v), 10) for v in t.runs[col]} if col in t.runs else set()
@@ -590,7 +651,7 @@ def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units
                 v = rep.value[i] if isinstance(rep.value, (list, tuple)) else rep.value
             if v is None:
                 elem = rep.why[i] if rep is not None and rep.why is not None and i < len(rep.why) else None
-                row["note"] = elem or _why_missing(key, rs, rep)
+                row["note"] = elem or _why_missing(key, rs, rep, failed)
             else:
                 rv = float(v) / factor
                 row.update(replica=rv, abs_diff=rv - pv / factor,
@@ -619,16 +680,32 @@ _SOURCE = (("sec4.fig10", "fig10"), ("sec4.pd_peak", "fig11"), ("sec4.tmpd_peak"
            ("table3.", "table3"), ("table4.", "table4"), ("fig14.", "fig14"), ("fig15.", "fig15"))
 
 
-def _why_missing(key: str, rs: ResultSet, rep: Value | None) -> str:
+def _step(key: str) -> str | None:
+    """The campaign whose derivation step (:data:`REPLICA_PARTS`) gives ``key`` (None: the modal keys)."""
+    return next((name for pre, name in _SOURCE if key.startswith(pre)), None)
+
+
+def _row_flags(key: str, rs: ResultSet) -> list[str]:
+    """The red flags of the table ``key``'s number comes from (Table 4: the table4 campaign, else Fig. 14)."""
+    name = _step(key)
+    if name == "table4" and rs.get("table4") is None:
+        name = "fig14"
+    t = rs.get(name) if name else None
+    return [f"{name}: {f.text}" for f in t.flags if f.level == "bad"] if t is not None else []
+
+
+def _why_missing(key: str, rs: ResultSet, rep: Value | None, failed: dict[str, str]) -> str:
     if key in NOT_COMPUTED:
         return NOT_COMPUTED[key]
-    for pre, name in _SOURCE:
-        if key.startswith(pre):
-            if rs.get(name) is None:
-                return f"campaign {name} missing: {campaign_command(name)}"
-            if rep is not None:
-                return rep.note if rep.value is None else "this element not in the replica's grid; " + rep.note
-            return f"not in the stored {name} table (level or point not run, or too few levels)"
+    name = _step(key)
+    if name is not None:
+        if name in failed:
+            return f"the {name} values could not be derived ({failed[name]}); the {name} page says more"
+        if rs.get(name) is None:
+            return rs.absent(name)
+        if rep is not None:
+            return rep.note if rep.value is None else "this element not in the replica's grid; " + rep.note
+        return f"not in the stored {name} table (level or point not run, or too few levels)"
     return "no replica value"
 
 

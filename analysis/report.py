@@ -16,12 +16,23 @@ multi-page PDF with matplotlib.  Pages, in order:
 6.  energy-ledger closure, speed vs error, the CI bounds, every reported number vs the replica
 
 A campaign that is not stored gets a page naming it and the command that produces it.
+
+Nothing silently wrong: every page is drawn on its own (a page that raises becomes an error
+page, the others are drawn), and so is each campaign's derivation of the replica's values (one
+that raises is in :attr:`Report.derivation_failed`; its comparison rows say so).  A stored table
+that cannot be used (unreadable, lacking a column of :data:`analysis.results.REQUIRED`, or whose
+provenance record names another campaign) gets an error page naming the file, what is wrong and
+the command that regenerates it (:attr:`Report.failed`).  A usable table's flags
+(:func:`analysis.results.table_flags`: incomplete, stale, renamed, points flagged by their
+``validity`` column, no provenance record) open every page that draws it as a banner, and are in
+:attr:`Report.campaigns` and the page notes.  :attr:`Report.problems` lists what makes
+``tmpd report`` exit 1.
 """
 from __future__ import annotations
 
 import datetime as _dt
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
@@ -50,6 +61,9 @@ class Report:
     bounds: list
     code_version: dict
     wall_s: float  # s, the whole build
+    failed: dict = field(default_factory=dict)  # campaign -> {table, why, command}: stored but unusable
+    derivation_failed: dict = field(default_factory=dict)  # campaign -> why its replica values were not derived
+    model: dict = field(default_factory=dict)  # the model_digest() the tables' provenance was checked against
 
     @property
     def titles(self) -> list[str]:
@@ -59,10 +73,23 @@ class Report:
     def figure_titles(self) -> list[str]:
         return [f for p in self.pages for f in p.figures]
 
+    @property
+    def problems(self) -> list[str]:
+        """One line per thing that went wrong (``tmpd report`` exits 1 if any): each page not drawn
+        (an error page), each unusable table no page names, each campaign whose values did not derive."""
+        out = [f"page {p.number} ({p.title}) not drawn: {'; '.join(p.notes)}" for p in self.pages if p.kind == "error"]
+        named = " ".join(n for p in self.pages if p.kind == "error" for n in p.notes)
+        out += [f"table {f['table']} unusable: {f['why']}; regenerate it with: {f['command']}"
+                for name, f in self.failed.items() if f"unusable: {name}:" not in named]
+        out += [f"replica values of {name} not derived: {why}" for name, why in self.derivation_failed.items()]
+        return out
+
     def to_dict(self) -> dict:
         return {"pdf": str(self.pdf), "page_count": len(self.pages), "pages": [p.to_dict() for p in self.pages],
-                "campaigns": self.campaigns, "missing": self.missing, "comparison": self.comparison,
-                "bounds": self.bounds, "code_version": self.code_version, "wall_s": self.wall_s}
+                "campaigns": self.campaigns, "missing": self.missing, "failed": self.failed,
+                "derivation_failed": self.derivation_failed, "problems": self.problems, "model": self.model,
+                "comparison": self.comparison, "bounds": self.bounds, "code_version": self.code_version,
+                "wall_s": self.wall_s}
 
 
 def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str | Path, *,
@@ -104,8 +131,8 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
         bench_files = exc
     # derive
     modal = modes_report.compute(n_modes)
-    replica = replica_values(rs, modal, defaults, paper, calibration)
-    comparison = comparison_rows(rs, replica, paper, paper_units())
+    replica, derivation_failed = replica_values(rs, modal, defaults, paper, calibration)
+    comparison = comparison_rows(rs, replica, paper, paper_units(), derivation_failed)
     bounds, bounds_source, bounds_skipped = ci_bounds(bounds_cfg, bounds_problems, stored_check)
     cv = code_version()
     date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
@@ -123,7 +150,11 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
             except Exception as exc:  # noqa: BLE001 - one page's failure must not lose the others
                 error_page(book, f"Page not drawn: {draw.__name__}", exc)
     campaigns = {name: {"table": str(t.path), "quick": t.quick, "points": t.n_points, "rows": int(len(t.frame)),
-                        "compute_s": t.compute_s, "span_s": t.span_s, "seed": t.seed, "fidelity": t.fidelity(), "commits": t.commits}
+                        "compute_s": t.compute_s, "span_s": t.span_s, "seed": t.seed, "fidelity": t.fidelity(),
+                        "commits": t.commits, "provenance": t.provenance, "flags": [f.to_dict() for f in t.flags]}
                  for name, t in rs.tables.items()}
     missing = {name: {"why": why, "command": campaign_command(name)} for name, why in rs.missing.items()}
-    return Report(Path(out_pdf), book.pages, campaigns, missing, comparison, bounds, cv, time.monotonic() - t0)
+    failed = {name: {"table": str(u.path), "why": u.why, "command": campaign_command(name)}
+              for name, u in rs.failed.items()}
+    return Report(Path(out_pdf), book.pages, campaigns, missing, comparison, bounds, cv, time.monotonic() - t0,
+                  failed, derivation_failed, rs.model)

@@ -7,6 +7,12 @@ what they return, and the pages (:mod:`analysis.figures`) draw.
 
 A campaign is found in any of the result directories as ``DIR/<name>/<name>.parquet`` (or
 ``<name>-quick.parquet``), or ``DIR/<name>.parquet`` when ``DIR`` is the campaign's own folder.
+A table that cannot be read, lacks a column of :data:`REQUIRED` or whose provenance record names
+another campaign is *unusable* (:attr:`ResultSet.failed`, with why); every usable one carries its
+provenance record (the Parquet schema metadata under ``b"tmpd"``, written by the campaign runner)
+and :func:`table_flags`, what the reader must know about it: incomplete, stale (computed by another
+model, :func:`tmpd.sim.provenance.model_digest`), renamed, points flagged by their ``validity``
+column, or no provenance record at all.
 The project's own files read here: ``data/campaigns/<name>.toml`` (the campaign specs),
 ``data/fidelity.toml`` (the full-fidelity defaults), ``data/calibrated.toml`` (the calibration
 readings), ``data/paper_results.toml`` (the paper's numbers) and the CI bounds file.
@@ -23,11 +29,13 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import pandas as pd
+import pyarrow.parquet as pq
 
 from tmpd.analysis.bounds import load_bounds
 from tmpd.sim.coupled import Fidelity
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import data_dir, load_results
+from tmpd.sim.provenance import model_digest
 
 #: campaign name -> what it replicates; the order of the report
 CAMPAIGNS: dict[str, str] = {
@@ -40,6 +48,23 @@ CAMPAIGNS: dict[str, str] = {
     "table4": "Table 4: energies over the first 10 s at the TMPD's peaks per aspect ratio, 0.24 N",
     "fig15": "Fig. 15: volumetric filling ratio through the enclosure height",
 }
+
+#: campaign name -> the columns its pages and derivations read (checked when the table is loaded; ``mode``
+#: is made from ``band`` or ``band_low``/``band_high`` by :func:`mode_column`)
+REQUIRED: dict[str, tuple[str, ...]] = {
+    "sec3": ("config", "level", "frequency", "rms_accel_abs"),
+    "sec3_sweep": ("config", "level", "frequency", "rms_accel_abs", "sweep_rate"),
+    "fig10": ("config", "frequency", "amplitude"),
+    "fig11": ("config", "level", "mode", "peak_amplitude", "peak_frequency"),
+    "table3": ("config", "level", "mode", "work_external", "energy_primary"),
+    "fig14": ("config", "level", "mode", "gamma", "peak_amplitude", "peak_frequency"),
+    "table4": ("config", "level", "mode", "gamma", "peak_amplitude", "peak_frequency"),
+    "fig15": ("config", "level", "mode", "fill_ratio", "peak_amplitude", "peak_frequency"),
+}
+#: the ``format`` of the provenance record a campaign table carries (rig/campaign/store.py writes it)
+PROVENANCE_FORMAT = "tmpd.campaign.table/1"
+#: the parts of :func:`tmpd.sim.provenance.model_digest` a table's record is checked against, in words
+MODEL_PARTS = {"data": "data files", "sim": "simulator sources", "dem_numerics": "DEM numerics"}
 
 #: the speed-vs-error benchmarks the report's bench page reads, by result-folder name, with the command
 #: that produces each: the general one, and the adaptive-step one the default DEM step was chosen by
@@ -63,6 +88,27 @@ def campaign_command(name: str, quick: bool = True) -> str:
 
 
 # ----------------------------------------------------------------------------------------- campaign tables
+class TableError(ValueError):
+    """A stored table the report cannot use: unreadable, lacking a column it needs, or another campaign's."""
+
+
+@dataclass(frozen=True)
+class Flag:
+    """What the reader must know about a usable table.
+
+    ``level`` is ``"bad"`` (drawn red: incomplete, stale, renamed, flagged points, an unreadable
+    provenance record) or ``"unknown"`` (drawn amber: no provenance record, so nothing can be
+    checked); ``details`` are lines for the page notes (the flagged points, the hashes)."""
+
+    kind: str  # incomplete, stale, renamed, validity, provenance, no_provenance
+    level: str
+    text: str
+    details: tuple = ()
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "level": self.level, "text": self.text, "details": list(self.details)}
+
+
 @dataclass
 class CampaignTable:
     """One stored campaign table and what the report needs to know about it."""
@@ -74,6 +120,9 @@ class CampaignTable:
     spec: dict | None = None  # the campaign TOML, if the project has it
     commits: list = field(default_factory=list)  # code versions that produced the points
     span_s: float = math.nan  # s, first point's start to last point's finish (the manifests)
+    provenance: dict | None = None  # the table's provenance record (schema metadata b"tmpd"), None without one
+    provenance_problem: str = ""  # why a record that is present cannot be used ('' if none)
+    flags: list = field(default_factory=list)  # Flag, from table_flags (set by load_results_dirs)
 
     @property
     def runs(self):
@@ -167,9 +216,44 @@ def _manifests(path: Path, keys) -> tuple[list, float]:
     return [{"commit": k, "points": v} for k, v in out.items()], span
 
 
+def read_provenance(path: Path) -> tuple[dict | None, str]:
+    """The provenance record of the table at ``path`` (its Parquet schema metadata under ``b"tmpd"``):
+    ``(record, '')``, ``(None, '')`` without one, or ``(None, why)`` for a record that does not parse
+    or has another format.  Raises :class:`TableError` if the file is not a readable Parquet file."""
+    try:
+        meta = pq.read_schema(path).metadata or {}
+    except Exception as exc:  # noqa: BLE001 - pyarrow raises several kinds for a damaged file
+        raise TableError(f"{path} cannot be read as a Parquet table ({type(exc).__name__}: {exc}); "
+                         "it is damaged or was cut short") from exc
+    raw = meta.get(b"tmpd")
+    if raw is None:
+        return None, ""
+    try:
+        doc = json.loads(raw)
+    except ValueError as exc:
+        return None, f"provenance record unreadable ({exc})"
+    if not isinstance(doc, dict) or doc.get("format") != PROVENANCE_FORMAT:
+        fmt = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
+        return None, f"provenance record of unknown format {fmt!r} (expected {PROVENANCE_FORMAT!r})"
+    return doc, ""
+
+
 def load_campaign_table(path: Path, name: str, spec_file: Callable[[str], Path] = campaign_file) -> CampaignTable:
-    """The table at ``path`` with its campaign spec (``spec_file(name)``, if it exists) and manifests."""
-    frame = pd.read_parquet(path)
+    """The table at ``path`` with its provenance record, campaign spec (``spec_file(name)``, if it exists)
+    and manifests.
+
+    Raises :class:`TableError` (the file and what is wrong) when the file cannot be read, when its
+    provenance record says it is another campaign's table, or when it lacks a column of
+    :data:`REQUIRED` (``name``'s pages read them).
+    """
+    record, problem = read_provenance(path)
+    if record is not None and record.get("campaign") not in (None, name):
+        raise TableError(f"{path} holds campaign {record['campaign']}'s table (its provenance record: campaign "
+                         f"{record['campaign']!r}, table {record.get('table')!r}), not {name}'s; refused")
+    try:
+        frame = pd.read_parquet(path)
+    except Exception as exc:  # noqa: BLE001 - as read_provenance
+        raise TableError(f"{path} cannot be read as a Parquet table ({type(exc).__name__}: {exc})") from exc
     spec = None
     f = spec_file(name)
     if f.is_file():
@@ -178,11 +262,70 @@ def load_campaign_table(path: Path, name: str, spec_file: Callable[[str], Path] 
         except tomllib.TOMLDecodeError:
             spec = None
     quick = path.stem.endswith("-quick")
+    if record is not None and isinstance(record.get("quick"), bool):
+        quick = record["quick"]  # what the runner wrote, whatever the file is called now
     commits, span = _manifests(path, frame["key"]) if "key" in frame.columns else ([], math.nan)
-    t = CampaignTable(name, path, quick, frame, spec, commits, span)
-    if "band" in frame.columns or "band_low" in frame.columns:
+    t = CampaignTable(name, path, quick, frame, spec, commits, span, record, problem)
+    if len(frame) and ("band" in frame.columns or "band_low" in frame.columns):
         t.frame = frame.assign(mode=mode_column(frame))
+    lack = [c for c in REQUIRED.get(name, ()) if c not in t.frame.columns]
+    if len(frame) and lack:
+        how = " (made from the band column)" if "mode" in lack else ""
+        raise TableError(f"{path} lacks the column{'s' if len(lack) > 1 else ''} {', '.join(lack)}{how} that the "
+                         f"{name} pages need (it has {len(frame.columns)}: {', '.join(map(str, frame.columns[:12]))}"
+                         f"{', ...' if len(frame.columns) > 12 else ''}); it is not a {name} result table, or one "
+                         "written by an older runner")
     return t
+
+
+def table_flags(t: CampaignTable, model: dict | None) -> list[Flag]:
+    """Everything the reader must know about table ``t`` (the one place a table's flags are made).
+
+    ``model`` is the current :func:`tmpd.sim.provenance.model_digest`; a record's ``context`` whose
+    ``data``, ``sim`` or ``dem_numerics`` differ from it marks the table stale (the ``task`` part
+    cannot be checked from here).  A table that carries a ``validity`` column and has a point
+    whose value is neither empty nor ``"ok"`` is flagged with that count and the first reason.
+    """
+    out: list[Flag] = []
+    rec = t.provenance
+    if t.provenance_problem:
+        out.append(Flag("provenance", "bad", t.provenance_problem + ": cannot tell whether it is current"))
+    elif rec is None:
+        out.append(Flag("no_provenance", "unknown", "no provenance record: cannot tell whether it is current"))
+    else:
+        n, total = rec.get("points_ok"), rec.get("points_total")
+        if rec.get("complete") is False:
+            out.append(Flag("incomplete", "bad", f"incomplete: {n} of {total} points"))
+        if rec.get("table") not in (None, t.path.stem):
+            out.append(Flag("renamed", "bad", f"renamed: written as {rec['table']}.parquet, stored as {t.path.name}"))
+        ctx = rec.get("context")
+        if isinstance(ctx, dict) and model:
+            changed = [k for k in MODEL_PARTS if ctx.get(k) is not None and ctx.get(k) != model.get(k)]
+            if changed:
+                out.append(Flag("stale", "bad", "stale: computed by another model ("
+                                + ", ".join(f"{k}: {MODEL_PARTS[k]}" for k in changed) + " changed)",
+                                tuple(f"{k}: table {ctx[k]}, now {model.get(k)}" for k in changed)))
+    if "validity" in t.frame.columns:
+        df = t.frame
+        v = df["validity"]
+        bad = df[v.notna() & (v.astype(str).str.strip() != "") & (v.astype(str) != "ok")]
+        if "key" in bad.columns:
+            bad = bad.drop_duplicates("key")
+        if len(bad):
+            first = str(bad["validity"].iloc[0])
+            cols = [c for c in ("config", "base", "level", "mode", "frequency", "gamma", "fill_ratio") if c in bad.columns]
+            rows = tuple("validity: " + ", ".join(f"{c}={_plain(r[c])}" for c in cols if not _isna(r[c]))
+                         + f": {r['validity']}" for _, r in bad.iterrows())
+            out.append(Flag("validity", "bad", f"{len(bad)} of {t.n_points} points flagged by their validity "
+                            f"check (first: {first})", rows))
+    return out
+
+
+def _isna(v) -> bool:
+    try:
+        return bool(pd.isna(v))
+    except (TypeError, ValueError):
+        return False
 
 
 def mode_column(df) -> list:
@@ -210,30 +353,51 @@ def mode_column(df) -> list:
 
 
 @dataclass
+class Unusable:
+    """A stored campaign table the report cannot use: the file and what is wrong with it."""
+
+    path: Path
+    why: str
+
+
+@dataclass
 class ResultSet:
-    """The campaign tables found in the result directories, and what is missing."""
+    """The campaign tables found in the result directories, what is missing and what is unusable."""
 
     dirs: list[Path]
     tables: dict[str, CampaignTable]
     missing: dict[str, str]  # name -> why (what was seen instead)
     bench: list[Path]  # the BENCHMARKS' files or folders (results/bench_accuracy*, ...)
+    failed: dict[str, Unusable] = field(default_factory=dict)  # name -> the stored table that cannot be used
+    model: dict = field(default_factory=dict)  # the current model_digest() the tables were checked against
 
     def get(self, name: str) -> CampaignTable | None:
         return self.tables.get(name)
 
+    def absent(self, name: str) -> str:
+        """Why campaign ``name`` has no usable table, with the command that produces it."""
+        if name in self.failed:
+            return f"campaign {name}'s table is unusable: {self.failed[name].why}; rerun {campaign_command(name)}"
+        return f"campaign {name} missing: {campaign_command(name)}"
+
 
 def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False,
-                      spec_file: Callable[[str], Path] = campaign_file) -> ResultSet:
+                      spec_file: Callable[[str], Path] = campaign_file, model: dict | None = None) -> ResultSet:
     """Find every replica campaign's table in ``dirs`` (the first directory that has it wins).
 
-    ``spec_file`` maps a campaign name to its TOML (default: the project's ``data/campaigns/``).
+    ``spec_file`` maps a campaign name to its TOML (default: the project's ``data/campaigns/``);
+    ``model`` is what the tables' provenance is checked against (default: the current
+    :func:`tmpd.sim.provenance.model_digest`).  A table that cannot be used is in
+    :attr:`ResultSet.failed` (the report goes on without it); every usable one has its
+    :func:`table_flags`.
     """
     paths = [Path(d) for d in dirs]
     bad = [str(p) for p in paths if not p.is_dir()]
     if bad:
         raise InputError(f"results directory {bad[0]!r} does not exist; valid: a folder holding "
                          f"campaign results (tmpd campaign ... --out DIR, or results/)")
-    tables, missing = {}, {}
+    model = model_digest() if model is None else model
+    tables, missing, failed = {}, {}, {}
     for name in CAMPAIGNS:
         p, seen = find_table(paths, name, prefer_quick)
         if p is None:
@@ -244,14 +408,23 @@ def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False,
                 why += f"; data/campaigns/{name}.toml does not exist yet"
             missing[name] = why
         else:
-            t = load_campaign_table(p, name, spec_file)
-            if len(t.frame) == 0 or "config" not in t.frame.columns:
+            try:
+                t = load_campaign_table(p, name, spec_file)
+                if len(t.frame):
+                    t.flags = table_flags(t, model)
+            except TableError as exc:
+                failed[name] = Unusable(p, str(exc))
+                continue
+            except Exception as exc:  # noqa: BLE001 - one odd table must not stop the report
+                failed[name] = Unusable(p, f"{p} could not be loaded ({type(exc).__name__}: {exc})")
+                continue
+            if len(t.frame) == 0:
                 missing[name] = (f"{p} holds no result rows (every point failed: see the manifests in "
                                  f"{p.parent / 'points'}); rerun the campaign")
             else:
                 tables[name] = t
     bench = list(dict.fromkeys(q for name in BENCHMARKS for d in paths for q in sorted(d.glob(f"{name}*"))))
-    return ResultSet(paths, tables, missing, bench)
+    return ResultSet(paths, tables, missing, bench, failed, model)
 
 
 # ----------------------------------------------------------------------------------------- benchmarks

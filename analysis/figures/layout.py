@@ -1,10 +1,12 @@
-"""Page mechanics of the PDF report: titled A4 landscape pages, captions, tables, missing pages.
+"""Page mechanics of the PDF report: titled A4 landscape pages, captions, tables, missing pages, banners.
 
 A :class:`Book` wraps :class:`matplotlib.backends.backend_pdf.PdfPages`.  Every page is
 opened with :meth:`Book.page` (a context manager yielding the figure and the rectangle
 left for the content, in figure fractions) and records a :class:`PageInfo`: its number,
 title, kind and the titles of its axes, so a caller (and the test suite) can check what
-the PDF holds without a PDF reader.
+the PDF holds without a PDF reader.  A page can open with a banner (:meth:`Book.page`'s
+``banner``): one coloured line per flag of the tables it draws, above its title, red for what
+is wrong (incomplete, stale, flagged points) and amber for what cannot be checked.
 
 Only the Agg-based PDF backend is used; nothing here opens a window: importing this module
 selects the Agg backend before pyplot is imported.
@@ -23,6 +25,7 @@ import matplotlib
 matplotlib.use("Agg")  # before pyplot: the pages are written to a PDF, never shown
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 #: A4 landscape (inches)
 PAGE_SIZE = (11.69, 8.27)
@@ -35,6 +38,9 @@ CAPTION_PT = 8.5
 CAPTION_CHARS = 168  # a line of wide characters (m, w, capitals) at 175 ran past the right margin
 #: colours of pass / fail / neutral / note cells
 GOOD, BAD, WARN, HEAD = "#d9f2d9", "#f7d4d4", "#fff2cc", "#e6e6e6"
+#: banner: level -> (face colour, text colour); font size (pt), characters per line, at most this many lines
+BANNER = {"bad": (BAD, "#a00000"), "unknown": (WARN, "#7a5200")}
+BANNER_PT, BANNER_CHARS, BANNER_LINES = 8.0, 150, 8  # 150 bold characters fit the page width
 
 
 @dataclass
@@ -46,6 +52,7 @@ class PageInfo:
     kind: str  # "text", "table", "figure", "missing" or "error"
     figures: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    flags: list[str] = field(default_factory=list)  # the banner's lines: what is wrong with the tables drawn
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -84,18 +91,23 @@ class Book:
 
     @contextlib.contextmanager
     def page(self, title: str, caption: str | Sequence[str] = "", *, kind: str = "figure",
-             subtitle: str = "") -> Iterator[tuple[object, tuple[float, float, float, float]]]:
+             subtitle: str = "", banner: Sequence[tuple[str, str]] = (),
+             notes: Sequence[str] = ()) -> Iterator[tuple[object, tuple[float, float, float, float]]]:
         """Open one page; yields ``(figure, (left, bottom, right, top))`` of the content area.
 
         The caption (a string or a list of paragraphs) is wrapped at the page width and set
-        at the bottom; the content area ends above it.  On exit the page is saved and the
-        titles of every visible axes are recorded in :attr:`pages`.
+        at the bottom; the content area ends above it.  ``banner`` is ``(level, text)`` per
+        flag (level a key of :data:`BANNER`), drawn above the title (which moves down to make
+        room) and kept in the page's ``flags`` and ``notes``; ``notes`` are kept in the page's
+        notes.  On exit the page is saved and the titles of every visible axes are recorded in
+        :attr:`pages`.
         """
         fig = plt.figure(figsize=PAGE_SIZE)
         number = len(self.pages) + 1
-        fig.text(LEFT, 0.955, title, fontsize=15, fontweight="bold", va="top", ha="left")
+        drop = draw_banner(fig, banner)
+        fig.text(LEFT, 0.955 - drop, title, fontsize=15, fontweight="bold", va="top", ha="left")
         if subtitle:
-            fig.text(LEFT, 0.918, subtitle, fontsize=9, va="top", ha="left", color="#333333")
+            fig.text(LEFT, 0.918 - drop, subtitle, fontsize=9, va="top", ha="left", color="#333333")
         lines = wrap(caption)
         line_h = CAPTION_PT * 1.32 / 72 / PAGE_SIZE[1]
         cap_top = 0.035 + line_h * len(lines)
@@ -104,10 +116,11 @@ class Book:
                      linespacing=1.25)
         fig.text(LEFT, 0.012, self.footer, fontsize=7, color="#666666", ha="left", va="bottom")
         fig.text(RIGHT, 0.012, f"page {number}", fontsize=7, color="#666666", ha="right", va="bottom")
-        info = PageInfo(number, title, kind)
+        info = PageInfo(number, title, kind, notes=[f"flag: {text}" for _, text in banner] + list(notes),
+                        flags=[text for _, text in banner])
         bottom = cap_top + (0.035 if lines else 0.04)
         try:
-            yield fig, (LEFT, bottom, RIGHT, CONTENT_TOP if not subtitle else CONTENT_TOP - 0.01)
+            yield fig, (LEFT, bottom, RIGHT, (CONTENT_TOP if not subtitle else CONTENT_TOP - 0.01) - drop)
         except BaseException:
             plt.close(fig)  # a page that failed is not written
             raise
@@ -124,6 +137,31 @@ class Book:
         """Attach a note to the last page written (kept in :attr:`pages`, not printed)."""
         if self.pages:
             self.pages[-1].notes.append(text)
+
+
+def draw_banner(fig, banner: Sequence[tuple[str, str]]) -> float:
+    """Draw ``(level, text)`` flags as coloured full-width lines at the top of ``fig`` (the one place
+    banners are drawn); returns how far (figure fraction) the title must move down to clear them."""
+    if not banner:
+        return 0.0
+    line_h = BANNER_PT * 1.5 / 72 / PAGE_SIZE[1]
+    y, left = 0.992, 0
+    for level, text in banner:
+        parts = textwrap.wrap(text, BANNER_CHARS) or [""]
+        if left + len(parts) > BANNER_LINES:
+            parts = parts[: max(BANNER_LINES - left, 1)]
+            parts[-1] = _fit(parts[-1] + " ...", BANNER_CHARS)
+        face, ink = BANNER.get(level, BANNER["bad"])
+        h = line_h * len(parts) + 0.004
+        fig.add_artist(Rectangle((LEFT - 0.006, y - h), RIGHT - LEFT + 0.012, h, transform=fig.transFigure,
+                                 facecolor=face, edgecolor=ink, linewidth=0.6))
+        fig.text(LEFT, y - 0.002, "\n".join(parts), fontsize=BANNER_PT, color=ink, va="top", ha="left",
+                 fontweight="bold", linespacing=1.2)
+        y -= h + 0.002
+        left += len(parts)
+        if left >= BANNER_LINES:
+            break
+    return max(0.0, 0.955 - (y - 0.014))
 
 
 def wrap(text: str | Sequence[str], width: int = CAPTION_CHARS) -> list[str]:
@@ -234,6 +272,19 @@ def missing_page(book: Book, title: str, what: str, commands: Sequence[str], why
         lines += ["", "then rebuild this report (tmpd report RESULTS... -o reports/NAME.pdf)."]
         text_block(fig, rect, lines, fontsize=11, family="monospace")
     book.note(f"missing: {what}")
+
+
+def unusable_page(book: Book, title: str, name: str, path, why: str, commands: Sequence[str]) -> None:
+    """A page saying that campaign ``name``'s stored table at ``path`` cannot be used, why, and the
+    command that regenerates it (kind "error": the report is built, and exits 1)."""
+    cap = ("No figure is drawn on this page: the stored table it would draw cannot be used, and the report never "
+           "re-simulates or substitutes a placeholder. The rest of the report is built without it.")
+    with book.page(title, cap, kind="error") as (fig, rect):
+        lines = [f"Unusable: the stored table of campaign {name}", "", f"File: {path}", "", f"What is wrong: {why}",
+                 "", "Regenerate it with:"] + [f"    {c}" for c in commands]
+        lines += ["", "then rebuild this report (tmpd report RESULTS... -o reports/NAME.pdf)."]
+        text_block(fig, rect, lines, fontsize=10, family="monospace")
+    book.note(f"unusable: {name}: {why}")
 
 
 def error_page(book: Book, title: str, exc: BaseException) -> None:

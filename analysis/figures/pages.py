@@ -7,7 +7,10 @@ page's own, such as ``ctx.fig10``) and writes one or more pages.  It draws what 
 handed: it imports nothing from the report's modules, reads no file and derives nothing
 beyond unit conversion and layout.  A page whose campaign is not stored is the
 missing-campaign page instead: it names the campaign and the command that produces it,
-and draws nothing.
+and draws nothing; one whose stored table cannot be used (unreadable, lacking a column,
+another campaign's) is an error page saying which file, what is wrong and the command that
+regenerates it.  Every page that draws a table opens with the table's flags
+(:func:`analysis.results.table_flags`, through :func:`_flags`) as a banner.
 
 Units on the pages: displacement in mm, frequency in Hz, force in N, energy in J (or mJ
 where marked), ratios dimensionless.
@@ -19,7 +22,7 @@ import math
 import numpy as np
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
-from tmpd.analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block
+from tmpd.analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block, unusable_page
 
 #: line style per configuration (the paper's Fig. 10 legend: dashed, solid, dashed, dash-dot)
 STYLE = {
@@ -110,7 +113,47 @@ def _quick_tag(ctx, name: str) -> str:
             else f"Table {t.path.name} ({t.n_points} points), full fidelity (data/fidelity.toml defaults).")
 
 
+def _flags(ctx, *names: str) -> dict:
+    """``book.page`` arguments for a page drawing the tables of campaigns ``names``: a banner line per
+    flag of each (and per unusable one among them), the flagged points in the notes."""
+    banner, notes = [], []
+    for name in dict.fromkeys(names):
+        t = ctx.rs.get(name)
+        if t is None:
+            if name in ctx.rs.failed:
+                banner.append(("bad", f"{name}: stored table unusable, not drawn: {ctx.rs.failed[name].why}"))
+            continue
+        for f in t.flags:
+            banner.append((f.level, f"{t.path.name}: {f.text}"))
+            notes += [f"{t.path.name}: {d}" for d in f.details]
+    return {"banner": banner, "notes": notes}
+
+
+def _summary_flags(ctx) -> dict:
+    """``book.page`` arguments for the pages that draw from every table (title, comparison): one banner
+    line per flagged table, one for the unusable ones and one for those without a provenance record."""
+    banner = []
+    bad = [n for n in ctx.campaigns if n in ctx.rs.failed]
+    if bad:
+        banner.append(("bad", "unusable stored tables, not drawn (their pages say why): " + ", ".join(bad)))
+    unknown = []
+    for name, t in ctx.rs.tables.items():
+        red = [f.text for f in t.flags if f.level == "bad"]
+        if red:
+            banner.append(("bad", f"{t.path.name}: " + "; ".join(red)))
+        if any(f.kind == "no_provenance" for f in t.flags):
+            unknown.append(t.path.name)
+    if unknown:
+        banner.append(("unknown", "no provenance record (cannot tell whether they are current): " + ", ".join(unknown)))
+    return {"banner": banner}
+
+
 def _missing(book, ctx, name: str, title: str, extra=()) -> None:
+    if name in ctx.rs.failed:
+        u = ctx.rs.failed[name]
+        unusable_page(book, title, name, u.path, u.why,
+                      [ctx.command(name), f"or the full campaign: {ctx.command(name, quick=False)}"])
+        return
     why = [ctx.rs.missing.get(name, "not stored"), *extra,
            "Searched: " + ", ".join(str(d) for d in ctx.rs.dirs)]
     missing_page(book, title, f"campaign {name}: {ctx.campaigns[name]}",
@@ -136,7 +179,7 @@ def title_page(book, ctx) -> None:
                                                                     and not isinstance(v, bool)
                                                                     else f"{k} = {str(v).lower()}" for k, v in d.items()) + ".",
     ]
-    with book.page("Replica of the TMPD paper: comparison report", cap, kind="text",
+    with book.page("Replica of the TMPD paper: comparison report", cap, kind="text", **_summary_flags(ctx),
                    subtitle="'On Vibration Suppression and Energy Dissipation Using Tuned Mass Particle Damper': "
                             "the replica (tmpd) beside the paper, figure by figure and number by number") as (fig, rect):
         left, bottom, right, top = rect
@@ -156,14 +199,17 @@ def title_page(book, ctx) -> None:
         for name, what in ctx.campaigns.items():
             t = ctx.rs.get(name)
             if t is None:
-                rows.append([name, what, "missing", "-", "-", "-", "-", f"produce: {ctx.command(name)}", "-"])
+                state = "unusable" if name in ctx.rs.failed else "missing"
+                rows.append([name, what, state, "-", "-", "-", "-", f"produce: {ctx.command(name)}", "-"])
                 col.append([None, None, BAD, None, None, None, None, None, None])
                 continue
             commits = ", ".join(f"{c['commit']} ({c['points']})" for c in t.commits) or "-"
             span = "-" if math.isnan(t.span_s) else f"{t.span_s / 60:.1f}"
             rows.append([name, what, t.path.name, str(t.n_points), _fmt(t.seed), f"{t.compute_s:.0f}", span,
                          ctx.note(name) or "defaults", commits])
-            col.append([None, None, WARN if t.quick else GOOD, None, None, None, None, WARN if t.quick else None, None])
+            red = any(f.level == "bad" for f in t.flags)
+            col.append([BAD if red else None, None, WARN if t.quick else GOOD, None, None, None, None,
+                        WARN if t.quick else None, None])
         draw_table(fig, (left, bottom, right, top - 0.17), header, rows,
                    widths=[0.55, 2.75, 1.35, 0.45, 0.4, 0.75, 0.6, 3.2, 1.3],
                    fontsize=7, colours=col, row_height=0.42, title="Campaigns", wrap_lines={1: 2, 7: 3, 8: 3})
@@ -237,7 +283,7 @@ def modal_page(book, ctx) -> None:
     with book.page("Modal results vs the paper (Sec. 2.1, Fig. 2, Sec. 4.1)", cap, kind="figure") as (fig, rect):
         left, bottom, right, top = rect
         mid = left + 0.55 * (right - left)
-        ax = draw_table(fig, (left, bottom, mid - 0.02, top), ["configuration (particles)", "mode", "analytic Hz",
+        draw_table(fig, (left, bottom, mid - 0.02, top), ["configuration (particles)", "mode", "analytic Hz",
                                                                "FE Hz", "FE/analytic-1", "paper Hz", "model/paper-1"],
                         rows, widths=[1.7, 0.5, 0.9, 0.9, 0.9, 0.75, 1.0], fontsize=7.5, colours=col,
                         row_height=0.25, title="Natural frequencies (analytic, FE, paper)",
@@ -360,7 +406,7 @@ def sec3_pages(book, ctx) -> None:
         "simulation, and, where stored, the shaker at a fixed drive voltage without the loop ('fixed', dotted: the drive "
         "the loop needed at the first frequency); a gap between rig and ideal is what the shaker and the loop change. "
         "The paper's measured curves are not available as numbers, so none is drawn.", _quick_tag(ctx, "sec3")]
-    with book.page("Sec. 3 frequency responses (Figs. 7-9)", cap) as (fig, rect):
+    with book.page("Sec. 3 frequency responses (Figs. 7-9)", cap, **_flags(ctx, "sec3")) as (fig, rect):
         gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.055), len(levels), 2, hspace=0.55, wspace=0.2)
         columns: dict[int, list] = {}
         for i, lv in enumerate(levels):
@@ -408,7 +454,7 @@ def sec3_pages(book, ctx) -> None:
            f"shaker at a fixed drive ('fixed', open markers: the drive the loop needed at the first frequency), whose "
            f"errors are two orders of magnitude larger. Worst |error| with the loop: {100 * worst:.2f} % over {len(rig)} "
            f"points; all bases: {int(err.notna().sum())} points.", _quick_tag(ctx, "sec3")]
-    with book.page("Sec. 3 control-loop performance", cap) as (fig, rect):
+    with book.page("Sec. 3 control-loop performance", cap, **_flags(ctx, "sec3")) as (fig, rect):
         w = rect[2] - rect[0]
         panels = ((rig, (rect[0] + 0.04, rect[1] + 0.08, 0.42 * w, rect[3] - rect[1] - 0.14), "closed loop (rig)"),
                   (fixed, (rect[0] + 0.04 + 0.53 * w, rect[1] + 0.08, 0.42 * w, rect[3] - rect[1] - 0.14),
@@ -466,7 +512,7 @@ def _sec3_peak_page(book, ctx, t) -> None:
             unc = f"{1e3 * r.uncertainty:.1f}" if math.isfinite(r.uncertainty) else "unresolved"
             rows.append([cfg, base, int(mode), f"{r.level:g}", f"{r.frequency:.4f}", unc, r.method,
                          f"{f_fix:.3f} / {f_free:.3f}" if f_fix != f_free else f"{f_fix:.3f}", shift, toward, sig])
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "sec3")) as (fig, rect):
         left, bottom, right, top = rect
         split = bottom + 0.47 * (top - bottom)
         draw_table(fig, (left, split, right, top),
@@ -507,7 +553,7 @@ def sec3_sweep_page(book, ctx) -> None:
     cfgs = [c for c in ("baseline", "pd", "absorber", "tmpd") if c in set(df["config"])]
     rates = sorted(df["sweep_rate"].dropna().unique())
     colours = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "sec3_sweep", "sec3")) as (fig, rect):
         left, bottom, right, top = rect
         split = bottom + 0.40 * (top - bottom)
         gs = _grid(fig, (left, split + 0.05, right, top - 0.02), 2, 2, hspace=0.85, wspace=0.2)
@@ -587,7 +633,7 @@ def fig10_page(book, ctx) -> None:
         "Eq. 16) and the modelling choices of the DEM.",
         _quick_tag(ctx, "fig10"),
     ]
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "fig10")) as (fig, rect):
         left, bottom, right, top = rect
         ax = fig.add_axes((left + 0.04, bottom + 0.07, 0.44, top - bottom - 0.1))
         for cfg in ("baseline", "pd", "absorber", "tmpd"):
@@ -651,7 +697,7 @@ def fig11_page(book, ctx) -> None:
                  (pp["sec4.absorber_beats_pd_mode1_below"].value, "absorber > PD below (paper)", STYLE["absorber"]["color"]),
                  (pp["sec4.absorber_beats_pd_mode1_above"].value, "absorber > PD above (paper)", STYLE["absorber"]["color"])],
              2: [(pp["sec4.tmpd_optimum_force_mode2"].value, "TMPD optimum (paper)", STYLE["tmpd"]["color"])]}
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "fig11")) as (fig, rect):
         gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.04), 1, 3, wspace=0.3)
         for k, mode in enumerate((1, 2)):
             ax = fig.add_subplot(gs[0, k])
@@ -749,7 +795,7 @@ def energy_history_page(book, ctx) -> None:
         + (f"; level {lv:g} N." if not math.isclose(lv, d.nominal) else "."),
         _quick_tag(ctx, "table3"),
     ]
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "table3")) as (fig, rect):
         gs = _grid(fig, (rect[0], rect[1], rect[2], rect[3] - 0.04), 1, 3, wspace=0.28)
         legend_done = False
         for k, (cfg, mode, lab) in enumerate(panels):
@@ -824,7 +870,7 @@ def table3_pages(book, ctx) -> None:
         f"{n_have} of {3 * 3 * len(levels)} cells computed" + (f"; largest difference {100 * worst[0]:.0f} % ({worst[1]})." if worst else "."),
         cap_common, _quick_tag(ctx, "table3"),
     ]
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "table3")) as (fig, rect):
         gs = _grid(fig, rect, 1, 3, wspace=0.3)
         for k, (q, suf) in enumerate(QUANTS):
             ax = fig.add_subplot(gs[0, k])
@@ -844,7 +890,7 @@ def table3_pages(book, ctx) -> None:
     cap = ["Each cell of the paper's Table 3 beside the replica's (diff = replica - paper; colour: green within 5 %, "
            "yellow within 25 %, red beyond). 'not run': the level is not in the stored campaign (the --quick table3 "
            "runs 0.11 N only).", cap_common, _quick_tag(ctx, "table3")]
-    with book.page(title + " (table)", cap, kind="table") as (fig, rect):
+    with book.page(title + " (table)", cap, kind="table", **_flags(ctx, "table3")) as (fig, rect):
         left, bottom, right, top = rect
         half = (len(rows) + 1) // 2
         for j, (lo, hi) in enumerate(((0, half), (half, len(rows)))):
@@ -899,7 +945,7 @@ def fig14_page(book, ctx) -> None:
            "data/campaigns/table4.toml runs Table 4 as the paper's window."),
         _quick_tag(ctx, "fig14"), *([_quick_tag(ctx, "table4")] if from_table4 else []),
     ]
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "fig14", *(["table4"] if from_table4 or "table4" in ctx.rs.failed else []))) as (fig, rect):
         left, bottom, right, top = rect
         gs = fig.add_gridspec(1, 3, left=left + 0.04, right=left + 0.7 * (right - left), bottom=bottom + 0.075,
                               top=top - 0.03, wspace=0.5)
@@ -961,7 +1007,7 @@ def fig15_page(book, ctx) -> None:
         "a grid point.",
         _quick_tag(ctx, "fig15"),
     ]
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, "fig15")) as (fig, rect):
         gs = _grid(fig, rect, 1, 2, wspace=0.22)
         for k, mode in enumerate((1, 2)):
             ax = fig.add_subplot(gs[0, k])
@@ -1011,7 +1057,7 @@ def closure_page(book, ctx) -> None:
         "damping; the closure is an independent check of their sum, not a fitted quantity. "
         + " ".join(f"{r['campaign']}: {ctx.note(r['campaign']) or 'full fidelity'}." for r in rows),
     ]
-    with book.page(title, cap) as (fig, rect):
+    with book.page(title, cap, **_flags(ctx, *(r["campaign"] for r in rows))) as (fig, rect):
         left, bottom, right, top = rect
         tab = [[r["campaign"], str(r["runs"]), f"{100 * r['median']:.3g} %", f"{100 * r['max']:.3g} %",
                 f"{n} of {r['runs']}", _fmt(r["max_abs_residual_j"]), r["worst"]] for r, (_, n, _) in zip(rows, over)]
@@ -1130,19 +1176,23 @@ def comparison_pages(book, ctx) -> None:
             rep, ad, rd = _fmt(r["replica"]), _fmt(r["abs_diff"]), _pct(r["rel_diff"], 1)
         else:
             rep, ad, rd = "not computed", "-", "-"
-        body.append([r["label"], _fmt(r["paper"]), rep, r["unit"], ad, rd, r["note"]])
-        col.append([None, None, "#eeeeee" if r["status"] != "computed" else None, None, None,
+        flags = r.get("flags") or []
+        body.append([r["label"], _fmt(r["paper"]), rep, r["unit"], ad, rd,
+                     (f"FLAGGED ({', '.join(dict.fromkeys(f.split(':')[0] for f in flags))} table: see the banner); "
+                      if flags else "") + r["note"]])
+        col.append([BAD if flags else None, None, "#eeeeee" if r["status"] != "computed" else None, None, None,
                     _rel_colour(r["rel_diff"]) if r["status"] == "computed" else None, None])
     cap = [f"Every number of data/paper_results.toml beside the replica's, in the paper's units: {n_comp} of {n_num} "
            f"numbers have a replica value ({within} within 5 %, green; yellow within 25 %; red beyond). 'not computed' "
            "says why (missing campaign, a level or point not run, or a statement the replica cannot compute); "
            "'coordinate' rows are the study's own levels and ratios, with whether the replica ran them. The note "
            "column says where the replica's number comes from and the likely reason for a difference (calibration, "
-           "reduced fidelity, an unstated input)."]
+           "reduced fidelity, an unstated input); 'FLAGGED' (key in red) means the table it comes from is flagged "
+           "(incomplete, stale, renamed or with points its validity check flagged: the banner and that table's page)."]
     chunks = paginate(list(zip(body, col)), 24)
     for i, chunk in enumerate(chunks):
         title = "Every reported number vs the replica" + (f" ({i + 1}/{len(chunks)})" if len(chunks) > 1 else "")
-        with book.page(title, cap, kind="table") as (fig, rect):
+        with book.page(title, cap, kind="table", **_summary_flags(ctx)) as (fig, rect):
             draw_table(fig, rect, ["paper key", "paper", "replica", "unit", "diff", "rel. diff", "note (where the replica's number comes from; why it differs or is missing)"],
                        [r for r, _ in chunk], widths=[2.3, 0.65, 0.8, 0.35, 0.75, 0.6, 5.6], fontsize=6.8,
                        colours=[c for _, c in chunk], row_height=0.255, wrap_lines={6: 2},

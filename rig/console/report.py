@@ -22,20 +22,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     dirs = args.results or ["results"]
     rep = build_report(dirs, args.output, prefer_quick=args.quick)
+    problems = rep.problems
+    for line in problems:  # one line each, no traceback (the PDF's error pages hold the details)
+        print(f"tmpd report: {line}", file=sys.stderr)
     if args.json:
         print(dumps(rep.to_dict()))
-        return 1 if any(p.kind == "error" for p in rep.pages) else 0
+        return 1 if problems else 0
     print(f"tmpd report: wrote {rep.pdf} ({len(rep.pages)} pages, {rep.wall_s:.1f} s)")
     for name, t in rep.campaigns.items():
         print(f"  {name:7s} {t['table']} ({t['points']} points{', quick' if t['quick'] else ''})")
+        for f in t["flags"]:
+            print(f"  {'':7s}   {'flagged' if f['level'] == 'bad' else 'note'}: {f['text']}")
+    for name, f in rep.failed.items():
+        print(f"  {name:7s} unusable: {f['why']}; regenerate it with: {f['command']}")
     for name, m in rep.missing.items():
         print(f"  {name:7s} missing: {m['why']}; produce it with: {m['command']}")
-    errors = [p for p in rep.pages if p.kind == "error"]
-    for p in errors:
-        print(f"tmpd report: page {p.number} not drawn: {'; '.join(p.notes)}", file=sys.stderr)
     n_comp = sum(r["status"] == "computed" for r in rep.comparison)
     n_num = sum(r["status"] != "coordinate" for r in rep.comparison)
     failed = [b for b in rep.bounds if not b["passed"]]
     print(f"  paper numbers with a replica value: {n_comp} of {n_num}; CI bounds: "
           f"{len(rep.bounds) - len(failed)} of {len(rep.bounds)} hold")
-    return 1 if errors else 0
+    return 1 if problems else 0
