@@ -240,13 +240,18 @@ def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
 
 
 def _validate_point(point: dict) -> None:
+    """The point's keys, its scene's envelope (sim.validity) and its run's feasibility, before anything runs."""
     p = ScenePoint.from_dict(point)
-    p.scene(p.model_inputs(), p.model_fidelity(), p.frequency)
+    p.scene(p.model_inputs(), p.model_fidelity(), p.frequency).check_run(p.duration)
 
 
 def _validate_peak(point: dict) -> None:
+    """As :func:`_validate_point`, at the search band's upper edge."""
     p = PeakPoint.from_dict(point)
-    p.scene(p.model_inputs(), p.model_fidelity(), 1.0)
+    inputs, fidelity = p.model_inputs(), p.model_fidelity()
+    p.scene(inputs, fidelity, 1.0)  # the keys that do not depend on the frequency
+    f = band_of(inputs, p.config, p.band)[1]
+    p.scene(inputs, fidelity, f).check_run(p.duration)
 
 
 def _context() -> dict:

@@ -72,6 +72,7 @@ from tmpd.sim.parameters import Inputs, data_dir, read_toml
 from tmpd.sim.signal import CycleSums
 from tmpd.sim.steady import RULES, PhasorRule, block_cycles, flat_steady, flat_window
 from tmpd.sim.structure import Structure, build, particle_mass
+from tmpd.sim import validity as V
 
 #: what a scene's particles can be asked to be (:mod:`sim.configs`)
 PARTICLE_MODES = SCENE_PARTICLES
@@ -206,6 +207,7 @@ class RunResult:
     cpu_time: float = math.nan  # process CPU time of the run (s): the speed measure on a shared machine
     below: bool = False  # stopped early: its steady amplitude is surely below ``stop_below`` (not steady)
     dem_steps: dict | None = None  # the DEM's steps: count, smallest and largest dt (s), changes (CoupledStepper.dem_steps)
+    validity: str = V.OK  # "ok", or why the result is outside the model's envelope (sim.validity, data/validity.toml)
 
     def to_row(self) -> dict:
         """A flat dict for a pandas row (SI units in the column names' documentation)."""
@@ -215,7 +217,7 @@ class RunResult:
                "rms_displacement": self.rms_displacement, "rms_accel_abs": self.rms_accel_abs,
                "enclosure_amplitude": self.enclosure_amplitude, "steady": self.steady, "cycles": self.cycles,
                "sim_time": self.sim_time, "wall_time": self.wall_time, "cpu_time": self.cpu_time,
-               "stopped_below": self.below}
+               "stopped_below": self.below, "validity": self.validity}
         if self.dem_steps is not None:
             row.update({f"dem_{k}": v for k, v in self.dem_steps.items()})
         row.update({f"fidelity_{k}": v for k, v in self.fidelity.as_dict().items()})
@@ -292,10 +294,37 @@ class Scene:
         self.structure: Structure = build(inputs, config, structure_state(self.particles))
         self.modal = ModalSystem(self.structure, self.fidelity.n_modes, inputs["beam.damping_ratio"])
         self.seed = seed if self.uses_dem else None
+        self._check_envelope()
         m = self.modal.modes
         primary_segments = (0,)
         self._M_primary = m.mass_matrix(primary_segments, (0,))
         self._K_primary = m.stiffness_matrix(primary_segments, clamp=True)
+
+    # -- validity envelope (sim/validity.py, data/validity.toml) ---------------------------------------
+    def _check_envelope(self) -> None:
+        """Refuse, before any simulation, a scene outside the envelope's ``before`` limits: the drive
+        against the first mode the model leaves out; with the DEM, particles that fit the box, the DEM's
+        resolution of the drive and a drive cycle's macro steps."""
+        lim = V.limits()
+        f = self.excitation.frequency
+        V.check_truncation(f, _omitted_mode_hz(self.inputs, self.config, self.structure.particles,
+                                               self.fidelity.n_modes), self.fidelity.n_modes, lim)
+        if self.uses_dem:
+            cfg, _, dt_max = _dem_config(self)
+            enc = cfg.enclosure
+            V.check_packing(cfg.particles.count, cfg.particles.diameter, enc.length, enc.width, enc.height, lim)
+            V.check_dem_resolution(f, dt_max, lim)
+            V.check_macro_steps(max(self.fidelity.steps_per_cycle, math.ceil(1.0 / (f * self.fidelity.max_macro_step))),
+                                f, lim)
+
+    def deflections(self, tip: complex, enclosure: complex) -> dict[str, tuple[float, float]]:
+        """``{what: (amplitude m, beam length m)}`` of a response with tip and enclosure phasors (m, relative
+        to the base, one convention): the primary tip against the host beam, and with the absorber the
+        enclosure's motion relative to the primary tip against the TMPD beam (:func:`sim.validity.deflection_flags`)."""
+        out = {"primary tip": (abs(tip), float(self.inputs["host_beam.length"]))}
+        if self.structure.enclosure_x > self.structure.primary_tip:
+            out["enclosure relative to the primary tip"] = (abs(enclosure - tip), float(self.inputs["tmpd_beam.length"]))
+        return out
 
     # -- closed form -------------------------------------------------------------------------------
     def steady_state(self) -> RunResult:
@@ -319,14 +348,16 @@ class Scene:
             acc_abs = abs(T) * ex.amplitude
         # steady-state energy per cycle: the drive's work equals the damping dissipation
         q = self._modal_phasor()
-        p_damp = 0.5 * float(np.sum(2 * self.modal.zeta * self.modal.omega * (w * np.abs(q)) ** 2))
-        e_mean = 0.25 * float(np.sum(np.abs(w * q) ** 2 + (self.modal.omega * np.abs(q)) ** 2))
+        with np.errstate(over="ignore", invalid="ignore"):  # an absurd drive overflows: flagged below, not warned
+            p_damp = 0.5 * float(np.sum(2 * self.modal.zeta * self.modal.omega * (w * np.abs(q)) ** 2))
+            e_mean = 0.25 * float(np.sum(np.abs(w * q) ** 2 + (self.modal.omega * np.abs(q)) ** 2))
         ledger = {"work_external_per_cycle": p_damp / f, "dissipation_structural_per_cycle": p_damp / f,
                   "energy_mean": e_mean}
         return RunResult(self.config, self.particles, ex, self.fidelity, self.seed, "closed_form",
                          float(abs(X)), float(np.angle(X)), float(abs(X) / math.sqrt(2)),
                          float(acc_abs / math.sqrt(2)), float(abs(Xe)), True, 0, 0.0,
-                         time.perf_counter() - t0, ledger)
+                         time.perf_counter() - t0, ledger,
+                         validity=V.validity_text(V.deflection_flags(self.deflections(complex(X), complex(Xe)))))
 
     def enclosure_accel_amplitude(self) -> float:
         """Absolute acceleration amplitude of the enclosure in the closed-form steady state (m/s²)."""
@@ -377,14 +408,28 @@ class Scene:
             amplitude plus the remaining transient's estimate is below it (the run cannot reach it; a
             peak search's pruning), flagged ``below`` and not steady.
         """
-        fid = self.fidelity
-        cap = fid.duration_cap if duration is None else float(duration)
-        if not (cap > 0 and math.isfinite(cap)):
-            raise InputError(f"duration = {duration!r} s; valid: a finite number > 0 s")
+        cap = self.check_run(duration)
         if stop_below is not None and not (stop_below >= 0 and math.isfinite(stop_below)):
             raise InputError(f"stop_below = {stop_below!r} m; valid: a finite amplitude >= 0 m")
         marcher = _Marcher(self, dem_state, beam_state, dem_frame)
         return marcher.run(cap, steady_stop, record_history, progress, stop_below)
+
+    def check_run(self, duration: float | None = None) -> float:
+        """The simulated-time cap (s) of a run of ``duration`` (default the fidelity's ``duration_cap``),
+        refused (InputError) before any work when it is not a number, holds no whole drive cycle, or
+        would need more DEM steps than the envelope allows (:func:`sim.validity.check_dem_steps`)."""
+        cap = self.fidelity.duration_cap if duration is None else duration
+        if isinstance(cap, bool) or not isinstance(cap, (int, float)) or not (0 < cap < math.inf):
+            raise InputError(f"duration = {duration!r} s; valid: a finite number > 0 s")
+        cap = float(cap)
+        T = 1.0 / self.excitation.frequency
+        if cap < T * (1 - 1e-9):
+            raise InputError(f"duration = {cap:g} s is shorter than one drive cycle ({T:.4g} s at "
+                             f"{self.excitation.frequency:g} Hz); valid: a duration >= {T:.4g} s")
+        if self.uses_dem:  # feasibility, before any settling
+            _, _, dt_max = _dem_config(self)
+            V.check_dem_steps(cap / dt_max, dt_max, cap)
+        return cap
 
     def slowest_decay_time(self) -> float:
         """Decay time 1/(ζ ω) of the least damped mode of the structure (s; inf if one is undamped)."""
@@ -709,13 +754,21 @@ class _Marcher:
         steady = below = False
         rule = PhasorRule(self.block, self.tau_cycles, fid.steady_rtol, fid.min_cycles) if phasor else None
         adaptive = fid.dem_dt_adaptive and st.dem is not None
+        lim = V.limits()
+        stop_at = lim.stop_ratio * lim.deflection_ratio
+        stopped = None  # why the run stopped outside the envelope
         cycle = 0
         for cycle in range(1, n_cycles_cap + 1):
             if adaptive and cycle > 1:  # the DEM step for this cycle, from the motion of the last
                 st.adapt_dem_step()
             out = st.march(d0, d1, zero, zero) if ex.kind == "force" else st.march(zero, zero, d0, d1)
-            zs.append(sums.add((out.tip, out.enclosure), (out.tip, out.tip_accel_abs))[0])
-            amps.append(abs(zs[-1]))
+            z_tip, z_enc = sums.add((out.tip, out.enclosure), (out.tip, out.tip_accel_abs))
+            zs.append(z_tip)
+            amps.append(abs(z_tip))
+            ratio = V.deflection_ratio(s.deflections(z_tip, z_enc))
+            if not ratio <= stop_at:  # far outside the small-deflection model: the rest is wasted work
+                stopped = (f"stopped: cycle {cycle} reached {ratio:.3g} of a beam's length "
+                           f"(stop_ratio {lim.stop_ratio:g} x the limit {lim.deflection_ratio:g})")
             if record:
                 hist.append(st.ledger())
             if progress is not None:
@@ -728,11 +781,16 @@ class _Marcher:
                     steady = flat_steady(np.array(amps), self.window, fid.steady_rtol)
                 if steady or below:
                     break
+            if stopped:
+                break
         # amplitude and RMS over the last whole cycles: the phasor rule's block, the flat rule's
         # steady_cycles
         k = min(self.block if phasor else fid.steady_cycles, len(sums))
         amp, phase = sums.phasor(k, 0)  # x = a sin(wt + p): Σ x sin = a n/2 cos p, Σ x cos = a n/2 sin p
         amp_e, _ = sums.phasor(k, 1)
+        flags = V.deflection_flags(s.deflections(zs[-1], z_enc), lim)
+        if stopped:
+            flags = (flags or [f"small_deflection: outside the limit {lim.deflection_ratio:g}"]) + [stopped]
         history = None
         if record and hist:
             history = {"time": [h["time"] for h in hist], "amplitude": amps,
@@ -740,7 +798,7 @@ class _Marcher:
         return RunResult(s.config, s.particles, ex, fid, s.seed, "coupled_dem" if st.dem is not None else "modal_march",
                          amp, phase, sums.rms(k, 0), sums.rms(k, 1), amp_e, steady, cycle,
                          st.t - st.t0, time.perf_counter() - t_wall, st.ledger(), history, st.final_state(),
-                         time.process_time() - t_cpu, below, st.dem_steps())
+                         time.process_time() - t_cpu, below, st.dem_steps(), V.validity_text(flags))
 
 
 def _dem_config(scene: "Scene"):
@@ -814,6 +872,21 @@ def _turn_bed(x, v, w, pivot, d_beta, rate0, rate1):
     v1 = (v - np.cross(om0, r)) @ Rm.T + np.cross(om1, r1)
     w1 = (w - om0) @ Rm.T + om1
     return pivot + r1, v1, w1
+
+
+_OMITTED: dict = {}
+
+
+def _omitted_mode_hz(inputs: Inputs, config: str, state: str, n_modes: int) -> float:
+    """Natural frequency (Hz) of mode ``n_modes + 1`` of a configuration's structure: the first mode the
+    modal model leaves out (:func:`sim.validity.check_truncation`); computed once per structure."""
+    key = (tuple((k, inputs[k]) for k in sorted(inputs)), config, state, int(n_modes))
+    if key not in _OMITTED:
+        if len(_OMITTED) > 256:
+            _OMITTED.clear()
+        structure = build(inputs, config, state)
+        _OMITTED[key] = float(structure.beam.modes(int(n_modes) + 1).omega[-1] / (2 * math.pi))
+    return _OMITTED[key]
 
 
 def cache_dir() -> Path:

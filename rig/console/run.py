@@ -1,8 +1,10 @@
 """``tmpd run``: one scene point, a configuration under a force or base excitation
-(:class:`sim.coupled.Scene`); prints the steady result, the energy ledger and the DEM's steps."""
+(:class:`sim.coupled.Scene`); prints the steady result, the energy ledger, the DEM's steps and the
+result's validity (``sim.validity``: a result outside the model's envelope exits 1 and says why)."""
 from __future__ import annotations
 
 import math
+import sys
 
 from tmpd.analysis.jsonio import dumps
 from tmpd.rig.console.common import parse_fidelity
@@ -50,17 +52,20 @@ def run(args) -> int:
            "enclosure_amplitude_m": r.enclosure_amplitude, "steady": r.steady, "cycles": r.cycles,
            "sim_time_s": r.sim_time, "wall_time_s": r.wall_time, "cycle_amplitudes_m": [abs(z) for z in cycle_z],
            "cycle_phases_rad": [math.atan2(z.imag, z.real) for z in cycle_z],
-           "ledger_j": r.ledger, "dem_steps": r.dem_steps,
+           "ledger_j": r.ledger, "dem_steps": r.dem_steps, "validity": r.validity,
            "fidelity": fid.as_dict()}
+    invalid = r.validity != "ok"
+    if invalid:  # the number is printed, but never as if it were fine: stderr names the limit, exit 1
+        print(f"tmpd run: outside the model's validity: {r.validity}", file=sys.stderr)
     if args.json:
         print(dumps(out))
-        return 0
+        return 1 if invalid else 0
     unit = "N" if kind == "force" else "m/s^2"
     print(f"{r.config} (particles {r.particles}), {kind} {level:g} {unit} at {args.freq:g} Hz: {r.method}, "
           f"{'steady' if r.steady else 'not steady'} after {r.cycles} cycles ({r.sim_time:.3g} s simulated, "
           f"{r.wall_time:.3g} s wall)")
-    print(f"  tip amplitude {1e3 * r.amplitude:.4f} mm, phase {math.degrees(r.phase):.1f} deg, RMS {1e3 * r.rms_displacement:.4f} mm, "
-          f"absolute acceleration RMS {r.rms_accel_abs:.4g} m/s^2; enclosure amplitude {1e3 * r.enclosure_amplitude:.4f} mm")
+    print(f"  tip amplitude {1e3 * r.amplitude:.6g} mm, phase {math.degrees(r.phase):.1f} deg, RMS {1e3 * r.rms_displacement:.6g} mm, "
+          f"absolute acceleration RMS {r.rms_accel_abs:.4g} m/s^2; enclosure amplitude {1e3 * r.enclosure_amplitude:.6g} mm")
     for k, v in r.ledger.items():
         print(f"  {k:36s} {v:.6g}")
     if r.dem_steps is not None:
@@ -68,4 +73,5 @@ def run(args) -> int:
         print(f"  DEM: {d['steps']} steps of {1e6 * d['dt_min']:.4g}-{1e6 * d['dt_max']:.4g} us "
               f"({d['changes']} step changes)")
     print("  fidelity: " + ", ".join(f"{k}={v}" for k, v in fid.as_dict().items()))
-    return 0
+    print(f"  validity: {'ok' if not invalid else 'OUTSIDE THE MODEL: ' + r.validity}")
+    return 1 if invalid else 0

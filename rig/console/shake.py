@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 
 from tmpd.sim.dem.bodies import DemConfig
 from tmpd.sim.dem.shake import Drive, shake
@@ -34,15 +35,20 @@ def run(args: argparse.Namespace) -> int:
     drive = (Drive.from_acceleration(args.freq, args.accel, g) if args.accel is not None
              else Drive(args.freq, args.disp * 1e-3))
     res = shake(cfg, drive, args.duration, seed=args.seed, transient_cycles=args.transient_cycles)
+    invalid = res.validity != "ok"
+    if invalid:  # the numbers are printed, never as if they were fine: stderr names the limit, exit 1
+        print(f"tmpd shake: outside the model's validity: {res.validity}", file=sys.stderr)
     if args.json:
         print(json.dumps(res.as_dict(), indent=2))
-        return 0
+        return 1 if invalid else 0
     led = res.ledger_window
     print(f"shaken box: {res.n_particles} particles ({res.bed_mass * 1e3:.3f} g), {res.frequency:g} Hz, "
           f"{res.accel_amplitude / res.gravity:.3g} g ({res.displacement_amplitude * 1e3:.4g} mm), "
           f"{res.duration:g} s, dt = {res.dt * 1e6:.4g} us, seed {res.seed}, {res.friction_model}")
     print(f"  steady window {res.window[0]:.4g}-{res.window[1]:.4g} s")
     print(f"  mean dissipated power   {res.mean_power * 1e3:10.4f} mW   (fundamental: {res.fundamental_power * 1e3:.4f} mW)")
+    print(f"    from the drive        {res.drive_power * 1e3:10.4f} mW   from stored energy {res.stored_power * 1e3:.4f} mW "
+          f"(the drive fed {100 * res.driven_fraction:.4g} % of it)")
     print(f"  off the floor           {100 * res.off_floor_fraction:10.2f} %")
     print(f"  effective mass          {res.effective_mass.real * 1e3:10.4f} g   "
           f"({res.effective_mass.real / res.bed_mass:.3f} x bed), loss factor {res.loss_factor:.4f}")
@@ -55,4 +61,5 @@ def run(args: argparse.Namespace) -> int:
           f"{led.gross * 1e3:.4g} exchanged)")
     print(f"  contacts/step {res.contacts_per_step:.1f}, list rebuilds per 1000 steps {res.rebuilds_per_1000:.2f}, "
           f"wall time {res.wall_time:.1f} s")
-    return 0
+    print(f"  validity: {'ok' if not invalid else 'OUTSIDE THE MODEL: ' + res.validity}")
+    return 1 if invalid else 0

@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from tmpd.sim.errors import InputError
+from tmpd.sim.validity import check_packing
 
 from .bodies import DemConfig
 from .state import DemState, advance
@@ -105,6 +106,8 @@ def settle(config: DemConfig, seed: int | None = None, check_every: float = 2e-3
 
     num = config.numerics
     seed = num.seed if seed is None else int(seed)
+    enc = config.enclosure  # a bed that cannot fit is refused before any settling (sim/validity.py)
+    check_packing(config.particles.count, config.particles.diameter, enc.length, enc.width, enc.height)
     target = config
     if max_particles(config) < config.particles.count:
         config = _taller(config)

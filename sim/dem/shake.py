@@ -31,6 +31,12 @@ the mean dissipated power once the bed is in a steady state; it is reported
 as a cross-check of the ledger.  A bed glued to the floor has ``M' =``
 its mass and ``eta = 0``.
 
+The mean dissipated power is split by the ledger into what the drive supplied (the walls' work,
+``drive_power``) and what came out of stored energy (``stored_power``: gravity as the bed settles or
+creeps, kinetic and contact energy). A window where the drive supplied less than
+``driven_fraction`` of the dissipation (``data/validity.toml``) is flagged in ``validity``: its power
+is not the damper's response to the drive.
+
 CLI: ``tmpd shake --freq HZ (--accel G | --disp MM) --duration S [--seed N]
 [--friction-model coulomb|mindlin] [--json]``; the paper's enclosure and
 particles (Table 2, from ``data/``) are the default scene.
@@ -44,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from tmpd.sim import validity as V
 from tmpd.sim.errors import InputError
 
 from .initial import settle
@@ -138,6 +145,28 @@ class ShakeResult:
     settle_time: float
     wall_time: float
     gravity: float = 0.0  # |g| of the scene (m/s^2), the unit of accel_amplitude_g
+    validity: str = V.OK  # "ok", or why the result is outside the envelope (sim.validity: energy not fed by the drive)
+
+    @property
+    def drive_power(self) -> float:
+        """Mean power the drive (the walls) supplied over the steady window (W)."""
+        return self.ledger_window.work_enclosure / self._t_window
+
+    @property
+    def stored_power(self) -> float:
+        """Mean power released from stored energy over the window (W): gravity (the bed settling), kinetic
+        and contact energy; ``mean_power`` is ``drive_power + stored_power`` less the ledger's residual."""
+        return -self.ledger_window.stored_change / self._t_window
+
+    @property
+    def driven_fraction(self) -> float:
+        """Share of the window's dissipation the drive supplied (1; nan when nothing was dissipated)."""
+        d = self.ledger_window.dissipated
+        return self.ledger_window.work_enclosure / d if d > 0 else math.nan
+
+    @property
+    def _t_window(self) -> float:
+        return self.window[1] - self.window[0]
 
     def as_dict(self) -> dict:
         """Plain numbers (SI) for JSON."""
@@ -155,6 +184,10 @@ class ShakeResult:
             "steps": self.steps,
             "window_s": list(self.window),
             "mean_dissipated_power_w": self.mean_power,
+            "drive_power_w": self.drive_power,
+            "stored_energy_power_w": self.stored_power,
+            "driven_fraction": self.driven_fraction,
+            "validity": self.validity,
             "fundamental_power_w": self.fundamental_power,
             "off_floor_fraction": self.off_floor_fraction,
             "effective_mass_kg": self.effective_mass.real,
@@ -204,21 +237,27 @@ def shake(config, drive: Drive, duration: float, seed: int | None = None, transi
         raise InputError(f"duration = {duration!r} s; valid: a finite number > 0")
     t_wall = _time.perf_counter()
     seed = config.numerics.seed if seed is None else int(seed)
-    settle_time = 0.0
-    if positions is None:
-        bed = settle(config, seed)
-        positions, settle_time = bed.positions, bed.settle_time
     g = math.hypot(*config.gravity)
     v_imp = config.numerics.impact_speed_margin * (2.0 * drive.velocity
                                                    + math.sqrt(2.0 * g * config.enclosure.height))
     dt = config.time_step(v_imp) if dt is None else float(dt)
-    state = DemState.create(config, positions, dt=dt, impact_speed=v_imp)
+    # the envelope's limits known before any work (sim/validity.py): the bed fits, the DEM step resolves
+    # the drive, the run is feasible
+    enc = config.enclosure
+    V.check_packing(config.particles.count, config.particles.diameter, enc.length, enc.width, enc.height)
+    V.check_dem_resolution(drive.frequency, dt)
+    V.check_dem_steps(duration / dt, dt, duration)
     n_steps = int(round(duration / dt))
     period = 1.0 / drive.frequency
     n_cycles = int(math.floor((n_steps + 0.5) * dt / period))
     if n_cycles - transient_cycles < 1:
         raise InputError(f"duration = {duration:g} s; valid: at least {transient_cycles + 1} drive cycles "
                          f"({(transient_cycles + 1) * period:g} s at {drive.frequency:g} Hz)")
+    settle_time = 0.0
+    if positions is None:
+        bed = settle(config, seed)
+        positions, settle_time = bed.positions, bed.settle_time
+    state = DemState.create(config, positions, dt=dt, impact_speed=v_imp)
     w_lo = int(round(transient_cycles * period / dt))
     w_hi = min(n_steps, int(round(n_cycles * period / dt)))
     snap0 = state.snapshot()
@@ -268,4 +307,5 @@ def shake(config, drive: Drive, duration: float, seed: int | None = None, transi
         loss_factor=float(-m_eff.imag / m_eff.real) if m_eff.real != 0 else math.inf,
         ledger=ledger, ledger_window=lw, contacts_per_step=contacts / n_steps,
         rebuilds_per_1000=1000.0 * (state.rebuilds - reb0) / n_steps, settle_time=settle_time,
-        wall_time=_time.perf_counter() - t_wall, gravity=g)
+        wall_time=_time.perf_counter() - t_wall, gravity=g,
+        validity=V.validity_text(V.energy_flags(lw.work_enclosure, lw.dissipated)))

@@ -77,8 +77,8 @@ def test_particles_that_do_not_fit_are_an_input_error():
 
 def test_a_dense_fill_is_settled_in_a_taller_box_then_checked_against_the_ceiling():
     """A dense fill (210 spheres under a ceiling 8.7 mm high: more than the random placement's lattice
-    holds) settles with the ceiling out of the way and fits under it; a box too low is an InputError
-    naming the settled bed's height."""
+    holds) settles with the ceiling out of the way and fits under it; a box too low for this bed is an
+    InputError naming the settled bed's height, one too low for any random packing is refused up front."""
     from tmpd.sim.dem.initial import settle
 
     box = (PAPER_BOX[0], PAPER_BOX[1], 8.7e-3)
@@ -89,7 +89,11 @@ def test_a_dense_fill_is_settled_in_a_taller_box_then_checked_against_the_ceilin
     assert bed.positions[:, 2].max() + r <= box[2] and bed.positions[:, 2].min() - r > -0.02 * r
     d = np.linalg.norm(bed.positions[:, None] - bed.positions[None], axis=-1) + np.eye(210)
     assert d.min() > 2 * r * (1 - 0.01)  # resting contacts overlap by far less than 1 % of a diameter
+    # a box the densest random packing could fill (6.7 mm) but this bed does not: refused after settling
     with pytest.raises(InputError, match=r"the bed settled in a taller enclosure is .* m tall, above the enclosure height"):
+        settle(make_config(210, (PAPER_BOX[0], PAPER_BOX[1], 7.0e-3)), seed=1)
+    # a box no packing could fill: refused before any settling (sim/validity.py)
+    with pytest.raises(InputError, match=r"particles.count = 210 .* cannot fit below the ceiling"):
         settle(make_config(210, (PAPER_BOX[0], PAPER_BOX[1], 5.0e-3)), seed=1)
 
 
