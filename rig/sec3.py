@@ -107,10 +107,12 @@ Figs. 7–9 (rig solid, ideal base dashed; one row per level) into a Figure or a
 """
 from __future__ import annotations
 
+import cmath
 import json
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import matplotlib.pyplot as plt
@@ -130,6 +132,8 @@ from tmpd.sim.configs import AUTO, CONFIGURATIONS, FREE, GLUED, SCENE_PARTICLES,
 from tmpd.sim.coupled import Excitation, Fidelity, Scene, _enclosure_speed_bound
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import data_dir, read_toml
+from tmpd.sim.provenance import files_digest, model_digest
+from tmpd.sim.validity import deflection_flags, validity_text
 
 __all__ = ["BASES", "COLUMNS", "SEC3_PANELS", "build_scene", "campaign_controller", "make_specimen", "run_sec3",
            "sec3_sine", "modal_peak_frequencies", "peak_grid", "sec3_peaks", "sec3_shift", "plot_sec3",
@@ -171,6 +175,7 @@ COLUMNS: dict[str, str] = {
     "dwell": "fixed or steady",
     "sweep_rate": "logarithmic sweep rate (oct/min; NaN for a stepped sine)",
     "order": "run order of the point within its run (-1: not reached)",
+    "validity": "ok, or the small-deflection flag of the tip's measured motion relative to the table (sim.validity; empty: not measured)",
     "dwell_stop": "what ended the dwell: fixed (settled and min_dwell_s), steady (the steady-state rule), cap (max_dwell_s reached, not steady)",
     "peak_frequency": "the peak search's result for this row's stage (Hz; NaN outside a peak stage)",
     "peak_rms": "the RMS response at peak_frequency (m/s^2)",
@@ -366,9 +371,14 @@ _NAN_COLUMNS = ("rms_accel_abs", "tip_accel_amplitude", "base_accel", "base_rms"
                 "displacement_pp", "time_to_converge", "overshoot", "t_start", "t_end", "cycles")
 
 
-def _point_row(p, modal, order: int) -> dict:
+def _point_row(p, modal, order: int, host_length: float) -> dict:
     A = p.control_amplitude
     T = abs(modal.transmissibility([p.frequency_hz])[0]) if modal is not None else math.nan
+    # the small-deflection limit on what the rig measures: the tip's motion relative to the table,
+    # from the response phasor (re the control channel) less the table's, over omega^2
+    w = 2 * math.pi * float(p.frequency_hz)
+    rel = abs(p.response_amplitude * cmath.exp(1j * p.response_phase) - A) / w**2
+    validity = validity_text(deflection_flags({"primary tip": (rel, host_length)}))
     return dict(frequency=float(p.frequency_hz), measured=True, rms_accel_abs=p.response_rms,
                 tip_accel_amplitude=p.response_amplitude, base_accel=A, base_rms=p.control_rms,
                 control_error=p.control_error,
@@ -377,12 +387,13 @@ def _point_row(p, modal, order: int) -> dict:
                 amplifier_voltage=p.amplifier_voltage, current_peak=p.current_peak,
                 displacement_pp=p.displacement_pp, time_to_converge=p.time_to_converge,
                 converged=bool(p.converged), alarm=bool(p.alarm), overshoot=p.overshoot, t_start=p.t_start,
-                t_end=p.t_end, cycles=p.cycles, stage=p.stage, dwell_stop=p.dwell_stop, order=order)
+                t_end=p.t_end, cycles=p.cycles, stage=p.stage, dwell_stop=p.dwell_stop, order=order,
+                validity=validity)
 
 
 def _unmeasured_row(f: float, stage: str) -> dict:
     row = dict(frequency=float(f), measured=False, converged=False, alarm=False, stage=stage, dwell_stop="",
-               order=-1)
+               order=-1, validity="")
     row.update({k: math.nan for k in _NAN_COLUMNS})
     return row
 
@@ -462,6 +473,7 @@ def run_point(point: Sec3Point, seed: int = 0):
     rows = []
     for sc, plan, res, u_fixed in runs:
         modal = None if sc.uses_dem else sc.modal
+        L1 = float(sc.inputs["host_beam.length"])
         common = dict(config=config, particles=sc.particles, level=G, base=base,
                       specimen="coupled" if sc.uses_dem or p.specimen == "coupled" else "modal", n_modes=sc.modal.n,
                       bed_seed=int(bed_seed) if sc.uses_dem else -1, noise_seed=int(seed), fixed_drive=u_fixed,
@@ -473,10 +485,10 @@ def run_point(point: Sec3Point, seed: int = 0):
             by_f = {round(pt.frequency_hz, 9): (k, pt) for k, pt in enumerate(res.points)}
             for fi in f:
                 hit = by_f.get(round(float(fi), 9))
-                part.append(_point_row(hit[1], modal, hit[0]) if hit else _unmeasured_row(fi, "grid"))
+                part.append(_point_row(hit[1], modal, hit[0], L1) if hit else _unmeasured_row(fi, "grid"))
         else:
             # every measured point in run order, then the coarse grid's points not reached
-            part = [_point_row(pt, modal, k) for k, pt in enumerate(res.points)]
+            part = [_point_row(pt, modal, k, L1) for k, pt in enumerate(res.points)]
             if p.sine == "stepped":
                 done = {round(pt.frequency_hz, 9) for pt in res.points if pt.stage == "coarse"}
                 part += [_unmeasured_row(fi, "coarse") for fi in plan.coarse
@@ -532,6 +544,8 @@ def _validate(point: dict) -> None:
     inputs = sec3_inputs(p.inputs)
     sc = Scene(inputs, p.config, Excitation("base", float(p.level), float(f[0])),
                Fidelity.load(**dict(p.fidelity or {})), p.particles)
+    if float(np.max(f)) != float(f[0]):  # the envelope at the band's top too (modal truncation)
+        Scene(inputs, p.config, Excitation("base", float(p.level), float(np.max(f))), sc.fidelity, p.particles)
     _check_sweep(p, f)
     plan = _plan(p, f, p.inputs)
     if isinstance(plan, AdaptivePlan):
@@ -544,10 +558,6 @@ def _validate(point: dict) -> None:
 def _context() -> dict:
     """What every Sec. 3 result depends on besides its point: the model (:func:`sim.provenance.model_digest`)
     and the rig modules it simulates with; a change to any reruns the stored points (from the same seeds)."""
-    from pathlib import Path
-
-    from tmpd.sim.provenance import files_digest, model_digest
-
     here = Path(__file__).resolve().parent
     rig = ("sec3.py", "shaker.py", "controller.py", "sensors.py", "sine_test.py", "specimen.py",
            "coupled_specimen.py", "points.py")

@@ -10,6 +10,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from tmpd.sim.coupled import cache_dir  # the simulator's own rule for where the cache is
 from tmpd.sim.errors import InputError
 
 
@@ -22,8 +23,6 @@ def check_cache_dir() -> Path:
         ``TMPD_CACHE_DIR = '...': not a writable folder (...); valid: a folder you can write, or
         unset it`` (a file in its place, no write permission, a read-only or full file system).
     """
-    from tmpd.sim.coupled import cache_dir  # the simulator's own rule for where the cache is
-
     root = cache_dir()
     beds = root / "beds"
     try:
