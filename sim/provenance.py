@@ -1,10 +1,13 @@
 """Where a result came from: the package version and the git commit of the code that made it."""
 from __future__ import annotations
 
+import hashlib
 import subprocess
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
+
+from tmpd.sim.parameters import data_dir
 
 
 def code_version() -> dict:
@@ -30,8 +33,6 @@ def code_version() -> dict:
 
 
 def _digest(files) -> str:
-    import hashlib
-
     h = hashlib.sha256()
     for f in sorted(files):
         h.update(f.name.encode())
@@ -47,8 +48,6 @@ def model_digest() -> dict:
     A stored result whose digest differs was computed by another model. The campaign tasks add
     their own module's hash (:func:`file_digest`) to make the point keys' context.
     """
-    from tmpd.sim.parameters import data_dir
-
     sim_dir = Path(__file__).resolve().parent
     return {"data": _digest(data_dir().glob("*.toml")), "sim": _digest(sim_dir.rglob("*.py")),
             "dem_numerics": _digest(sim_dir.glob("dem/*.toml"))}
