@@ -20,7 +20,7 @@ from tmpd.rig.bench.accuracy import bench_accuracy
 from tmpd.rig.bench.dem import BENCHES, bench_dem, lammps_executable
 from tmpd.rig.bench.dwell import bench_dwell
 from tmpd.rig.bench.steady import bench_steady
-from tmpd.rig.console.common import positive_int
+from tmpd.rig.console.common import finite_float, positive_int
 from tmpd.sim.errors import InputError
 
 
@@ -33,8 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=None,
                         help="timed steps per level (default: one whole drive cycle)")
     parser.add_argument("--repeat", type=int, default=2, help="timed repeats per level, best taken (default 2)")
-    parser.add_argument("--freq", type=float, default=10.0, help="drive frequency (Hz, default 10)")
-    parser.add_argument("--levels", type=float, nargs="+", default=[0.5, 3.0], metavar="G",
+    parser.add_argument("--freq", type=finite_float, default=10.0, help="drive frequency (Hz, default 10)")
+    parser.add_argument("--levels", type=finite_float, nargs="+", default=[0.5, 3.0], metavar="G",
                         help="acceleration amplitudes in g (default 0.5 3)")
     parser.add_argument("--lammps", action="store_true",
                         help="bench dem: also run the same scene in LAMMPS and print its time per step beside ours")
@@ -47,7 +47,7 @@ def _accuracy_arguments(parser) -> None:
     parser.add_argument("--quick", action="store_true", help="the campaign's quick version (shorter runs)")
     parser.add_argument("--workers", type=positive_int, default=None, help="local worker processes (default all cores)")
     parser.add_argument("--out", type=Path, default=Path("results"), help="results folder (default results/)")
-    parser.add_argument("--tolerance", type=float, default=0.01, help="error bound for the default (default 0.01)")
+    parser.add_argument("--tolerance", type=finite_float, default=0.01, help="error bound for the default (default 0.01)")
     parser.add_argument("--analyse-only", action="store_true", help="do not run; analyse the stored table")
     parser.add_argument("--campaign", type=Path, default=None, metavar="FILE",
                         help="another campaign of the same form (settings incl. 'reference' x points; default "
@@ -55,8 +55,8 @@ def _accuracy_arguments(parser) -> None:
 
 
 def _steady_arguments(group) -> None:
-    group.add_argument("--duration", type=float, default=20.0, help="bench steady: record length (s, default 20)")
-    group.add_argument("--tail", type=float, default=5.0,
+    group.add_argument("--duration", type=finite_float, default=20.0, help="bench steady: record length (s, default 20)")
+    group.add_argument("--tail", type=finite_float, default=5.0,
                        help="bench steady: the reference is the mean phasor over the record's last TAIL s (default 5)")
     group.add_argument("--seed", type=int, default=1, help="bench steady: the settled bed's seed (default 1)")
 

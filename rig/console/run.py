@@ -7,7 +7,7 @@ import math
 import sys
 
 from tmpd.analysis.jsonio import dumps
-from tmpd.rig.console.common import parse_fidelity
+from tmpd.rig.console.common import finite_float, parse_fidelity
 from tmpd.sim.coupled import Excitation, Fidelity, Scene
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import load_inputs
@@ -16,10 +16,10 @@ from tmpd.sim.parameters import load_inputs
 def add_arguments(parser) -> None:
     parser.add_argument("--config", required=True, choices=("baseline", "pd", "absorber", "tmpd"))
     drive = parser.add_mutually_exclusive_group(required=True)
-    drive.add_argument("--force", type=float, metavar="A", help="point force amplitude at x = L1 (N), Sec. 4")
-    drive.add_argument("--base-accel", type=float, metavar="G", help="base acceleration amplitude (m/s^2), Sec. 3")
-    parser.add_argument("--freq", type=float, required=True, metavar="F", help="drive frequency (Hz)")
-    parser.add_argument("--duration", type=float, default=None, metavar="S",
+    drive.add_argument("--force", type=finite_float, metavar="A", help="point force amplitude at x = L1 (N), Sec. 4")
+    drive.add_argument("--base-accel", type=finite_float, metavar="G", help="base acceleration amplitude (m/s^2), Sec. 3")
+    parser.add_argument("--freq", type=finite_float, required=True, metavar="F", help="drive frequency (Hz)")
+    parser.add_argument("--duration", type=finite_float, default=None, metavar="S",
                         help="simulated-time cap (s); default the fidelity's duration_cap (20 s)")
     parser.add_argument("--full-duration", action="store_true", help="do not stop at steady state")
     parser.add_argument("--particles", choices=("free", "glued", "auto"), default="free",

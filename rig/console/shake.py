@@ -7,6 +7,7 @@ import json
 import math
 import sys
 
+from tmpd.rig.console.common import finite_float
 from tmpd.sim.dem.bodies import DemConfig
 from tmpd.sim.dem.shake import Drive, shake
 from tmpd.sim.errors import InputError
@@ -14,11 +15,11 @@ from tmpd.sim.parameters import load_inputs
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--freq", type=float, required=True, metavar="HZ", help="drive frequency (Hz)")
+    parser.add_argument("--freq", type=finite_float, required=True, metavar="HZ", help="drive frequency (Hz)")
     amp = parser.add_mutually_exclusive_group(required=True)
-    amp.add_argument("--accel", type=float, metavar="G", help="acceleration amplitude, in units of the scene's gravity (data/: gravity)")
-    amp.add_argument("--disp", type=float, metavar="MM", help="displacement amplitude (mm)")
-    parser.add_argument("--duration", type=float, required=True, metavar="S", help="simulated time after settling (s)")
+    amp.add_argument("--accel", type=finite_float, metavar="G", help="acceleration amplitude, in units of the scene's gravity (data/: gravity)")
+    amp.add_argument("--disp", type=finite_float, metavar="MM", help="displacement amplitude (mm)")
+    parser.add_argument("--duration", type=finite_float, required=True, metavar="S", help="simulated time after settling (s)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the initial positions (default: data/dem_numerics.toml)")
     parser.add_argument("--friction-model", default="coulomb", choices=("coulomb", "mindlin"),
                         help="tangential contact model (default coulomb)")
