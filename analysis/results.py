@@ -64,7 +64,7 @@ REQUIRED: dict[str, tuple[str, ...]] = {
 #: the ``format`` of the provenance record a campaign table carries (rig/campaign/store.py writes it)
 PROVENANCE_FORMAT = "tmpd.campaign.table/1"
 #: the parts of :func:`tmpd.sim.provenance.model_digest` a table's record is checked against, in words
-MODEL_PARTS = {"data": "data files", "sim": "simulator sources", "dem_numerics": "DEM numerics"}
+MODEL_PARTS = {"data": "data files", "sim": "simulator sources"}
 
 #: the speed-vs-error benchmarks the report's bench page reads, by result-folder name, with the command
 #: that produces each: the general one, and the adaptive-step one the default DEM step was chosen by
@@ -282,7 +282,7 @@ def table_flags(t: CampaignTable, model: dict | None) -> list[Flag]:
     """Everything the reader must know about table ``t`` (the one place a table's flags are made).
 
     ``model`` is the current :func:`tmpd.sim.provenance.model_digest`; a record's ``context`` whose
-    ``data``, ``sim`` or ``dem_numerics`` differ from it marks the table stale (the ``task`` part
+    ``data`` or ``sim`` differ from it marks the table stale (the ``task`` part
     cannot be checked from here).  A table that carries a ``validity`` column and has a point
     whose value is neither empty nor ``"ok"`` is flagged with that count and the first reason.
     """

@@ -70,8 +70,8 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
     rep = build_report([out], report, prefer_quick=quick)
     summary = {"quick": quick, "out": str(out.resolve()), "campaigns": runs, "absent": absent, "checks": checks,
                "report": {"pdf": str(rep.pdf), "page_count": len(rep.pages), "missing": rep.missing,
-                          "pages": [p.to_dict() for p in rep.pages]},
-               "ok": all(r["ok"] for r in runs), "wall_s": time.monotonic() - t0}
+                          "problems": rep.problems, "pages": [p.to_dict() for p in rep.pages]},
+               "ok": all(r["ok"] for r in runs) and not rep.problems, "wall_s": time.monotonic() - t0}
     return summary, rep
 
 

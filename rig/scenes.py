@@ -256,7 +256,7 @@ def _validate_peak(point: dict) -> None:
 
 def _context() -> dict:
     """What every scene result depends on besides its point: the model (:func:`sim.provenance.model_digest`:
-    the data files, the simulator's sources, the DEM's numerics) and this module (the search, its
+    the data files and the simulator's sources) and this module (the search, its
     starts and pruning); a change to any reruns the stored points (from the same seeds)."""
     return {**model_digest(), "task": file_digest(__file__)}
 

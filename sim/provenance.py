@@ -42,15 +42,14 @@ def _digest(files) -> str:
 
 def model_digest() -> dict:
     """What every simulated result depends on besides its inputs: hashes of the data files
-    (``data/*.toml``: inputs, assumptions, calibration, fidelity defaults; ``$TMPD_DATA_DIR`` if set),
-    of the simulator's sources (``sim/**/*.py``) and of the DEM's numerics files (``sim/dem/*.toml``).
+    (``data/*.toml``: inputs, assumptions, calibration, fidelity defaults, the DEM's numerics, the
+    validity envelope; ``$TMPD_DATA_DIR`` if set) and of the simulator's sources (``sim/**/*.py``).
 
     A stored result whose digest differs was computed by another model. The campaign tasks add
     their own module's hash (:func:`file_digest`) to make the point keys' context.
     """
     sim_dir = Path(__file__).resolve().parent
-    return {"data": _digest(data_dir().glob("*.toml")), "sim": _digest(sim_dir.rglob("*.py")),
-            "dem_numerics": _digest(sim_dir.glob("dem/*.toml"))}
+    return {"data": _digest(data_dir().glob("*.toml")), "sim": _digest(sim_dir.rglob("*.py"))}
 
 
 def file_digest(path: str | Path) -> str:

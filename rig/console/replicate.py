@@ -41,5 +41,7 @@ def run(args: argparse.Namespace) -> int:
           f"{', '.join(e['check'] for e in ch['errors'])}" if ch["errors"] else "") + f" ({ch['path']})")
     print(f"report: {rep['pdf']} ({rep['page_count']} pages; missing campaigns: "
           f"{', '.join(rep['missing']) or 'none'})")
+    for line in rep["problems"]:
+        print(f"report: {line}")
     print(f"total wall time {res['wall_s']:.1f} s ({res['wall_s'] / 60:.1f} min)")
     return 0 if res["ok"] else 1

@@ -167,7 +167,7 @@ def test_incomplete_stale_and_invalid_points_are_flagged(built):
     assert all(f["level"] == "bad" for f in flags.values())
     assert flags["incomplete"]["text"] == "incomplete: 5 of 6 points"
     assert flags["stale"]["text"].startswith("stale: computed by another model (sim")
-    assert "data" not in flags["stale"]["text"] and "dem_numerics" not in flags["stale"]["text"]
+    assert "data" not in flags["stale"]["text"]
     assert flags["validity"]["text"].startswith("1 of 6 points flagged") and "small_deflection" in flags["validity"]["text"]
     assert doc["campaigns"]["fig15"]["provenance"]["complete"] is False
     page = _page(doc, TITLES["fig15"])
