@@ -150,7 +150,7 @@ class Fidelity:
                 raise InputError(f"fidelity.{f} = {v!r}; valid: an integer >= 1")
         if self.steps_per_cycle < 16:
             raise InputError(f"fidelity.steps_per_cycle = {self.steps_per_cycle}; valid: an integer >= 16")
-        for f, hi in (("dem_dt_fraction", 0.1), ("steady_rtol", 1.0), ("duration_cap", 1e5),
+        for f, hi in (("dem_dt_fraction", 0.2), ("steady_rtol", 1.0), ("duration_cap", 1e5),
                       ("steady_window_tau", 100.0), ("steady_block_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0),
                       ("liftoff_fraction", 1.0), ("max_macro_step", 1.0)):
             v = getattr(self, f)
