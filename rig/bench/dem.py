@@ -44,7 +44,7 @@ from tmpd.sim.dem.shake import Drive
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import load_inputs
 
-BENCHES = ("dem", "accuracy", "steady", "dwell")
+BENCHES = ("dem", "accuracy", "steady", "dwell", "shake-dt")
 
 
 def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0),

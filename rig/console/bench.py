@@ -13,12 +13,14 @@ import argparse
 import json
 import math
 import os
+import sys
 from pathlib import Path
 
 from tmpd.analysis.jsonio import dumps
 from tmpd.rig.bench.accuracy import bench_accuracy
 from tmpd.rig.bench.dem import BENCHES, bench_dem, lammps_executable
 from tmpd.rig.bench.dwell import bench_dwell
+from tmpd.rig.bench.shake_dt import FRACTIONS, shake_dt
 from tmpd.rig.bench.steady import bench_steady
 from tmpd.rig.console.common import finite_float, positive_int
 from tmpd.sim.errors import InputError
@@ -28,14 +30,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("which", choices=BENCHES,
                         help="what to benchmark: dem (the DEM engine), accuracy (fidelity settings: speed against error), "
                              "steady (the steady-state rules against long records), dwell (Sec. 3's steady-state dwell against "
-                             "the 20 s dwell from rest)")
+                             "the 20 s dwell from rest), shake-dt (the shaken box's power and loss factor against the DEM step)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     parser.add_argument("--steps", type=int, default=None,
                         help="timed steps per level (default: one whole drive cycle)")
     parser.add_argument("--repeat", type=int, default=2, help="timed repeats per level, best taken (default 2)")
-    parser.add_argument("--freq", type=finite_float, default=10.0, help="drive frequency (Hz, default 10)")
-    parser.add_argument("--levels", type=finite_float, nargs="+", default=[0.5, 3.0], metavar="G",
-                        help="acceleration amplitudes in g (default 0.5 3)")
+    parser.add_argument("--freq", type=finite_float, default=None,
+                        help="drive frequency (Hz; default 10, bench shake-dt 20)")
+    parser.add_argument("--levels", type=finite_float, nargs="+", default=None, metavar="G",
+                        help="acceleration amplitudes in g (default 0.5 3; bench shake-dt 0.5 1 3 5)")
     parser.add_argument("--lammps", action="store_true",
                         help="bench dem: also run the same scene in LAMMPS and print its time per step beside ours")
     parser.add_argument("--lmp", default="lmp", metavar="PATH", help="the LAMMPS executable (default lmp)")
@@ -55,7 +58,8 @@ def _accuracy_arguments(parser) -> None:
 
 
 def _steady_arguments(group) -> None:
-    group.add_argument("--duration", type=finite_float, default=20.0, help="bench steady: record length (s, default 20)")
+    group.add_argument("--duration", type=finite_float, default=None,
+                       help="bench steady: record length (s, default 20); bench shake-dt: simulated time per run (s, default 1)")
     group.add_argument("--tail", type=finite_float, default=5.0,
                        help="bench steady: the reference is the mean phasor over the record's last TAIL s (default 5)")
     group.add_argument("--seed", type=int, default=1, help="bench steady: the settled bed's seed (default 1)")
@@ -68,12 +72,15 @@ def run(args: argparse.Namespace) -> int:
         return _run_accuracy(args)
     if args.which == "dwell":
         return _run_dwell(args)
+    if args.which == "shake-dt":
+        return _run_shake_dt(args)
     return _run_dem(args)
 
 
 def _run_dem(args: argparse.Namespace) -> int:
     exe = lammps_executable(args.lmp) if args.lammps else None  # before the long part
-    res = bench_dem(args.steps, args.repeat, args.freq, tuple(args.levels), exe)
+    res = bench_dem(args.steps, args.repeat, 10.0 if args.freq is None else args.freq,
+                    tuple(args.levels or (0.5, 3.0)), exe)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -141,6 +148,8 @@ def _run_dwell(args: argparse.Namespace) -> int:
 
 
 def _run_steady(args: argparse.Namespace) -> int:
+    if args.duration is None:
+        args.duration = 20.0
     if not (args.duration > 0 and math.isfinite(args.duration)):
         raise InputError(f"--duration = {args.duration!r} s; valid: a finite number > 0")
     if not (0 < args.tail < args.duration):
@@ -165,4 +174,27 @@ def _run_steady(args: argparse.Namespace) -> int:
         print(f"  {s['rule']:22s} {s['rtol']:5.3f} " + " ".join(f"{c:>20s}" for c in cells)
               + f" {s['total_stop_s']:8.1f} {100 * s['worst_err']:6.2f} %")
     print("  (* never steady within the record: the stop is the record's end)")
+    return 0
+
+
+def _run_shake_dt(args: argparse.Namespace) -> int:
+    levels = tuple(args.levels or (0.5, 1.0, 3.0, 5.0))
+    freq = 20.0 if args.freq is None else args.freq
+    duration = 1.0 if args.duration is None else args.duration
+    for name, v in (("--freq", freq), ("--duration", duration), *(("--levels", lv) for lv in levels)):
+        if not v > 0:
+            raise InputError(f"{name} = {v!r}; valid: a number > 0")
+    print(f"shaken box against the DEM step: {', '.join(f'{lv:g}' for lv in levels)} g at {freq:g} Hz, "
+          f"{duration:g} s each (errors against 1/{1 / FRACTIONS[0]:g} of the contact time)", file=sys.stderr)
+    rows = shake_dt(levels, freq, duration, stream=None if args.json else sys.stderr)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(f"{'level':>6} {'rule':9s} {'dt (us)':>8} {'steps/contact':>13} {'power (mW)':>11} {'err':>7} "
+          f"{'loss f.':>8} {'err':>7} {'M1/m':>6} {'err':>7} {'CPU s':>7} {'speed-up':>8}")
+    for r in rows:
+        print(f"{r['level_g']:5.3g}g {r['rule']:9s} {r['dt_s'] * 1e6:8.4f} {r['steps_per_contact']:13.1f} "
+              f"{r['power_w'] * 1e3:11.5f} {100 * r['err_power']:+6.2f}% {r['loss_factor']:8.4f} "
+              f"{100 * r['err_loss']:+6.2f}% {r['mass_ratio']:6.3f} {100 * r['err_mass']:+6.2f}% {r['cpu_s']:7.1f} "
+              f"{r['speedup']:8.2f}" + ("" if r["validity"] == "ok" else f"  {r['validity'][:60]}"))
     return 0

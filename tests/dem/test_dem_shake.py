@@ -68,3 +68,22 @@ def test_bench_dem_json(capsys):
     d = json.loads(capsys.readouterr().out)
     assert [lv["accel_g"] for lv in d["levels"]] == [0.5, 3.0]
     assert all(lv["us_per_step"] > 0 for lv in d["levels"])
+
+
+@pytest.mark.slow  # about a minute of DEM
+def test_bench_shake_dt_rows_are_against_the_smallest_step_and_the_default():
+    """tmpd bench shake-dt's table: the reference row's errors are zero, the default step's speed-up is
+    one, the Rayleigh rule's step is a fifth of the Rayleigh time, every row from the same bed."""
+    from tmpd.rig.bench.shake_dt import RAYLEIGH_FRACTION, rayleigh_time, shake_dt
+    from tmpd.sim.parameters import load_inputs
+
+    rows = shake_dt(levels=(1.5,), freq=20.0, duration=0.15, fractions=(0.01, 0.02), transient_cycles=1)
+    assert [r["rule"] for r in rows] == ["contact", "contact", "rayleigh", "scatter"]
+    ref, default, ray, scatter = rows
+    assert ref["err_power"] == ref["err_loss"] == ref["err_mass"] == 0.0
+    assert default["speedup"] == 1.0 and default["steps_per_contact"] == pytest.approx(50.0)
+    assert ray["dt_s"] == pytest.approx(RAYLEIGH_FRACTION * rayleigh_time(load_inputs()))
+    assert scatter["fraction"] == default["fraction"] and scatter["power_w"] != default["power_w"]
+    assert all(np.isfinite(r["err_power"]) and r["power_w"] > 0 for r in rows)
+    with pytest.raises(InputError, match="fractions"):
+        shake_dt(fractions=(0.05, 0.01))
