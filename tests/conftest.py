@@ -49,6 +49,9 @@ TIERS: dict[str, str] = {
     "dem/test_dem_rotation.py": "invariant",
     "dem/test_dem_shake.py": "invariant",
     "dem/test_dem_step_change.py": "invariant",
+    "fuzz/test_fuzz_cli.py": "fuzz",
+    "fuzz/test_fuzz_files.py": "fuzz",
+    "fuzz/test_fuzz_regressions.py": "invariant",
     "rig/test_points.py": "invariant",
     "rig/test_rig_controller.py": "invariant",
     "rig/test_rig_sensors.py": "invariant",
@@ -81,7 +84,7 @@ def pytest_collection_modifyitems(config, items):
         rel = Path(str(item.fspath)).resolve().relative_to(HERE).as_posix()
         tier = TIERS.get(rel)
         if tier is None:
-            raise pytest.UsageError(f"tests/{rel}: not in tests/conftest.py TIERS; valid tiers: invariant, reference")
+            raise pytest.UsageError(f"tests/{rel}: not in tests/conftest.py TIERS; valid tiers: invariant, reference, fuzz")
         item.add_marker(getattr(pytest.mark, tier))
 
 
