@@ -30,6 +30,7 @@ import argparse
 import importlib
 import os
 import sys
+import unicodedata
 
 from tmpd.sim.errors import InputError
 
@@ -77,18 +78,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(module(args.command).run(args) or 0)
     except InputError as exc:
-        print(f"tmpd {args.command}: error: {exc}", file=sys.stderr)
+        print(f"tmpd {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except RuntimeError as exc:
         # the project's own run-time stops (a DEM run gone invalid, a rig limit) name what happened
         # in their message: one line, exit 3; anything else keeps its traceback
         if not type(exc).__module__.startswith("tmpd."):
             raise
-        print(f"tmpd {args.command}: stopped: {type(exc).__name__}: {exc}", file=sys.stderr)
+        print(f"tmpd {args.command}: stopped: {type(exc).__name__}: {one_line(str(exc))}", file=sys.stderr)
         return 3
     except OverflowError as exc:  # a number given too large for a float (``--freq 1e999`` and the like)
-        print(f"tmpd {args.command}: error: a value out of range ({exc}); valid: finite numbers "
-              "of a sensible size", file=sys.stderr)
+        given = numbers_given(argv)
+        print(f"tmpd {args.command}: error: a value out of range ({one_line(str(exc))})"
+              + (f" from the numbers given ({', '.join(given)})" if given else "")
+              + "; valid: finite numbers of a sensible size", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"tmpd {args.command}: interrupted", file=sys.stderr)
@@ -99,8 +102,33 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         if exc.errno is None and not getattr(exc, "what", None):
             raise  # not the file system or the OS saying no: keep the traceback
-        print(f"tmpd {args.command}: environment fault: {describe_os_error(exc)}", file=sys.stderr)
+        print(f"tmpd {args.command}: environment fault: {one_line(describe_os_error(exc))}", file=sys.stderr)
         return 4
+
+
+def one_line(text: str) -> str:
+    """``text`` as one line: line breaks and other control characters (a key or value of a file
+    quoted in a message may hold them) written as escapes, ``\\n``, ``\\x0c``, ``\\u2028``."""
+    return "".join(c.encode("unicode_escape").decode("ascii") if unicodedata.category(c) in ("Cc", "Zl", "Zp")
+                   else c for c in text)
+
+
+def numbers_given(argv: list[str]) -> list[str]:
+    """The options of ``argv`` given a number (``--freq 1e-308``, ``--duration=1e308``), as written."""
+    def number(text: str) -> bool:
+        try:
+            float(text)
+        except ValueError:
+            return False
+        return True
+
+    out = []
+    for i, a in enumerate(argv):
+        if a.startswith("--") and "=" in a and number(a.split("=", 1)[1]):
+            out.append(a.replace("=", " ", 1))
+        elif a.startswith("--") and i + 1 < len(argv) and number(argv[i + 1]):
+            out.append(f"{a} {argv[i + 1]}")
+    return out
 
 
 def describe_os_error(exc: OSError) -> str:
