@@ -17,10 +17,32 @@ import math
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, Callable, ClassVar, Mapping
 
+from tmpd.sim.coupled import Fidelity
 from tmpd.sim.errors import InputError
 
 __all__ = ["TaskPoint", "key", "is_number", "positive", "at_least", "integer_at_least", "is_bool", "is_table",
-           "one_of"]
+           "one_of", "MAX_MODES", "check_fidelity_overrides"]
+
+#: the most modes a scene (``fidelity.n_modes``, a search band's ``mode``) or ``tmpd modes --modes`` may
+#: ask for: the exact modal analysis (sim/beam.py) takes seconds at 20 modes and grows as the fourth
+#: power (about a minute at 40); far beyond, its root search breaks down (a singular matrix, or a
+#: misleading "a natural frequency lies below" error)
+MAX_MODES = 20
+
+
+def check_fidelity_overrides(overrides: Mapping[str, Any], where: str = "fidelity") -> None:
+    """Refuse the overrides of :class:`sim.coupled.Fidelity` that it would take wrongly: true or false
+    for one of its numbers (a bool is an int to Python: ``stiffness_scale = true`` would run at 1.0)
+    and more than :data:`MAX_MODES` modes (its other checks are its own)."""
+    kinds = {f.name: f.type for f in fields(Fidelity)}
+    switches = sorted(k for k, t in kinds.items() if t in ("bool", bool))
+    for k, v in overrides.items():
+        if isinstance(v, bool) and kinds.get(k) in ("int", "float", int, float):
+            raise InputError(f"{where} {k} = {str(v).lower()}; valid: a number (true/false only for the "
+                             f"switches {', '.join(switches)})")
+        if k == "n_modes" and isinstance(v, int) and not isinstance(v, bool) and v > MAX_MODES:
+            raise InputError(f"{where} n_modes = {v}; valid: an integer from 1 to {MAX_MODES} (the exact modal "
+                             f"analysis takes seconds at {MAX_MODES} modes and grows as the fourth power)")
 
 
 def key(default: Any = MISSING, *, factory: Callable[[], Any] | None = None, unit: str = "", doc: str = "",

@@ -91,7 +91,8 @@ import pandas as pd
 from scipy.optimize import minimize_scalar
 
 from tmpd.rig.campaign.tasks import register_task
-from tmpd.rig.points import TaskPoint, at_least, integer_at_least, is_bool, is_table, key, one_of, positive
+from tmpd.rig.points import (MAX_MODES, TaskPoint, at_least, check_fidelity_overrides, integer_at_least, is_bool,
+                             is_number, is_table, key, one_of, positive)
 from tmpd.sim.configs import CONFIGURATIONS, FREE, SCENE_PARTICLES, Config
 from tmpd.sim.coupled import Excitation, Fidelity, Scene, settled_bed_height, state_from_json, state_to_json
 from tmpd.sim.errors import InputError
@@ -105,7 +106,13 @@ _FILL = (lambda v: positive(v) and v <= 1, "v_g / v_gmax in (0, 1]")
 
 
 def _band_ok(band: Any) -> bool:
-    return isinstance(band, dict) and (set(band) <= {"mode", "margin"} and "mode" in band or set(band) == {"low", "high"})
+    if not isinstance(band, dict):
+        return False
+    if set(band) == {"low", "high"}:
+        return positive(band["low"]) and is_number(band["high"]) and band["low"] < band["high"]
+    mode, margin = band.get("mode"), band.get("margin", 0.02)
+    return (set(band) <= {"mode", "margin"} and integer_at_least(1)(mode) and mode <= MAX_MODES
+            and is_number(margin) and 0 <= margin < 1)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -187,7 +194,9 @@ class _SceneKeys(TaskPoint):
 
     def model_fidelity(self) -> Fidelity:
         """``fidelity`` with ``fidelity_overrides`` merged over it."""
-        return Fidelity.load(**{**self.fidelity, **(self.fidelity_overrides or {})})
+        over = {**self.fidelity, **(self.fidelity_overrides or {})}
+        check_fidelity_overrides(over)
+        return Fidelity.load(**over)
 
     def scene(self, inputs: Inputs, fidelity: Fidelity, frequency: float, seed: int | None = None) -> Scene:
         """The point's scene at ``frequency`` (Hz); the bed from :meth:`bed_seed_for` of ``seed``."""
@@ -207,7 +216,8 @@ class PeakPoint(_SceneKeys):
     """A scene_peak point (module docstring)."""
 
     band: dict = key(unit="Hz", doc="{mode = k, margin = m} or {low = f1, high = f2}", check=_band_ok,
-                     valid="{mode = k, margin = m} or {low = f1, high = f2} (Hz)")
+                     valid=f"{{mode = k, margin = m}} (k an integer from 1 to {MAX_MODES}, 0 <= m < 1) or "
+                           "{low = f1, high = f2} (Hz, 0 < f1 < f2)")
     xtol: float = key(0.005, unit="Hz", doc="frequency resolution", check=positive,
                       valid="a frequency resolution > 0 Hz")
     n_coarse: int = key(5, doc="runs of the coarse pass", check=integer_at_least(3), valid="an integer >= 3")

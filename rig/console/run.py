@@ -8,6 +8,7 @@ import sys
 
 from tmpd.analysis.jsonio import dumps
 from tmpd.rig.console.common import finite_float, parse_fidelity
+from tmpd.rig.points import check_fidelity_overrides
 from tmpd.sim.coupled import Excitation, Fidelity, Scene
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import load_inputs
@@ -35,7 +36,9 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     kind, level = ("force", args.force) if args.force is not None else ("base", args.base_accel)
-    fid = Fidelity.load(**parse_fidelity(args.fidelity))
+    overrides = parse_fidelity(args.fidelity)
+    check_fidelity_overrides(overrides, "--fidelity")
+    fid = Fidelity.load(**overrides)
     ex = Excitation(kind, level, args.freq)
     if args.seed is not None and args.seed < 0:
         raise InputError(f"--seed = {args.seed}; valid: an integer >= 0")
