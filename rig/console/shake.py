@@ -31,8 +31,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.transient_cycles < 0:
         raise InputError(f"--transient-cycles = {args.transient_cycles}; valid: an integer >= 0")
+    if args.seed is not None and args.seed < 0:  # before the bed is settled, not after
+        raise InputError(f"--seed = {args.seed}; valid: an integer >= 0")
     cfg = DemConfig.from_inputs(load_inputs(), friction_model=args.friction_model)
     g = math.hypot(*cfg.gravity)
+    if args.accel is not None and args.freq > 0 and (2 * math.pi * args.freq) ** 2 == 0.0:
+        raise InputError(f"--freq = {args.freq:g} Hz is too low for --accel: the displacement amplitude "
+                         "accel x g / (2 pi f)^2 overflows; valid: a frequency > 1e-150 Hz")
     drive = (Drive.from_acceleration(args.freq, args.accel, g) if args.accel is not None
              else Drive(args.freq, args.disp * 1e-3))
     res = shake(cfg, drive, args.duration, seed=args.seed, transient_cycles=args.transient_cycles)
