@@ -220,7 +220,7 @@ def convert(value, unit: str, spec: Spec, where: str):
     Raises :class:`InputError` naming ``where`` (file and key) on a unit of the
     wrong dimension or a value outside the valid range.
     """
-    if unit not in UNITS:
+    if not isinstance(unit, str) or unit not in UNITS:
         raise InputError(f"{where}: unknown unit {unit!r}; valid: a unit of dimension {spec.unit!r}")
     si, factor = UNITS[unit]
     if si != spec.unit:
