@@ -34,7 +34,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, event, settings
+from hypothesis import HealthCheck, settings
+from hypothesis import event as _event
+from hypothesis.control import currently_in_test_context
 from hypothesis import strategies as st
 
 from tmpd.rig.console import main
@@ -74,6 +76,12 @@ def fuzz_settings(n: int):
     from hypothesis import seed
 
     return lambda f: seed(int(SEED))(s(f))
+
+
+def event(text: str) -> None:
+    """hypothesis' ``event`` (the statistics of ``--hypothesis-show-statistics``), outside a test a no-op."""
+    if currently_in_test_context():
+        _event(text)
 
 
 # ------------------------------------------------------------------------------------------ calling

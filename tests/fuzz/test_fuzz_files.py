@@ -29,10 +29,10 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from hypothesis import event, given
+from hypothesis import given
 from hypothesis import strategies as st
 
-from fuzz_helpers import CAMPAIGNS, DATA, TooCostly, call, fuzz_settings, judge, no_long_work, safe_text
+from fuzz_helpers import CAMPAIGNS, DATA, TooCostly, call, event, fuzz_settings, judge, no_long_work, safe_text
 from tmpd.sim.errors import InputError
 
 _counter = itertools.count()
