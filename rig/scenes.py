@@ -249,10 +249,19 @@ def enclosure_overrides(inputs, gamma=None, fill_ratio=None) -> dict:
     return {}
 
 
+def _overflow(p: _SceneKeys, frequency, exc: ArithmeticError) -> InputError:
+    """An absurd drive that overflows the envelope's checks, as an input error naming the drive."""
+    return InputError(f"frequency = {frequency!r} Hz, level = {p.level!r}, duration = {p.duration!r}: the model's "
+                      f"checks of this drive overflow ({type(exc).__name__}: {exc}); valid: a drive of a sensible size")
+
+
 def _validate_point(point: dict) -> None:
     """The point's keys, its scene's envelope (sim.validity) and its run's feasibility, before anything runs."""
     p = ScenePoint.from_dict(point)
-    p.scene(p.model_inputs(), p.model_fidelity(), p.frequency).check_run(p.duration)
+    try:
+        p.scene(p.model_inputs(), p.model_fidelity(), p.frequency).check_run(p.duration)
+    except (OverflowError, ZeroDivisionError) as exc:
+        raise _overflow(p, p.frequency, exc) from None
 
 
 def _validate_peak(point: dict) -> None:
@@ -261,7 +270,10 @@ def _validate_peak(point: dict) -> None:
     inputs, fidelity = p.model_inputs(), p.model_fidelity()
     p.scene(inputs, fidelity, 1.0)  # the keys that do not depend on the frequency
     f = band_of(inputs, p.config, p.band)[1]
-    p.scene(inputs, fidelity, f).check_run(p.duration)
+    try:
+        p.scene(inputs, fidelity, f).check_run(p.duration)
+    except (OverflowError, ZeroDivisionError) as exc:
+        raise _overflow(p, f, exc) from None
 
 
 def _context() -> dict:

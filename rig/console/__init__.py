@@ -74,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = _command(argv)
     parser = build_parser((command,) if command else ())
+    for a in argv:  # argparse (3.11) reads ``--opt=--`` as an empty list, never calling the option's type
+        if a.startswith("--") and a.endswith("=--") and len(a) > 4:
+            parser.error(f"argument {a[:-3]}: expected one argument ('--' ends the options, it is not a value)")
     args = parser.parse_args(argv)
     try:
         return int(module(args.command).run(args) or 0)

@@ -42,7 +42,12 @@ def run(args) -> int:
     ex = Excitation(kind, level, args.freq)
     if args.seed is not None and args.seed < 0:
         raise InputError(f"--seed = {args.seed}; valid: an integer >= 0")
-    scene = Scene(load_inputs(), args.config, ex, fid, args.particles, seed=args.seed)
+    try:
+        scene = Scene(load_inputs(), args.config, ex, fid, args.particles, seed=args.seed)
+    except (OverflowError, ZeroDivisionError) as exc:  # the envelope's up-front checks of an absurd drive
+        raise InputError(f"--freq = {args.freq:g} Hz, --{'force' if kind == 'force' else 'base-accel'} = {level:g}: "
+                         f"the model's checks of this drive overflow ({type(exc).__name__}: {exc}); valid: a drive "
+                         "of a sensible size") from None
     cycle_z: list[complex] = []
     if not scene.uses_dem and not args.march and args.duration is None and not args.full_duration:
         r = scene.steady_state()

@@ -40,6 +40,10 @@ def run(args: argparse.Namespace) -> int:
                          "accel x g / (2 pi f)^2 overflows; valid: a frequency > 1e-150 Hz")
     drive = (Drive.from_acceleration(args.freq, args.accel, g) if args.accel is not None
              else Drive(args.freq, args.disp * 1e-3))
+    if not (math.isfinite(drive.velocity) and math.isfinite(drive.acceleration)):
+        amp = f"--accel = {args.accel:g} g" if args.accel is not None else f"--disp = {args.disp:g} mm"
+        raise InputError(f"--freq = {args.freq:g} Hz, {amp}: the drive's velocity or acceleration amplitude "
+                         "overflows; valid: a smaller drive")
     res = shake(cfg, drive, args.duration, seed=args.seed, transient_cycles=args.transient_cycles)
     invalid = res.validity != "ok"
     if invalid:  # the numbers are printed, never as if they were fine: stderr names the limit, exit 1

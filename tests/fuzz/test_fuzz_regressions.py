@@ -127,3 +127,32 @@ def test_data_file_unit_of_another_type(tmp_path, monkeypatch, capsys, unit):
     monkeypatch.setenv("TMPD_DATA_DIR", str(tmp_path))
     err = _error(capsys, ["modes", "--modes", "2", "--elements", "4"])
     assert "paper_results.toml: modal." in err and "unknown unit" in err
+
+
+@pytest.mark.parametrize("argv", [["modes", "--modes=--", "--elements=12"],
+                                  ["run", "--config=pd", "--force=0.45", "--freq=5", "--particles=glued", "--seed=--"]])
+def test_an_option_given_two_dashes(capsys, argv):
+    # was: argparse (3.11) read --modes=-- as [] without calling int: TypeError '>' between list and int
+    with no_long_work():
+        o = call(capsys, argv)
+    judge(o, argv[0])
+    assert o.usage and o.code == 2 and "expected one argument" in o.err
+
+
+def test_a_dem_scene_at_a_frequency_whose_products_underflow(capsys):
+    # was: ZeroDivisionError in sim/validity.py check_dem_resolution (frequency x DEM step == 0.0)
+    err = _error(capsys, ["run", "--config=pd", "--base-accel=0.15", "--freq=1e-308", "--particles=free"], up_front=True)
+    assert "--freq = 1e-308 Hz, --base-accel = 0.15: the model's checks of this drive overflow" in err
+
+
+def test_a_campaign_point_whose_checks_overflow(tmp_path):
+    f = _campaign(tmp_path, '[campaign]\nname = "x"\ntask = "rig.scenes:scene_point"\n[scene]\nexcitation = "base"\n'
+                            'config = "pd"\nlevel = 0.15\nfrequency = 1e-308\n')
+    with pytest.raises(Exception, match=r"frequency = 1e-308 Hz, level = 0.15, duration = None: the model's checks"):
+        plan(load_campaign(f))
+
+
+def test_shake_drive_whose_velocity_overflows(capsys):
+    # was: "DemConfig.contact_time.impact_speed = inf", naming none of the options
+    err = _error(capsys, ["shake", "--freq=1e5", "--disp=1.7976931348623157e308", "--duration=1"], up_front=True)
+    assert "--freq = 100000 Hz, --disp = 1.79769e+308 mm: the drive's velocity or acceleration amplitude overflows" in err
