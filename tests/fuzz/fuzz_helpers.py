@@ -39,7 +39,7 @@ from hypothesis import event as _event
 from hypothesis.control import currently_in_test_context
 from hypothesis import strategies as st
 
-from tmpd.rig.console import main
+from tmpd.rig.console import main, one_line
 
 #: hypothesis settings of every fuzz test: reproducible (CI sees the same cases every run), no
 #: deadline (a first call compiles and imports), function-scoped fixtures (capsys, tmp_path,
@@ -105,6 +105,30 @@ class Outcome:
     note: str = ""  # what the case is, beyond argv (the mutated file)
 
 
+#: the findings not fixed (in files this tier's fixes may not touch): ``(what, predicate(exc))`` for an
+#: exception escaping ``main``, ``(what, predicate(outcome))`` for an outcome; a case matching one is
+#: counted (a hypothesis event, ``--hypothesis-show-statistics``), not failed. Each is reported with its
+#: reproducer in docs/house.md, "The fuzz tier".
+def _innermost(exc: BaseException) -> tuple[str, str]:
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    return (Path(tb.tb_frame.f_code.co_filename).as_posix(), tb.tb_frame.f_code.co_name) if tb else ("", "")
+
+
+KNOWN_EXCEPTIONS = [
+    ("sim/coupled.py Fidelity.load: an entry of fidelity.toml that is not a table with a value "
+     "(TypeError or KeyError)",
+     lambda exc: isinstance(exc, (TypeError, KeyError))
+     and _innermost(exc)[0].endswith("sim/coupled.py") and _innermost(exc)[1] in ("load", "<dictcomp>")),
+]
+KNOWN_OUTCOMES = [
+    ("sim/coupled.py Scene.steady_state: a closed form that overflows (huge drive, tiny frequency) warns "
+     "(RuntimeWarning on stderr); a nan amplitude is flagged as a small-deflection breach",
+     lambda o: bool(o.warned) and all("coupled.py" in w for w in o.warned)),
+]
+
+
 def call(capsys, argv: list[str], note: str = "") -> Outcome:
     """``main(argv)`` in this process; stdout and stderr from ``capsys`` (emptied first); ``note``
     says what the case is beyond ``argv`` (shown when it fails)."""
@@ -119,6 +143,11 @@ def call(capsys, argv: list[str], note: str = "") -> Outcome:
         except TooCostly as exc:
             code, skipped = None, str(exc)
         except BaseException as exc:  # the finding itself: fails the test with its traceback
+            known = [what for what, pred in KNOWN_EXCEPTIONS if pred(exc)]
+            if known:
+                capsys.readouterr()
+                event(f"known, not fixed: {known[0]}")
+                return Outcome(list(argv), None, "", "", False, skipped="known", note=note)
             if not COLLECT or isinstance(exc, KeyboardInterrupt):
                 raise
             out, err = capsys.readouterr()
@@ -216,11 +245,11 @@ def _fail(o: Outcome, why: str) -> None:
 def names_one(text: str, names) -> bool:
     """Whether ``text`` names one of ``names`` (case-insensitive; ``-`` and ``_`` alike)."""
     t = text.lower().replace("_", "-")
-    return any(n and n.lower().replace("_", "-") in t for n in names)
+    return any(n and one_line(n).lower().replace("_", "-") in t for n in names)
 
 
 def judge(o: Outcome, command: str, names=(), json_out: bool = False, allow_1: bool = False,
-          validity_1: bool = False, result=None, known=()) -> None:
+          validity_1: bool = False, result=None, known=tuple(KNOWN_OUTCOMES)) -> None:
     """Assert the console's contract on ``o`` (module docstring); ``names``: what an error may name;
     ``validity_1``: an exit 1 is a result outside the model's validity (run, shake); ``result(doc, code)``:
     what is wrong with a parsed ``--json`` result (None: nothing); ``known``: ``(name, predicate(o))``

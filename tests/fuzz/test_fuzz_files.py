@@ -165,7 +165,7 @@ def campaign_case(draw):
                 new = "zz_fuzz_" + new  # never a module that exists (import has side effects)
             get_parent(doc, path)[path[-1]] = new
         elif kind == "delete" and all_paths:
-            path, _ = draw(st.sampled_from(all_paths))
+            path, old = draw(st.sampled_from(all_paths))
             parent = get_parent(doc, path)
             del parent[path[-1]]
         elif kind == "unknown":
@@ -198,6 +198,8 @@ def campaign_case(draw):
         else:
             continue
         names += [str(k) for k in path if not isinstance(k, int)]
+        if kind in ("replace", "delete"):  # what the old value held may now be missing: may be named
+            names += [str(p[-1]) for p, _ in paths(old) if not isinstance(p[-1], int)] if isinstance(old, (dict, list)) else []
     text = toml_text(doc).encode()
     corrupt = draw(st.sampled_from(["none"] * 6 + ["garbage", "utf8", "cut", "flip"]))
     if corrupt == "garbage":
@@ -320,7 +322,7 @@ def data_case(draw):
         what = f"{kind} of {'.'.join(path)}: " + repr(get_parent(doc, path).get(path[-1], "<deleted>"))[:300]
     elif corrupt == "garbage":
         text = draw(st.binary(max_size=200))
-        names += ["TOML", "UTF-8"]
+        names = None  # bytes can be valid TOML (none, blanks): anything may be named
     elif corrupt == "utf8":
         at = draw(st.integers(0, len(raw)))
         text = raw[:at] + b"\xff\xfe" + raw[at:]
