@@ -44,6 +44,11 @@ def run(args: argparse.Namespace) -> int:
         amp = f"--accel = {args.accel:g} g" if args.accel is not None else f"--disp = {args.disp:g} mm"
         raise InputError(f"--freq = {args.freq:g} Hz, {amp}: the drive's velocity or acceleration amplitude "
                          "overflows; valid: a smaller drive")
+    cycles = args.freq * args.duration
+    if args.duration > 0 and cycles < args.transient_cycles + 1:  # shake() refuses it too, after checks that
+        # divide by frequency x DEM step (0.0 when it underflows: ZeroDivisionError in sim/validity.py)
+        raise InputError(f"--duration = {args.duration:g} s at --freq = {args.freq:g} Hz holds {cycles:.3g} drive cycles; "
+                         f"valid: at least {args.transient_cycles + 1} (--transient-cycles {args.transient_cycles} + 1)")
     res = shake(cfg, drive, args.duration, seed=args.seed, transient_cycles=args.transient_cycles)
     invalid = res.validity != "ok"
     if invalid:  # the numbers are printed, never as if they were fine: stderr names the limit, exit 1

@@ -156,3 +156,9 @@ def test_shake_drive_whose_velocity_overflows(capsys):
     # was: "DemConfig.contact_time.impact_speed = inf", naming none of the options
     err = _error(capsys, ["shake", "--freq=1e5", "--disp=1.7976931348623157e308", "--duration=1"], up_front=True)
     assert "--freq = 100000 Hz, --disp = 1.79769e+308 mm: the drive's velocity or acceleration amplitude overflows" in err
+
+
+def test_shake_drive_of_less_than_a_cycle_at_a_tiny_frequency(capsys):
+    # was: ZeroDivisionError in sim/validity.py check_dem_resolution (frequency x DEM step == 0.0)
+    err = _error(capsys, ["shake", "--freq=1e-300", "--disp=2.6", "--duration=1.2"], up_front=True)
+    assert "--duration = 1.2 s at --freq = 1e-300 Hz holds 1.2e-300 drive cycles; valid: at least 3" in err
