@@ -222,14 +222,24 @@ def test_run_particles_refused_up_front(case, capsys):
 
 
 # ------------------------------------------------------------------------------------------ shake
+#: a frequency the shaken box refuses whatever its sensible drive: not a number, <= 0, too low for --accel,
+#: or so high that the DEM step (which shrinks only as the fifth root of the impact speed) cannot resolve it
+BAD_SHAKE_FREQ = st.one_of(st.sampled_from(["0", "-1", "nan", "inf", "1e999", "abc", "", "1e7", "1e308", "-1e-308",
+                                            "1e-308", "5e-324", "1e-200"]),
+                           st.floats(max_value=0, allow_nan=False).map(repr), st.floats(min_value=1e7).map(repr))
+
+
 @st.composite
 def refused_shake_argv(draw):
     """A ``tmpd shake`` that must be refused before any settling: one argument bad whatever the rest."""
     which = draw(st.sampled_from(["freq", "amp", "duration", "transient", "seed", "model"]))
-    good = {"freq": st.one_of(st.floats(5, 50).map(lambda x: f"{x:.4g}"), number_text()),
-            "amp": st.one_of(st.floats(0.5, 5).map(lambda x: f"{x:.4g}"), number_text()),
-            "duration": st.one_of(st.floats(0.2, 2).map(lambda x: f"{x:.4g}"), number_text())}
-    bad = {"freq": BAD_FREQ, "amp": BAD_LEVEL, "duration": BAD_DURATION}
+    sensible = {"freq": st.floats(5, 50).map(lambda x: f"{x:.4g}"), "amp": st.floats(0.5, 5).map(lambda x: f"{x:.4g}"),
+                "duration": st.floats(0.2, 2).map(lambda x: f"{x:.4g}")}
+    # whether a drive is refused before settling depends on all three (a larger drive takes a shorter DEM
+    # step: 1e5 Hz at 100 mm is resolved), so the others are sensible unless the bad one is refused first
+    anything = which in ("seed", "model")
+    good = {k: st.one_of(v, number_text()) if anything else v for k, v in sensible.items()}
+    bad = {"freq": BAD_SHAKE_FREQ, "amp": BAD_LEVEL, "duration": BAD_DURATION}
     names = []
     argv = ["shake", f"--freq={draw(bad['freq'] if which == 'freq' else good['freq'])}"]
     names += ["--freq", "frequency"]
