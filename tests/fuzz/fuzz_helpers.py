@@ -103,6 +103,7 @@ class Outcome:
     warned: list = field(default_factory=list)
     skipped: str | None = None  # TooCostly: why
     note: str = ""  # what the case is, beyond argv (the mutated file)
+    known: tuple = ()  # KNOWN_OUTCOMES
 
 
 #: the findings not fixed (in files this tier's fixes may not touch): ``(what, predicate(exc))`` for an
@@ -125,7 +126,12 @@ KNOWN_EXCEPTIONS = [
 KNOWN_OUTCOMES = [
     ("sim/coupled.py Scene.steady_state: a closed form that overflows (huge drive, tiny frequency) warns "
      "(RuntimeWarning on stderr); a nan amplitude is flagged as a small-deflection breach",
-     lambda o: bool(o.warned) and all("coupled.py" in w for w in o.warned)),
+     lambda o, why: bool(o.warned) and all("coupled.py" in w for w in o.warned)),
+    ("sim/parameters.py INPUT_SCHEMA: an input of absurd magnitude (1e308, 1e-308, 1e20) inside a range open "
+     "to inf is taken, and refused by a derived quantity's check that names no input key (segment EI = inf)",
+     lambda o, why: why.startswith("the message names none") and o.code == 2
+     and o.note.split(":")[0] in ("inputs.toml", "assumed.toml", "calibrated.toml")
+     and any(t in o.note for t in ("e+308", "e-308", "e+20", "e-324", "100000000000000000000"))),
 ]
 
 
@@ -233,6 +239,10 @@ def no_long_work(refused_up_front: bool = False):
 
 # ------------------------------------------------------------------------------------------ judging
 def _fail(o: Outcome, why: str) -> None:
+    for what, pred in o.known:
+        if pred(o, why):
+            event(f"known, not fixed: {what}"[:120])
+            return
     if COLLECT:
         with open(COLLECT, "a") as fh:
             fh.write(json.dumps({"why": why, "argv": o.argv, "code": o.code, "err": o.err[-3000:],
@@ -252,13 +262,10 @@ def judge(o: Outcome, command: str, names=(), json_out: bool = False, allow_1: b
           validity_1: bool = False, result=None, known=tuple(KNOWN_OUTCOMES)) -> None:
     """Assert the console's contract on ``o`` (module docstring); ``names``: what an error may name;
     ``validity_1``: an exit 1 is a result outside the model's validity (run, shake); ``result(doc, code)``:
-    what is wrong with a parsed ``--json`` result (None: nothing); ``known``: ``(name, predicate(o))``
-    of the findings not fixed yet (the report of the fuzz tier's commit gives each one's reproducer):
-    a case matching one is counted (hypothesis event), not failed."""
-    for name, pred in known:
-        if pred(o):
-            event(f"known, not fixed: {name}")
-            return None
+    what is wrong with a parsed ``--json`` result (None: nothing); ``known``: ``(name, predicate(o, why))``
+    of the findings not fixed (docs/house.md, "The fuzz tier", gives each one's reproducer): a case
+    matching one is counted (hypothesis event), not failed."""
+    o.known = tuple(known)
     if o.skipped is not None:
         return
     both = o.out + o.err

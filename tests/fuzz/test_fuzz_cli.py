@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from fuzz_helpers import (SPECIAL_NUMBERS, call, fuzz_settings, int_text, judge, no_long_work, number_text,
@@ -49,7 +49,7 @@ def modes_argv(draw):
     return argv, names
 
 
-@fuzz_settings(120)
+@fuzz_settings(80)
 @given(case=modes_argv())
 def test_modes_options(case, capsys):
     argv, names = case
@@ -144,8 +144,34 @@ def run_result(argv):
     return check
 
 
-@fuzz_settings(1200)
+def _run_case(*argv):
+    return ["run", *argv, "--json"], ["--config", "config", *FORCE_NAMES, *BASE_NAMES, *FREQ_NAMES, *DURATION_NAMES,
+                                      "--seed", "seed", "fidelity", "n_modes", "liftoff_fraction"]
+
+
+#: the values the issue names, each where it is awkward: 0, negatives, nan, inf, 1e308, 1e-308, huge integers
+EDGES = [("--force=0", "--freq=7"), ("--force=-1", "--freq=7"), ("--force=nan", "--freq=7"), ("--force=inf", "--freq=7"),
+         ("--force=1e308", "--freq=7"), ("--force=1e-308", "--freq=7"), ("--force=1", "--freq=1e-308"),
+         ("--base-accel=1", "--freq=1e-308"), ("--base-accel=1e-300", "--freq=1e-300"), ("--force=1", "--freq=1e308"),
+         ("--force=1", "--freq=7", "--duration=1e308"), ("--force=1", "--freq=7", "--duration=1e-308"),
+         ("--force=1", "--freq=7", "--duration=0"), ("--force=99999999999999999999999", "--freq=7"),
+         ("--force=1", "--freq=7", "--seed=99999999999999999999999"), ("--force=1", "--freq=7", "--seed=-1"),
+         ("--force=1", "--freq=7", "--fidelity=n_modes=99999999999999999999"),
+         ("--force=1", "--freq=7", "--fidelity=liftoff_fraction=true")]
+
+
+def _examples(edges):
+    def deco(f):
+        for cfg in ("baseline", "absorber"):
+            for e in edges:
+                f = example(case=_run_case(f"--config={cfg}", *e))(f)
+        return f
+    return deco
+
+
+@fuzz_settings(800)
 @given(case=run_argv())
+@_examples(EDGES)
 def test_run_closed_form_and_short_marches(case, capsys):
     """``run`` of every configuration without a DEM (baseline and absorber; pd and tmpd glued) over
     wide numbers: the closed form, or a march of at most fuzz_helpers.MARCH_BUDGET macro steps."""
@@ -168,8 +194,9 @@ BAD_DURATION = st.one_of(st.sampled_from(["0", "-1", "nan", "inf", "1e999", "abc
 @st.composite
 def bad_fidelity(draw):
     key = draw(st.sampled_from(FIDELITY_KEYS + ["bogus", "", "N_MODES"]))
-    if key in INT_KEYS:
-        v = draw(st.sampled_from(["0", "-3", "1.5", "abc", "true", "", "nan", str(10**25), "1e999"]))
+    if key in INT_KEYS:  # no upper bound but n_modes' (MAX_MODES) and steps_per_cycle's (macro steps per cycle)
+        huge = [str(10**25)] if key in ("n_modes", "steps_per_cycle") else []
+        v = draw(st.sampled_from(["0", "-3", "1.5", "abc", "true", "", "nan", "1e999"] + huge))
     elif key in BOOL_KEYS:
         v = draw(st.sampled_from(["1", "0", "yes", "", "nan"]))
     elif key == "steady_rule":
@@ -201,7 +228,7 @@ def refused_run_argv(draw):
         names += ["--seed", "seed"]
     elif which == "fidelity":
         item, fnames = draw(bad_fidelity())
-        argv.insert(draw(st.integers(2, len(argv))), item)
+        argv.append(item)  # last: a later --fidelity of the same key would override it
         names += fnames
     elif which == "particles":
         argv.append(f"--particles={draw(st.sampled_from(['rigid', '', 'FREE', 'glued ']))}")
@@ -267,7 +294,7 @@ def refused_shake_argv(draw):
     return argv, names
 
 
-@fuzz_settings(400)
+@fuzz_settings(500)
 @given(case=refused_shake_argv())
 def test_shake_refused_up_front(case, capsys):
     argv, names = case

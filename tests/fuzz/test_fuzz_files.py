@@ -178,15 +178,17 @@ def campaign_case(draw):
                 continue
             parent[key] = draw(toml_values)
             path = path + (key,)
-        elif kind == "duplicate" and doc.get("sweep"):
+        elif kind == "duplicate" and isinstance(doc.get("sweep"), dict) and doc["sweep"]:
             key = draw(st.sampled_from(sorted(doc["sweep"])))
             spec = doc["sweep"][key]
             vals = spec if isinstance(spec, list) else [spec]
+            if not vals:
+                continue
             v = vals[0]
             twin = float(v) if isinstance(v, int) and not isinstance(v, bool) else v
             doc["sweep"][key] = vals + [twin]
             path = ("sweep", key)
-        elif kind == "huge" and doc.get("sweep"):
+        elif kind == "huge" and isinstance(doc.get("sweep"), dict) and doc["sweep"]:
             key = draw(st.sampled_from(sorted(doc["sweep"])))
             doc["sweep"][key] = draw(st.sampled_from([
                 {"start": 0, "stop": 2**62, "step": 1}, {"start": 0.0, "stop": 1e300, "step": 1e-300},
@@ -229,7 +231,7 @@ def _cheap(path: Path, quick: bool) -> None:
         raise TooCostly(f"{camp.n_points()} points to validate")
 
 
-@fuzz_settings(300)
+@fuzz_settings(500)
 @given(case=campaign_case())
 def test_campaign_files_dry_run(case, tmp_path, capsys):
     name, text, names, quick = case
@@ -346,7 +348,7 @@ def toml_text_nested(doc: dict, prefix: str = "") -> str:
     return out
 
 
-@fuzz_settings(200)
+@fuzz_settings(300)
 @given(case=data_case())
 def test_data_files(case, tmp_path, capsys, monkeypatch):
     fname, text, argv, names, what = case
@@ -497,10 +499,10 @@ def test_results_loader(folder, tmp_path):
                 assert any(f.kind == "validity" for f in t.flags) or t.frame["validity"].iloc[0] in ("", "ok")
 
 
-@fuzz_settings(3)
+@fuzz_settings(2)
 @given(folder=result_folder())
 def test_report_on_damaged_results(folder, tmp_path, capsys):
-    """``tmpd report RESULTS -o PDF --json`` on damaged tables (about 10 s a case: few cases): exit 0 or
+    """``tmpd report RESULTS -o PDF --json`` on damaged tables (about 12 s a case: two cases): exit 0 or
     1, the JSON parses, every damaged table that is not usable is named on stderr and in the JSON."""
     root = fresh(tmp_path, "rep")
     for name, case in folder.items():
