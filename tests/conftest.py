@@ -9,6 +9,11 @@ Tiers (markers, registered in pyproject.toml):
   stored or re-run reference setting.
 * ``slow``: long studies (tens of seconds to minutes each); deselected by default, run by CI
   (``.ci/run``) as a second pass: ``pytest -m slow``.
+* ``fuzz``: property-based fuzzing (hypothesis, tests/fuzz/) of the console's options and of the data,
+  campaign and result files, each generated case judged by the console's contract (no traceback; exit 0
+  with a valid result, or a one-line error naming the field); every case cheap (a few thousand in 2-3
+  minutes, the same ones every run); deselected by default, run by CI as its own pass: ``pytest -m fuzz``
+  (docs/house.md, "The fuzz tier").
 
 Every test module is in :data:`TIERS` (a test of a module not listed fails collection, so each new
 file chooses its tier); a test marked ``slow`` itself keeps that mark on top of its module's tier.

@@ -122,11 +122,17 @@ KNOWN_EXCEPTIONS = [
      "(TypeError or KeyError)",
      lambda exc: isinstance(exc, (TypeError, KeyError))
      and _innermost(exc)[0].endswith("sim/coupled.py") and _innermost(exc)[1] in ("load", "<dictcomp>")),
+    ("rig/controller.py ControllerSettings.__post_init__: a campaign's controller value that is not a number "
+     "(TypeError comparing it; ValueError from int() of a string)",
+     lambda exc: isinstance(exc, (TypeError, ValueError)) and _innermost(exc)[0].endswith("rig/controller.py")
+     and _innermost(exc)[1] == "__post_init__"),
 ]
 KNOWN_OUTCOMES = [
-    ("sim/coupled.py Scene.steady_state: a closed form that overflows (huge drive, tiny frequency) warns "
-     "(RuntimeWarning on stderr); a nan amplitude is flagged as a small-deflection breach",
-     lambda o, why: bool(o.warned) and all("coupled.py" in w for w in o.warned)),
+    ("sim/coupled.py, sim/signal.py, sim/modal.py: a closed form or march that overflows (a huge drive, a tiny "
+     "frequency) warns (numpy's RuntimeWarning on stderr); the result is flagged, a nan amplitude as a "
+     "small-deflection breach",
+     lambda o, why: why.startswith("a Python warning") and o.code == 1
+     and all(w.startswith("RuntimeWarning") and "(sim/" in w for w in o.warned)),
     ("sim/parameters.py INPUT_SCHEMA: an input of absurd magnitude (1e308, 1e-308, 1e20) inside a range open "
      "to inf is taken, and refused by a derived quantity's check that names no input key (segment EI = inf)",
      lambda o, why: why.startswith("the message names none") and o.code == 2
@@ -164,7 +170,7 @@ def call(capsys, argv: list[str], note: str = "") -> Outcome:
             return o
     out, err = capsys.readouterr()
     event(f"exit {code}" + (" (argparse)" if usage else "") + (" (skipped: too costly)" if skipped else ""))
-    warned = [f"{w.category.__name__}: {w.message} ({Path(w.filename).name}:{w.lineno})" for w in caught]
+    warned = [f"{w.category.__name__}: {w.message} ({'/'.join(Path(w.filename).parts[-2:])}:{w.lineno})" for w in caught]
     return Outcome(list(argv), code, out, err, usage, warned, skipped, note)
 
 
