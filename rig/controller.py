@@ -146,6 +146,12 @@ class ControllerSettings:
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"{name} = {v!r}; valid: a finite number > 0 {unit}".rstrip())
 
+        def number(v) -> bool:
+            return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+        for n in ("anticipation_cycles", "startup_db"):
+            if not (number(getattr(self, n)) and math.isfinite(getattr(self, n))):
+                raise InputError(f"{n} = {getattr(self, n)!r}; valid: a finite number")
         if not (math.isfinite(self.anticipation_cycles) and self.anticipation_cycles >= 0):
             raise InputError(f"anticipation_cycles = {self.anticipation_cycles!r}; valid: >= 0 cycles")
         for n, u in (("compression", "dB/s"), ("proportional_band", "dB"), ("loop_windows", ""),
@@ -154,7 +160,7 @@ class ControllerSettings:
             pos(n, u)
         for n in ("tracking_cycles", "settle_confirm", "pretest_cycles"):
             v = getattr(self, n)
-            if isinstance(v, bool) or int(v) != v or v < 1:
+            if not number(v) or not math.isfinite(v) or int(v) != v or v < 1:
                 raise InputError(f"{n} = {v!r}; valid: an integer >= 1")
         if self.abort_db < self.alarm_db:
             raise InputError(f"abort_db = {self.abort_db!r} dB; valid: >= alarm_db = {self.alarm_db!r} dB")

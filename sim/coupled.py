@@ -148,13 +148,15 @@ class Fidelity:
             v = getattr(self, f)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise InputError(f"fidelity.{f} = {v!r}; valid: an integer >= 1")
+        if self.n_modes > 20:  # the exact modal analysis (sim/beam.py) breaks down far beyond
+            raise InputError(f"fidelity.n_modes = {self.n_modes}; valid: an integer from 1 to 20")
         if self.steps_per_cycle < 16:
             raise InputError(f"fidelity.steps_per_cycle = {self.steps_per_cycle}; valid: an integer >= 16")
         for f, hi in (("dem_dt_fraction", 0.2), ("steady_rtol", 1.0), ("duration_cap", 1e5),
                       ("steady_window_tau", 100.0), ("steady_block_tau", 100.0), ("stiffness_scale", 1.0), ("skin_fraction", 1.0),
                       ("liftoff_fraction", 1.0), ("max_macro_step", 1.0)):
             v = getattr(self, f)
-            if not (isinstance(v, (int, float)) and 0 < v <= hi):
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and 0 < v <= hi):
                 raise InputError(f"fidelity.{f} = {v!r}; valid: a number in (0, {hi:g}]")
 
     @classmethod
@@ -169,6 +171,9 @@ class Fidelity:
         missing = names - set(doc)
         if missing:
             raise InputError(f"{Path(path).name}: missing keys: {', '.join(sorted(missing))}")
+        bad = next((k for k in sorted(names) if not (isinstance(doc[k], dict) and "value" in doc[k])), None)
+        if bad is not None:
+            raise InputError(f"{Path(path).name}: [{bad}] = {doc[bad]!r}; valid: a table with a value (and its unit and reason)")
         vals = {k: doc[k]["value"] for k in names}
         vals.update(overrides)
         return cls(**vals)
@@ -329,6 +334,10 @@ class Scene:
     # -- closed form -------------------------------------------------------------------------------
     def steady_state(self) -> RunResult:
         """Closed-form steady state of a scene without DEM (linear modal model)."""
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # an overflow is flagged, not warned
+            return self._steady_state()
+
+    def _steady_state(self) -> RunResult:
         if self.uses_dem:
             raise InputError(f"config = {self.config!r} with particles = 'free' has no closed form; use run()")
         t0 = time.perf_counter()
@@ -412,7 +421,8 @@ class Scene:
         if stop_below is not None and not (stop_below >= 0 and math.isfinite(stop_below)):
             raise InputError(f"stop_below = {stop_below!r} m; valid: a finite amplitude >= 0 m")
         marcher = _Marcher(self, dem_state, beam_state, dem_frame)
-        return marcher.run(cap, steady_stop, record_history, progress, stop_below)
+        with np.errstate(over="ignore", invalid="ignore"):  # an absurd drive overflows: flagged, not warned
+            return marcher.run(cap, steady_stop, record_history, progress, stop_below)
 
     def check_run(self, duration: float | None = None) -> float:
         """The simulated-time cap (s) of a run of ``duration`` (default the fidelity's ``duration_cap``),
@@ -429,6 +439,10 @@ class Scene:
         if self.uses_dem:  # feasibility, before any settling
             _, _, dt_max = _dem_config(self)
             V.check_dem_steps(cap / dt_max, dt_max, cap)
+        else:  # a modal march: its macro steps, at the DEM's day-long limit (each costs about as much)
+            steps = cap * self.excitation.frequency * self.fidelity.steps_per_cycle
+            V.check_dem_steps(steps, 1.0 / (self.excitation.frequency * self.fidelity.steps_per_cycle), cap,
+                              what="macro steps")
         return cap
 
     def slowest_decay_time(self) -> float:

@@ -92,7 +92,9 @@ def check_dem_resolution(frequency: float, dt: float, lim: Limits | None = None)
     """Refuse a drive at ``frequency`` (Hz) that the DEM step ``dt`` (s) samples fewer than
     ``dem_steps_per_cycle`` times a cycle."""
     lim = lim or limits()
-    per = 1.0 / (frequency * dt)
+    if not (frequency > 0 and dt > 0):
+        raise InputError(f"frequency = {frequency!r} Hz with a DEM step of {dt!r} s; valid: both > 0")
+    per = math.inf if frequency * dt == 0 else 1.0 / (frequency * dt)  # an underflowing product: resolved
     if per < lim.dem_steps_per_cycle:
         f_max = 1.0 / (lim.dem_steps_per_cycle * dt)
         raise InputError(f"frequency = {frequency:g} Hz leaves {per:.3g} DEM steps of {dt:.3g} s per drive cycle; "
@@ -101,11 +103,11 @@ def check_dem_resolution(frequency: float, dt: float, lim: Limits | None = None)
 
 
 def check_dem_steps(n_steps: float, dt: float, duration: float, field: str = "duration",
-                    lim: Limits | None = None) -> None:
+                    lim: Limits | None = None, what: str = "DEM steps") -> None:
     """Refuse a run of ``n_steps`` DEM steps (of ``dt`` s over ``duration`` s) above ``max_dem_steps``."""
     lim = lim or limits()
     if not n_steps <= lim.max_dem_steps:  # also NaN
-        raise InputError(f"{field} = {duration:g} s needs {n_steps:.3g} DEM steps of {dt:.3g} s; valid: at most "
+        raise InputError(f"{field} = {duration:g} s needs {n_steps:.3g} {what} of {dt:.3g} s; valid: at most "
                          f"{lim.max_dem_steps:.3g} steps (about a day of DEM; data/validity.toml max_dem_steps): "
                          f"a shorter duration or a smaller drive")
 
@@ -148,8 +150,11 @@ def deflection_flags(ratios: dict[str, tuple[float, float]], lim: Limits | None 
     lim = lim or limits()
     out = []
     for what, (amp, length) in ratios.items():
+        if not math.isfinite(amp):
+            out.append(f"overflow: {what} amplitude is {amp!r} (the drive is beyond what floating point holds)")
+            continue
         r = amp / length if length > 0 else math.inf
-        if not r <= lim.deflection_ratio:  # also NaN
+        if not r <= lim.deflection_ratio:
             out.append(f"small_deflection: {what} amplitude {1e3 * amp:.4g} mm is {r:.3g} of its beam's "
                        f"{1e3 * length:.4g} mm (limit {lim.deflection_ratio:g}; the linear beam model does not hold)")
     return out

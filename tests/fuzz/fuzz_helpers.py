@@ -117,22 +117,8 @@ def _innermost(exc: BaseException) -> tuple[str, str]:
     return (Path(tb.tb_frame.f_code.co_filename).as_posix(), tb.tb_frame.f_code.co_name) if tb else ("", "")
 
 
-KNOWN_EXCEPTIONS = [
-    ("sim/coupled.py Fidelity.load: an entry of fidelity.toml that is not a table with a value "
-     "(TypeError or KeyError)",
-     lambda exc: isinstance(exc, (TypeError, KeyError))
-     and _innermost(exc)[0].endswith("sim/coupled.py") and _innermost(exc)[1] in ("load", "<dictcomp>")),
-    ("rig/controller.py ControllerSettings.__post_init__: a campaign's controller value that is not a number "
-     "(TypeError comparing it; ValueError from int() of a string)",
-     lambda exc: isinstance(exc, (TypeError, ValueError)) and _innermost(exc)[0].endswith("rig/controller.py")
-     and _innermost(exc)[1] == "__post_init__"),
-]
+KNOWN_EXCEPTIONS: list = []  # none left: Fidelity.load and ControllerSettings refuse their bad values now
 KNOWN_OUTCOMES = [
-    ("sim/coupled.py, sim/signal.py, sim/modal.py: a closed form or march that overflows (a huge drive, a tiny "
-     "frequency) warns (numpy's RuntimeWarning on stderr); the result is flagged, a nan amplitude as a "
-     "small-deflection breach",
-     lambda o, why: why.startswith("a Python warning") and o.code == 1
-     and all(w.startswith("RuntimeWarning") and "(sim/" in w for w in o.warned)),
     ("sim/parameters.py INPUT_SCHEMA: an input of absurd magnitude (1e308, 1e-308, 1e20) inside a range open "
      "to inf is taken, and refused by a derived quantity's check that names no input key (segment EI = inf)",
      lambda o, why: why.startswith("the message names none") and o.code == 2

@@ -15,7 +15,7 @@ import math
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from fuzz_helpers import (SPECIAL_NUMBERS, call, fuzz_settings, int_text, judge, no_long_work, number_text,
+from fuzz_helpers import (call, fuzz_settings, int_text, judge, no_long_work, number_text,
                           safe_text)
 from tmpd.sim.coupled import Fidelity
 

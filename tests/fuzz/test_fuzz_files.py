@@ -28,12 +28,10 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from fuzz_helpers import CAMPAIGNS, DATA, TooCostly, call, event, fuzz_settings, judge, no_long_work, safe_text
-from tmpd.sim.errors import InputError
 
 _counter = itertools.count()
 

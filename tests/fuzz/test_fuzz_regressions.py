@@ -75,8 +75,8 @@ def test_overflow_names_the_numbers_given(capsys):
     # was: "a value out of range (cannot convert float infinity to integer); valid: finite numbers of a
     # sensible size", naming no option
     err = _error(capsys, ["run", "--config", "baseline", "--force", "1", "--freq", "7", "--duration", "1e308"],
-                 guard=False)  # the march's cycle count overflows before it starts
-    assert "from the numbers given (--force 1, --freq 7, --duration 1e308)" in err
+                 guard=False)  # the march's length is refused before its cycle count can overflow
+    assert "duration = 1e+308 s needs inf macro steps" in err
 
 
 def _campaign(tmp_path, text: str):
@@ -162,3 +162,41 @@ def test_shake_drive_of_less_than_a_cycle_at_a_tiny_frequency(capsys):
     # was: ZeroDivisionError in sim/validity.py check_dem_resolution (frequency x DEM step == 0.0)
     err = _error(capsys, ["shake", "--freq=1e-300", "--disp=2.6", "--duration=1.2"], up_front=True)
     assert "--duration = 1.2 s at --freq = 1e-300 Hz holds 1.2e-300 drive cycles; valid: at least 3" in err
+
+
+# --------------------------------------------------------------------------- found, then fixed in the physics
+def test_a_fidelity_entry_without_a_value_is_named(capsys, tmp_path, monkeypatch):
+    d = tmp_path / "data"
+    shutil.copytree(DATA, d)
+    text = (d / "fidelity.toml").read_text()
+    (d / "fidelity.toml").write_text(text.replace("[duration_cap]\nvalue = 20.0\n", "[duration_cap]\n"))
+    monkeypatch.setenv("TMPD_DATA_DIR", str(d))
+    err = _error(capsys, ["run", "--config", "baseline", "--force", "0.11", "--freq", "7.14"])
+    assert "fidelity.toml: [duration_cap]" in err and "valid: a table with a value" in err
+
+
+def test_a_bool_or_too_many_modes_in_the_fidelity_is_refused():
+    from tmpd.sim.coupled import Fidelity
+    from tmpd.sim.errors import InputError
+
+    with pytest.raises(InputError, match="fidelity.stiffness_scale = True"):
+        Fidelity.load(stiffness_scale=True)
+    with pytest.raises(InputError, match="fidelity.n_modes = 21; valid: an integer from 1 to 20"):
+        Fidelity.load(n_modes=21)
+
+
+@pytest.mark.parametrize("key, value", [("startup_db", [False]), ("settle_confirm", "x"), ("tracking_cycles", 2.5)])
+def test_a_controller_value_that_is_not_a_number_is_named(key, value):
+    from tmpd.rig.controller import ControllerSettings
+    from tmpd.sim.errors import InputError
+
+    with pytest.raises(InputError, match=rf"^{key} = "):
+        ControllerSettings(**{key: value})
+
+
+def test_a_march_of_a_day_or_more_is_refused_and_an_overflowing_drive_is_flagged_quietly(capsys):
+    err = _error(capsys, ["run", "--config", "baseline", "--force", "0.11", "--freq", "7", "--duration", "1e300",
+                          "--full-duration"], guard=False)
+    assert "macro steps" in err and "max_dem_steps" in err
+    o = call(capsys, ["run", "--config", "absorber", "--force", "1.7976931348623157e308", "--freq", "4", "--march"])
+    assert o.code == 1 and "overflow:" in o.err and not o.warned and "Traceback" not in o.err
