@@ -14,7 +14,7 @@ def tmpd(*args, env=None):
 
 KEYS = {"config", "particles", "excitation", "level", "frequency", "seed", "method", "amplitude_m", "phase_rad",
         "rms_displacement_m", "rms_accel_abs_m_s2", "enclosure_amplitude_m", "steady", "cycles", "sim_time_s",
-        "wall_time_s", "cycle_amplitudes_m", "cycle_phases_rad", "ledger_j", "dem_steps", "fidelity"}
+        "wall_time_s", "cycle_amplitudes_m", "cycle_phases_rad", "ledger_j", "dem_steps", "validity", "fidelity"}
 
 
 @pytest.mark.slow  # a DEM run in a fresh process (compile, settle), up to 2 min
@@ -24,6 +24,7 @@ def test_run_json_keys_and_cycle_amplitudes():
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert set(out) == KEYS
+    assert out["validity"] == "ok"
     amps = out["cycle_amplitudes_m"]
     assert out["method"] == "coupled_dem" and len(amps) == out["cycles"] == 5
     # from rest the response grows cycle by cycle; the run's amplitude is the last cycles' Fourier amplitude
