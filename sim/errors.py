@@ -1,6 +1,8 @@
 """Errors a user can fix by changing an input."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 
@@ -27,3 +29,12 @@ def require_integer(field: str, value: object, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InputError(f"{field} = {value!r}; valid: an integer >= {minimum}")
     return int(value)
+
+
+def describe_os_error(exc: OSError) -> str:
+    """``<what> (<path>): <strerror>`` for an :class:`OSError`: ``what`` is the attribute the lab sets
+    (:func:`rig.campaign.faults.environment_fault`), else ``file access`` or ``operating-system call``."""
+    what = getattr(exc, "what", None) or ("file access" if exc.filename else "operating-system call")
+    where = f" ({exc.filename})" if exc.filename else ""
+    strerror = exc.strerror or (os.strerror(exc.errno) if exc.errno else str(exc))
+    return f"{what}{where}: {strerror}"

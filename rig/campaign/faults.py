@@ -10,6 +10,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from tmpd.sim.errors import describe_os_error
+
 
 def environment_fault(what: str, exc: OSError, path: str | Path | None = None) -> OSError:
     """An :class:`OSError` like ``exc`` (same errno, hence same subclass) naming ``what`` was being
@@ -25,9 +27,4 @@ def environment_fault(what: str, exc: OSError, path: str | Path | None = None) -
     return new
 
 
-def describe(exc: OSError) -> str:
-    """``<what> (<path>): <strerror>`` for an :class:`OSError` (``what`` from :func:`environment_fault`)."""
-    what = getattr(exc, "what", None) or ("file access" if exc.filename else "operating-system call")
-    where = f" ({exc.filename})" if exc.filename else ""
-    strerror = exc.strerror or (os.strerror(exc.errno) if exc.errno else str(exc))
-    return f"{what}{where}: {strerror}"
+describe = describe_os_error  # one description of an OSError, shared with the console (sim.errors)

@@ -32,7 +32,7 @@ import os
 import sys
 import unicodedata
 
-from tmpd.sim.errors import InputError
+from tmpd.sim.errors import InputError, describe_os_error
 
 #: subcommand -> one-line help; the module is ``rig.console.<subcommand>``
 SUBCOMMANDS: dict[str, str] = {
@@ -132,11 +132,3 @@ def numbers_given(argv: list[str]) -> list[str]:
         elif a.startswith("--") and i + 1 < len(argv) and number(argv[i + 1]):
             out.append(f"{a} {argv[i + 1]}")
     return out
-
-
-def describe_os_error(exc: OSError) -> str:
-    """``<what> (<path>): <strerror>`` (``what``: the attribute set by the lab, else ``file access``)."""
-    what = getattr(exc, "what", None) or ("file access" if exc.filename else "operating-system call")
-    where = f" ({exc.filename})" if exc.filename else ""
-    strerror = exc.strerror or (os.strerror(exc.errno) if exc.errno else str(exc))
-    return f"{what}{where}: {strerror}"
