@@ -37,6 +37,8 @@ import time
 
 import numpy as np
 
+from tmpd.rig.bench.shake_dt import RAYLEIGH_FRACTION, rayleigh_time
+from tmpd.sim.coupled import Fidelity
 from tmpd.sim.dem import DemConfig, DemState, advance
 from tmpd.sim.dem import kernel as K
 from tmpd.sim.dem.initial import random_positions, settle
@@ -47,14 +49,20 @@ from tmpd.sim.parameters import load_inputs
 BENCHES = ("dem", "accuracy", "steady", "dwell", "shake-dt")
 
 
+#: the reference step of the in-command accuracy figures, a fraction of the contact time
+REFERENCE_FRACTION = 0.01
+
+
 def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, levels=(0.5, 3.0),
               lammps: str | None = None) -> dict:
     """Time the DEM kernel on the paper's bed; returns the figures (see the module docstring). With
-    ``lammps`` (a LAMMPS binary, :func:`lammps_executable`) each level also runs there (key ``lammps``)."""
+    ``lammps`` (a LAMMPS binary, :func:`lammps_executable`) each level also runs there (key ``lammps``)
+    at the same step and at its users' usual step, and this engine at its own steps (key ``own_steps``)."""
 
     if (steps is not None and steps < 1000) or repeat < 1:
         raise InputError(f"--steps = {steps}, --repeat = {repeat}; valid: steps >= 1000, repeat >= 1")
-    cfg = DemConfig.from_inputs(load_inputs())
+    inputs = load_inputs()
+    cfg = DemConfig.from_inputs(inputs)
     g = math.hypot(*cfg.gravity)
     out = {"scene": {"particles": cfg.particles.count, "diameter_m": cfg.particles.diameter,
                      "enclosure_m": [cfg.enclosure.length, cfg.enclosure.width, cfg.enclosure.height],
@@ -67,6 +75,8 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
     t0 = time.perf_counter()
     bed = settle(cfg)
     out["settle"] = {"simulated_s": bed.settle_time, "steps": bed.steps, "wall_s": time.perf_counter() - t0}
+    if lammps is not None:
+        soft_cfg = _default_fidelity_config(inputs)
     for level in levels:
         drive = Drive.from_acceleration(freq, level, g)
         v_imp = cfg.numerics.impact_speed_margin * (2 * drive.velocity + math.sqrt(2 * g * cfg.enclosure.height))
@@ -76,35 +86,86 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
         bp, bv, _ = drive.path(np.arange(warm) * dt)
         advance(state, bp, bv)
         n_t = warm if steps is None else int(steps)
-        bp, bv, _ = drive.path((warm + np.arange(n_t)) * dt)
-        best = math.inf
-        best_wall = math.inf
-        for _ in range(repeat):
-            s = state.copy()
-            c0, r0 = int(s.counters[6] + s.counters[8]), s.rebuilds
-            w0, p0 = time.perf_counter(), time.process_time()
-            advance(s, bp, bv)
-            p1, w1 = time.process_time(), time.perf_counter()
-            best = min(best, p1 - p0)
-            best_wall = min(best_wall, w1 - w0)
-            contacts = (int(s.counters[6] + s.counters[8]) - c0) / n_t
-            pp = (int(s.counters[6]) - int(state.counters[6])) / n_t
-            wall = (int(s.counters[K.C_SUM_WALL]) - int(state.counters[K.C_SUM_WALL])) / n_t
-            listed = int(s.counters[K.C_NPAIRS])
-            rebuilds = 1000.0 * (s.rebuilds - r0) / n_t
-        us = 1e6 * best / n_t
-        out["levels"].append({
-            "accel_g": level, "dt_s": dt, "steps": n_t,
-            "us_per_step": us, "us_per_step_wall": 1e6 * best_wall / n_t,
-            "particle_steps_per_s": cfg.particles.count * n_t / best,
-            "contacts_per_step": contacts, "pp_contacts_per_step": pp,
-            "wall_contacts_per_step": wall, "listed_pairs_at_end": listed,
-            "rebuilds_per_1000_steps": rebuilds,
-            "simulated_s_per_wall_s": n_t * dt / best,
-        })
-        if lammps is not None:
-            out.setdefault("lammps", []).append(lammps_level(lammps, cfg, bed.positions, dt, drive, level, warm, n_t))
+        fig = _timed(state, drive, warm * dt, dt, n_t, repeat)
+        fig["particle_steps_per_s"] = cfg.particles.count * n_t / fig["cpu_s"]
+        out["levels"].append({"accel_g": level, "dt_s": dt, "steps": n_t, **fig})
+        if lammps is None:
+            continue
+        # one drive cycle from the same state at every step: the engine's own steps and their error
+        # against the smallest step (the dissipated energy of the cycle)
+        t_c = cfg.contact_time(v_imp)
+        t_r = rayleigh_time(inputs)
+        own = [("reference", REFERENCE_FRACTION * t_c), ("engine default", dt),
+               ("coupled policy", Fidelity.load().dem_dt_fraction * t_c), ("LAMMPS users' rule", RAYLEIGH_FRACTION * t_r)]
+        rows = []
+        for rule, step in own:
+            r = _timed(state, drive, warm * dt, step, int(round(1.0 / freq / step)), 1 if rule == "reference" else repeat,
+                       v_imp)
+            rows.append({"rule": rule, "dt_s": step, "fraction_of_contact_time": step / t_c, **r})
+        for r in rows:
+            r["dissipated_error"] = r["dissipated_j"] / rows[0]["dissipated_j"] - 1.0
+        soft = _default_fidelity_level(soft_cfg, bed.positions, drive, repeat)
+        out["levels"][-1]["own_steps"] = rows
+        out["levels"][-1]["default_fidelity"] = soft
+        same = lammps_level(lammps, cfg, bed.positions, dt, drive, level, warm, n_t)
+        n_u = int(round(1.0 / freq / (RAYLEIGH_FRACTION * t_r)))
+        usual = lammps_level(lammps, cfg, bed.positions, RAYLEIGH_FRACTION * t_r, drive, level,
+                             int(round(1.0 / freq / (RAYLEIGH_FRACTION * t_r))), n_u)
+        usual.update(rule=f"{RAYLEIGH_FRACTION:g} x the Rayleigh time", dt_s=RAYLEIGH_FRACTION * t_r,
+                     fraction_of_contact_time=RAYLEIGH_FRACTION * t_r / t_c)
+        same.update(dt_s=dt, usual_step=usual)
+        out.setdefault("lammps", []).append(same)
     return out
+
+
+def _timed(state, drive, t0: float, dt: float, n: int, repeat: int, impact_speed: float | None = None) -> dict:
+    """Best of ``repeat`` runs of ``n`` steps of ``dt`` (s) from a copy of ``state`` at time ``t0`` (s): its
+    figures, and the energy dissipated over them (J). The state is not changed."""
+    best, best_wall = math.inf, math.inf
+    for _ in range(repeat):
+        s = state.copy()
+        if impact_speed is not None:
+            s.set_time_step(dt, impact_speed)
+        bp, bv, _ = drive.path(t0 + np.arange(n) * dt)
+        c0, r0, snap = int(s.counters[6] + s.counters[8]), s.rebuilds, s.snapshot()
+        w0, p0 = time.perf_counter(), time.process_time()
+        advance(s, bp, bv)
+        p1, w1 = time.process_time(), time.perf_counter()
+        best, best_wall = min(best, p1 - p0), min(best_wall, w1 - w0)
+    return {"cpu_s": best, "us_per_step": 1e6 * best / n, "us_per_step_wall": 1e6 * best_wall / n,
+            "contacts_per_step": (int(s.counters[6] + s.counters[8]) - c0) / n,
+            "pp_contacts_per_step": (int(s.counters[6]) - int(state.counters[6])) / n,
+            "wall_contacts_per_step": (int(s.counters[K.C_SUM_WALL]) - int(state.counters[K.C_SUM_WALL])) / n,
+            "listed_pairs_at_end": int(s.counters[K.C_NPAIRS]), "rebuilds_per_1000_steps": 1000.0 * (s.rebuilds - r0) / n,
+            "simulated_s_per_wall_s": n * dt / best, "dissipated_j": s.ledger_since(snap).dissipated}
+
+
+def _default_fidelity_config(inputs):
+    """The coupled default's DEM (data/fidelity.toml: softened contacts), as sim.coupled builds it."""
+    fid = Fidelity.load()
+    soft = inputs.replace(note="fidelity.stiffness_scale",
+                          particles__kn_pp_coeff=inputs["particles.kn_pp_coeff"] * fid.stiffness_scale,
+                          particles__kn_pw_coeff=inputs["particles.kn_pw_coeff"] * fid.stiffness_scale)
+    base = DemConfig.from_inputs(soft).numerics
+    cfg = DemConfig.from_inputs(soft, dt_fraction=fid.dem_dt_fraction, dt_limit_fraction=max(0.1, fid.dem_dt_fraction),
+                                max_overlap_fraction=min(0.45, base.max_overlap_fraction * fid.stiffness_scale ** -0.4))
+    return cfg
+
+
+def _default_fidelity_level(cfg, positions, drive, repeat: int) -> dict:
+    """One timed drive cycle of the coupled default's DEM (softened contacts, its fixed step at the
+    level's impact speed; the coupled run's adaptive step is longer where the bed rests), from the bed
+    ``positions`` (m) settled at the paper's stiffness, as a coupled run starts."""
+    g = math.hypot(*cfg.gravity)
+    v_imp = cfg.numerics.impact_speed_margin * (2 * drive.velocity + math.sqrt(2 * g * cfg.enclosure.height))
+    dt = cfg.time_step(v_imp)
+    state = DemState.create(cfg, positions, dt=dt, impact_speed=v_imp)
+    n = int(round(1.0 / drive.frequency / dt))
+    bp, bv, _ = drive.path(np.arange(n) * dt)
+    advance(state, bp, bv)
+    r = _timed(state, drive, n * dt, dt, n, repeat)
+    fid = Fidelity.load()
+    return {"stiffness_scale": fid.stiffness_scale, "dt_s": dt, "fraction_of_contact_time": fid.dem_dt_fraction, **r}
 
 
 _LAMMPS_IN = """# tmpd bench dem --lammps: the paper's bed shaken at {freq:g} Hz, {level:g} g (written by rig.bench.dem)
@@ -173,4 +234,5 @@ def lammps_level(exe: str, cfg, positions, dt: float, drive, level: float, warm:
     t, _, nst, atoms = loops[-1]
     version = re.search(r"LAMMPS \((.*?)\)", log)
     return {"accel_g": level, "steps": int(nst), "atoms_at_end": int(atoms),
-            "us_per_step_wall": 1e6 * float(t) / int(nst), "version": version.group(1) if version else None}
+            "us_per_step_wall": 1e6 * float(t) / int(nst), "particle_steps_per_s": int(atoms) * int(nst) / float(t),
+            "simulated_s_per_wall_s": int(nst) * dt / float(t), "version": version.group(1) if version else None}

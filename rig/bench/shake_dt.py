@@ -37,7 +37,8 @@ def rayleigh_time(inputs) -> float:
 
 
 def shake_dt(levels=(0.5, 1.0, 3.0, 5.0), freq: float = 20.0, duration: float = 1.0, fractions=FRACTIONS,
-             transient_cycles: int = 4, seed: int = 1, scatter_seed: int = 2, stream=None) -> list[dict]:
+             transient_cycles: int = 4, seed: int = 1, scatter_seed: int = 2, friction_model: str = "coulomb",
+             stream=None) -> list[dict]:
     """Rows ``{level_g, rule, fraction, dt_s, steps_per_contact, power_w, loss_factor, mass_ratio, cpu_s,
     err_power, err_loss, err_mass, speedup, validity}``, per level: the reference (smallest fraction)
     first, then the other fractions, the Rayleigh rule, and the default step from the second bed seed
@@ -46,7 +47,7 @@ def shake_dt(levels=(0.5, 1.0, 3.0, 5.0), freq: float = 20.0, duration: float = 
     if not fractions or sorted(fractions) != list(fractions):
         raise InputError(f"fractions = {fractions!r}; valid: increasing fractions of the contact time")
     inputs = load_inputs()
-    base = DemConfig.from_inputs(inputs)
+    base = DemConfig.from_inputs(inputs, friction_model=friction_model)
     default = base.numerics.dt_fraction
     cfg = replace(base, numerics=replace(base.numerics, dt_limit_fraction=max(base.numerics.dt_limit_fraction,
                                                                              max(fractions))))

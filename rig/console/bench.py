@@ -18,7 +18,7 @@ from pathlib import Path
 
 from tmpd.analysis.jsonio import dumps
 from tmpd.rig.bench.accuracy import bench_accuracy
-from tmpd.rig.bench.dem import BENCHES, bench_dem, lammps_executable
+from tmpd.rig.bench.dem import BENCHES, REFERENCE_FRACTION, bench_dem, lammps_executable
 from tmpd.rig.bench.dwell import bench_dwell
 from tmpd.rig.bench.shake_dt import FRACTIONS, shake_dt
 from tmpd.rig.bench.steady import bench_steady
@@ -42,6 +42,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lammps", action="store_true",
                         help="bench dem: also run the same scene in LAMMPS and print its time per step beside ours")
     parser.add_argument("--lmp", default="lmp", metavar="PATH", help="the LAMMPS executable (default lmp)")
+    parser.add_argument("--friction-model", default="coulomb", choices=("coulomb", "mindlin"),
+                        help="bench shake-dt: the tangential law (default coulomb, the paper's Eq. 17)")
+    parser.add_argument("--fractions", type=finite_float, nargs="+", default=None, metavar="F",
+                        help="bench shake-dt: DEM steps as increasing fractions of the contact time, the first the "
+                             f"reference (default {' '.join(f'{f:g}' for f in FRACTIONS)})")
     _accuracy_arguments(parser.add_argument_group("bench accuracy"))
     _steady_arguments(parser.add_argument_group("bench steady"))
 
@@ -101,9 +106,23 @@ def _run_dem(args: argparse.Namespace) -> int:
               f"{lv['wall_contacts_per_step']:.1f} wall contacts per step, {lv['listed_pairs_at_end']} listed pairs")
     for lm in res.get("lammps", []):
         ours = next(lv for lv in res["levels"] if lv["accel_g"] == lm["accel_g"])
-        print(f"  LAMMPS ({lm['version']}) {lm['accel_g']:g}g: {lm['us_per_step_wall']:.2f} us/step (wall, "
-              f"{lm['steps']} steps, {lm['atoms_at_end']} atoms at the end) vs {ours['us_per_step_wall']:.2f} here: "
-              f"{lm['us_per_step_wall'] / ours['us_per_step_wall']:.1f}x")
+        print(f"  {lm['accel_g']:g} g, equal step {lm['dt_s'] * 1e6:.4g} us: LAMMPS ({lm['version']}) "
+              f"{lm['us_per_step_wall']:.2f} us/step (wall), {lm['particle_steps_per_s']:.3e} particle-steps/s; here "
+              f"{ours['us_per_step_wall']:.2f}: {lm['us_per_step_wall'] / ours['us_per_step_wall']:.2f}x per step")
+        us = lm["usual_step"]
+        print(f"    each code at its own step, simulated s per wall s over one drive cycle "
+              f"(error = dissipated energy of the cycle against this engine at 1/{1 / REFERENCE_FRACTION:g} of the "
+              f"contact time, from the same state):")
+        print(f"      LAMMPS at {us['rule']} ({us['dt_s'] * 1e6:.3g} us, 1/{1 / us['fraction_of_contact_time']:.3g} of "
+              f"the contact time): {us['simulated_s_per_wall_s']:.4g}")
+        for r in ours["own_steps"]:
+            print(f"      here, {r['rule']:<20s} ({r['dt_s'] * 1e6:.3g} us, 1/{1 / r['fraction_of_contact_time']:.3g}): "
+                  f"{r['simulated_s_per_wall_s']:.4g}, error {100 * r['dissipated_error']:+.2f} %, "
+                  f"{r['simulated_s_per_wall_s'] / us['simulated_s_per_wall_s']:.2f}x LAMMPS's")
+        d = ours["default_fidelity"]
+        print(f"      here, the coupled default (stiffness x {d['stiffness_scale']:g}, {d['dt_s'] * 1e6:.3g} us): "
+              f"{d['simulated_s_per_wall_s']:.4g}, {d['simulated_s_per_wall_s'] / us['simulated_s_per_wall_s']:.2f}x "
+              f"LAMMPS's (its error on the coupled metrics: tmpd bench accuracy)")
     return 0
 
 
@@ -185,8 +204,13 @@ def _run_shake_dt(args: argparse.Namespace) -> int:
         if not v > 0:
             raise InputError(f"{name} = {v!r}; valid: a number > 0")
     print(f"shaken box against the DEM step: {', '.join(f'{lv:g}' for lv in levels)} g at {freq:g} Hz, "
-          f"{duration:g} s each (errors against 1/{1 / FRACTIONS[0]:g} of the contact time)", file=sys.stderr)
-    rows = shake_dt(levels, freq, duration, stream=None if args.json else sys.stderr)
+          f"{duration:g} s each, {args.friction_model} friction (errors against 1/{1 / (args.fractions or FRACTIONS)[0]:g} "
+          "of the contact time)", file=sys.stderr)
+    fractions = tuple(args.fractions or FRACTIONS)
+    if not all(0 < f <= 0.2 for f in fractions) or sorted(fractions) != list(fractions):
+        raise InputError(f"--fractions = {' '.join(f'{f:g}' for f in fractions)}; valid: increasing numbers in (0, 0.2]")
+    rows = shake_dt(levels, freq, duration, fractions=fractions, friction_model=args.friction_model,
+                    stream=None if args.json else sys.stderr)
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0

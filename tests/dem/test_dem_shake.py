@@ -2,14 +2,17 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
 
+from tmpd.rig.bench.shake_dt import RAYLEIGH_FRACTION, rayleigh_time, shake_dt
 from tmpd.rig.console import main
 from tmpd.sim.dem.initial import random_positions, settle
 from tmpd.sim.dem.shake import Drive, shake
 from tmpd.sim.errors import InputError
+from tmpd.sim.parameters import load_inputs
 
 from dem_helpers import G, PAPER_BOX, make_config
 
@@ -74,9 +77,6 @@ def test_bench_dem_json(capsys):
 def test_bench_shake_dt_rows_are_against_the_smallest_step_and_the_default():
     """tmpd bench shake-dt's table: the reference row's errors are zero, the default step's speed-up is
     one, the Rayleigh rule's step is a fifth of the Rayleigh time, every row from the same bed."""
-    from tmpd.rig.bench.shake_dt import RAYLEIGH_FRACTION, rayleigh_time, shake_dt
-    from tmpd.sim.parameters import load_inputs
-
     rows = shake_dt(levels=(1.5,), freq=20.0, duration=0.15, fractions=(0.01, 0.02), transient_cycles=1)
     assert [r["rule"] for r in rows] == ["contact", "contact", "rayleigh", "scatter"]
     ref, default, ray, scatter = rows
@@ -87,3 +87,20 @@ def test_bench_shake_dt_rows_are_against_the_smallest_step_and_the_default():
     assert all(np.isfinite(r["err_power"]) and r["power_w"] > 0 for r in rows)
     with pytest.raises(InputError, match="fractions"):
         shake_dt(fractions=(0.05, 0.01))
+
+
+@pytest.mark.slow  # a minute of DEM and two LAMMPS runs; skipped where LAMMPS is not installed
+@pytest.mark.skipif(shutil.which("lmp") is None, reason="LAMMPS (lmp) is not installed")
+def test_bench_dem_lammps_gives_both_ratios(capsys):
+    """--lammps: LAMMPS at this engine's step and at its users' usual step (a fifth of the Rayleigh time),
+    this engine at its own steps with the error of each against its 1/100 step from the same state."""
+    assert main(["bench", "dem", "--json", "--steps", "1000", "--repeat", "1", "--levels", "3", "--lammps"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    lv, lm = d["levels"][0], d["lammps"][0]
+    assert lm["dt_s"] == lv["dt_s"] and lm["steps"] == 1000 and lm["atoms_at_end"] == 210
+    assert lm["usual_step"]["dt_s"] == pytest.approx(RAYLEIGH_FRACTION * rayleigh_time(load_inputs()))
+    rules = [r["rule"] for r in lv["own_steps"]]
+    assert rules == ["reference", "engine default", "coupled policy", "LAMMPS users' rule"]
+    assert lv["own_steps"][0]["dissipated_error"] == 0.0
+    assert all(r["dissipated_j"] > 0 and r["simulated_s_per_wall_s"] > 0 for r in lv["own_steps"])
+    assert lv["default_fidelity"]["stiffness_scale"] < 1.0
