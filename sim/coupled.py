@@ -64,6 +64,7 @@ from tmpd.sim import coupled_kernel as CK
 from tmpd.sim.configs import ABSENT, AUTO, FREE, GLUED, SCENE_PARTICLES, Config, structure_state
 from tmpd.sim.dem import DemConfig, DemState
 from tmpd.sim.dem import kernel as K
+from tmpd.sim.dem.contact import FRICTION_MODELS
 from tmpd.sim.dem.initial import settle
 from tmpd.sim.dem.state import _raise
 from tmpd.sim.errors import InputError
@@ -137,11 +138,15 @@ class Fidelity:
     steady_block_tau: float
     enclosure_rotation: bool
     dem_dt_adaptive: bool
+    friction_model: str
 
     def __post_init__(self):
         for f in ("enclosure_rotation", "dem_dt_adaptive"):
             if not isinstance(getattr(self, f), bool):
                 raise InputError(f"fidelity.{f} = {getattr(self, f)!r}; valid: true or false")
+        if not (isinstance(self.friction_model, str) and self.friction_model in FRICTION_MODELS):
+            raise InputError(f"fidelity.friction_model = {self.friction_model!r}; valid: "
+                             f"{' or '.join(map(repr, FRICTION_MODELS))}")
         if self.steady_rule not in RULES:
             raise InputError(f"fidelity.steady_rule = {self.steady_rule!r}; valid: {' or '.join(map(repr, RULES))}")
         for f in ("n_modes", "steps_per_cycle", "steady_cycles", "min_cycles"):
@@ -828,7 +833,7 @@ def _dem_config(scene: "Scene"):
     # softened contacts overlap more (the peak overlap of an impact grows as stiffness^-0.4): the
     # overlap that stops a run as invalid grows with them, up to 0.45 of the radius
     max_ov = min(0.45, base.max_overlap_fraction * fid.stiffness_scale ** -0.4)
-    cfg = DemConfig.from_inputs(inputs, dt_fraction=fid.dem_dt_fraction,
+    cfg = DemConfig.from_inputs(inputs, friction_model=fid.friction_model, dt_fraction=fid.dem_dt_fraction,
                                 dt_limit_fraction=max(0.1, fid.dem_dt_fraction), skin_fraction=fid.skin_fraction,
                                 max_overlap_fraction=max_ov)
     # largest expected impact speed: free fall over the box plus twice the enclosure's speed amplitude

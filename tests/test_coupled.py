@@ -273,6 +273,23 @@ def test_rotating_enclosure_closes_its_ledger_at_the_tmpd_resonance():
     assert abs(r.amplitude / off.amplitude - 1) > 1e-3
 
 
+@pytest.mark.slow  # two coupled DEM runs of 2.5 s
+def test_mindlin_friction_closes_the_coupled_ledger_and_changes_the_bed_not_the_paper_default():
+    """friction_model = mindlin in a coupled run (0.11 N at the TMPD's first peak, 2.5 s, softened
+    contacts): the ledger closes within the 0.5 % of the Coulomb runs, the tangential springs' energy
+    is in it, and the default stays the paper's Eq. 17."""
+    assert Fidelity.load().friction_model == "coulomb"
+    fid = Fidelity.load(stiffness_scale=1e-3, dem_dt_fraction=0.05, friction_model="mindlin")
+    r = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 5.7), fid, seed=0).run(duration=2.5, steady_stop=False)
+    assert r.method == "coupled_dem" and r.ledger["closure_relative"] < 5e-3
+    assert r.ledger["dissipation_particles"] > 0.05 * r.ledger["work_external"]
+    c = Scene(INPUTS, "tmpd", Excitation("force", 0.11, 5.7), replace(fid, friction_model="coulomb"),
+              seed=0).run(duration=2.5, steady_stop=False)
+    assert r.amplitude != c.amplitude
+    with pytest.raises(InputError, match="friction_model"):
+        Fidelity.load(friction_model="hertz")
+
+
 def test_rotating_enclosure_starts_with_the_bed_turned_with_it():
     """A rotating enclosure started from a deflected beam (the rigid-bed model's steady state) with the
     settled bed: the box starts pitched by the slope, the bed in it where it settled (box frame), and

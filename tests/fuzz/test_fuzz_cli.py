@@ -63,6 +63,7 @@ def fidelity_value(key: str):
     """A value for ``--fidelity KEY=...``: anything, and often one of the key's own kind."""
     own = (st.sampled_from(["true", "false", "TRUE", " false ", "1", "0", "yes"]) if key in BOOL_KEYS
            else st.sampled_from(["phasor", "flat", "PHASOR", "steady", ""]) if key == "steady_rule"
+           else st.sampled_from(["coulomb", "mindlin", "Mindlin", "hertz", ""]) if key == "friction_model"
            else int_text(1, 600) if key in INT_KEYS
            else number_text(1e-6, FLOAT_HI.get(key, 1.0)))
     return st.one_of(own, own, number_text(), safe_text)
@@ -199,7 +200,7 @@ def bad_fidelity(draw):
         v = draw(st.sampled_from(["0", "-3", "1.5", "abc", "true", "", "nan", "1e999"] + huge))
     elif key in BOOL_KEYS:
         v = draw(st.sampled_from(["1", "0", "yes", "", "nan"]))
-    elif key == "steady_rule":
+    elif key in ("steady_rule", "friction_model"):
         v = draw(st.sampled_from(["bogus", "", "1", "true"]))
     elif key in FLOAT_HI:
         v = draw(st.sampled_from(["0", "-1", "nan", "inf", "abc", "", "true", repr(FLOAT_HI[key] * 10), "1e308"]))
