@@ -65,7 +65,7 @@ abort band aborts too); in a sweep at every update after the lock.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

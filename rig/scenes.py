@@ -45,7 +45,10 @@ Registered with the campaign runner (``task = "rig.scenes:scene_point"`` or
 ``setting``     optional label of the fidelity setting (carried to the table, no effect)
 ``point_name``  optional label of the scene point (carried to the table, no effect)
 ``bed_seed``    optional seed of the particles' initial bed, overriding the point's own seed, so runs
-                that must start from the same bed (a comparison of settings) do
+                that must start from the same bed (a comparison of settings) do; in a campaign with
+                ``replicates > 1`` replicate 0 keeps ``bed_seed`` and replicate r > 0 draws its own bed,
+                the same for all its points (seed :func:`replicate_bed_seed`)
+``replicate``   reserved, set by the runner in a campaign with ``replicates > 1``: the replicate number
 ``amp_rtol``    scene_peak: stop also once the bracket's runs lie within this fraction of the best (a flat
                 peak: its amplitude is known, its frequency to the stated ``peak_resolution``); default
                 0 (off), see :func:`sim.peaks.peak_search`
@@ -90,6 +93,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize_scalar
 
+from tmpd.rig.campaign.spec import derive_seed
 from tmpd.rig.campaign.tasks import register_task
 from tmpd.rig.points import (MAX_MODES, TaskPoint, at_least, check_fidelity_overrides, integer_at_least, is_bool,
                              is_number, is_table, key, one_of, positive)
@@ -150,6 +154,8 @@ class _SceneKeys(TaskPoint):
                                check=integer_at_least(0), valid="an integer >= 0")
     previous: tuple | None = key(None, doc="reserved: the point before's rows in a chained campaign (None outside "
                                            "a chain, () at a chain's first point)")
+    replicate: int = key(0, doc="reserved: the replicate number (campaigns with replicates > 1)",
+                         check=integer_at_least(0), valid="an integer >= 0")
 
     def __post_init__(self):
         if self.gamma is not None and self.fill_ratio is not None:
@@ -180,8 +186,11 @@ class _SceneKeys(TaskPoint):
         return self.linear_start and self.steady_stop and not self.history
 
     def bed_seed_for(self, seed: int) -> int:
-        """The bed's seed: ``bed_seed`` if given, else the point's ``seed``."""
-        return int(seed if self.bed_seed is None else self.bed_seed)
+        """The bed's seed: ``bed_seed`` if given (replicate 0; another replicate's own, see
+        :func:`replicate_bed_seed`), else the point's ``seed`` (which differs per replicate already)."""
+        if self.bed_seed is None:
+            return int(seed)
+        return replicate_bed_seed(self.bed_seed, self.replicate)
 
     def model_inputs(self) -> Inputs:
         """The inputs of the point: the data files', its overrides and its enclosure (SI)."""
@@ -202,6 +211,14 @@ class _SceneKeys(TaskPoint):
         """The point's scene at ``frequency`` (Hz); the bed from :meth:`bed_seed_for` of ``seed``."""
         return Scene(inputs, self.config, Excitation(self.excitation, self.level, frequency), fidelity,
                      self.particles, seed=None if seed is None else self.bed_seed_for(seed))
+
+
+def replicate_bed_seed(bed_seed: int, replicate: int) -> int:
+    """The shared bed's seed of ``replicate``: ``bed_seed`` itself for replicate 0 (so one replicate gives
+    today's numbers), else 63 bits derived from both (independent packings, the same on every worker)."""
+    if replicate == 0:
+        return int(bed_seed)
+    return derive_seed(int(bed_seed), {"bed_replicate": int(replicate)})
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -402,7 +419,7 @@ def _swept_start(scene, prev: dict, linear: bool) -> dict:
     return start
 
 
-@register_task("scene_point", validate=_validate_point, context=_context, chains=True)
+@register_task("scene_point", validate=_validate_point, context=_context, chains=True, replicates=True)
 def scene_point(point: dict, seed: int):
     """One scene point (see the module docstring)."""
     p = ScenePoint.from_dict(point)
@@ -433,7 +450,7 @@ def band_of(inputs, config: str, band: dict) -> tuple[float, float]:
     return f_fixed * (1 - margin), f_free * (1 + margin)
 
 
-@register_task("scene_peak", validate=_validate_peak, context=_context, chains=True)
+@register_task("scene_peak", validate=_validate_peak, context=_context, chains=True, replicates=True)
 def scene_peak(point: dict, seed: int):
     """Peak search inside a band (see the module docstring): the run at the peak, plus the search."""
     p = PeakPoint.from_dict(point)

@@ -44,6 +44,7 @@ TIERS: dict[str, str] = {
     "campaign/test_campaign_kill.py": "invariant",
     "campaign/test_campaign_priority.py": "invariant",
     "campaign/test_campaign_progress.py": "invariant",
+    "campaign/test_campaign_replicates.py": "invariant",
     "campaign/test_campaign_runner.py": "invariant",
     "campaign/test_campaign_sdof.py": "reference",
     "campaign/test_campaign_spec.py": "invariant",

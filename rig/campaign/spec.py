@@ -83,7 +83,7 @@ QUICK_KEYS = ("campaign", "scene", "sweep", "fidelity")
 QUICK_CAMPAIGN_KEYS = ("replicates",)
 RANGE_KEYS = ("start", "stop", "step")
 FILE_SUFFIXES = ("_file", "_path")
-RESERVED_INPUTS = ("fidelity", "previous")
+RESERVED_INPUTS = ("fidelity", "previous", "replicate")
 MAX_POINTS = 1_000_000
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
@@ -159,6 +159,9 @@ class Point:
         The point belongs to a chain (``[campaign] chain``).
     after : str or None
         The key of the point before it in its chain (None for a chain's first point).
+    replicate_input : bool
+        The task is handed ``"replicate"`` (a kind registered with ``replicates=True``, in a campaign
+        with more than one replicate).
     """
 
     index: int
@@ -171,13 +174,18 @@ class Point:
     key: str
     chained: bool = False
     after: str | None = None
+    replicate_input: bool = False
 
     def task_input(self, previous=None) -> dict:
         """The dict handed to the task function: inputs plus ``"fidelity"`` (and, for a chained
-        point, ``"previous"``: the predecessor's result rows, None for a chain's first point)."""
+        point, ``"previous"``: the predecessor's result rows, None for a chain's first point; for a
+        kind registered with ``replicates=True`` in a campaign with more than one replicate,
+        ``"replicate"``: the replicate number)."""
         out = {**self.inputs, "fidelity": dict(self.fidelity)}
         if self.chained:
             out["previous"] = previous
+        if self.replicate_input:
+            out["replicate"] = self.replicate
         return out
 
     def label(self) -> str:
@@ -437,7 +445,8 @@ def load_campaign(path: str | Path, *, quick: bool = False) -> Campaign:
     fidelity = dict(_table(doc, "fidelity"))
     for k in RESERVED_INPUTS:
         if k in scene:
-            raise InputError(f"scene.{k}: reserved name; set fidelity in [fidelity]")
+            raise InputError(f"scene.{k}: reserved name; " + ("set fidelity in [fidelity]" if k == "fidelity" else
+                                                                "the runner sets it"))
     sweep_doc = _table(doc, "sweep")
     sweep: dict[str, list] = {}
     bundle_keys: list[str] = []
@@ -566,7 +575,8 @@ def points(campaign: Campaign) -> list[Point]:
                 last_in_chain[group] = key
             out.append(Point(index=len(out), replicate=r, labels=dict(labels), inputs=dict(inputs),
                              fidelity=fidelity, identity=identity, seed=seed, key=key,
-                             chained=chain_at is not None, after=after))
+                             chained=chain_at is not None, after=after,
+                             replicate_input=campaign.replicates > 1 and campaign.kind.replicates))
     return out
 
 

@@ -71,6 +71,9 @@ class TaskKind:
         same seeds.
     chains : bool
         The kind accepts the reserved input ``previous`` (a chained campaign's predecessor result).
+    replicates : bool
+        The kind accepts the reserved input ``replicate`` (the point's replicate number, handed to it
+        only in a campaign with ``replicates > 1``), e.g. to draw each replicate's own initial bed.
     """
 
     name: str
@@ -80,6 +83,7 @@ class TaskKind:
     module: str = ""
     context: Callable[[], Any] | None = None
     chains: bool = False
+    replicates: bool = False
 
 
 @dataclass(frozen=True)
@@ -97,7 +101,7 @@ _WARMED: set[str] = set()
 def register_task(name: str, *, validate: ValidateFn | None = None,
                   warmup: WarmupFn | None = None,
                   context: Callable[[], Any] | None = None,
-                  chains: bool = False) -> Callable[[TaskFn], TaskFn]:
+                  chains: bool = False, replicates: bool = False) -> Callable[[TaskFn], TaskFn]:
     """Decorator: register ``fn`` as task kind ``name``.
 
     Registering the same function again (a module imported twice) is harmless;
@@ -108,7 +112,8 @@ def register_task(name: str, *, validate: ValidateFn | None = None,
 
     def decorate(fn: TaskFn) -> TaskFn:
         kind = TaskKind(name=name, fn=fn, validate=validate, warmup=warmup,
-                        module=getattr(fn, "__module__", ""), context=context, chains=bool(chains))
+                        module=getattr(fn, "__module__", ""), context=context, chains=bool(chains),
+                        replicates=bool(replicates))
         old = _REGISTRY.get(name)
         if old is not None and (old.module, getattr(old.fn, "__qualname__", None)) != (
                 kind.module, getattr(fn, "__qualname__", None)):
