@@ -67,10 +67,11 @@ PROVENANCE_FORMAT = "tmpd.campaign.table/1"
 MODEL_PARTS = {"data": "data files", "sim": "simulator sources"}
 
 #: the speed-vs-error benchmarks the report's bench page reads, by result-folder name, with the command
-#: that produces each: the general one, and the adaptive-step one the default DEM step was chosen by
-#: (data/fidelity.toml); the first stored wins, in this order
+#: that produces each: the general one, the adaptive-step one, and the time-step policy the default DEM
+#: step was chosen by (data/fidelity.toml); the first stored wins, in this order
 BENCHMARKS = {"bench_accuracy": "tmpd bench accuracy --quick",
-              "bench_adaptive": "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick"}
+              "bench_adaptive": "tmpd bench accuracy --campaign data/campaigns/bench_adaptive.toml --quick",
+              "bench_dtpolicy": "tmpd bench accuracy --campaign data/campaigns/bench_dtpolicy.toml --quick"}
 
 
 def _project_root() -> Path:
