@@ -376,10 +376,12 @@ class Scene:
     def enclosure_accel_amplitude(self) -> float:
         """Absolute acceleration amplitude of the enclosure in the closed-form steady state (m/s²)."""
         ex = self.excitation
-        if ex.kind == "force":
-            Xe = self.modal.receptance([ex.frequency], x_out=self.structure.enclosure_x)[0] * ex.amplitude
-            return float(abs(Xe) * ex.omega**2)
-        return float(abs(self.modal.transmissibility([ex.frequency], x_out=self.structure.enclosure_x)[0]) * ex.amplitude)
+        with np.errstate(over="ignore", invalid="ignore"):  # an absurd drive gives inf: the DEM's checks refuse it
+            if ex.kind == "force":
+                Xe = self.modal.receptance([ex.frequency], x_out=self.structure.enclosure_x)[0] * ex.amplitude
+                return float(abs(Xe) * ex.omega**2)
+            return float(abs(self.modal.transmissibility([ex.frequency], x_out=self.structure.enclosure_x)[0])
+                         * ex.amplitude)
 
     def rigid_bed_phasor(self, frequency: float | None = None) -> np.ndarray:
         """Steady-state modal phasor ``Q`` (kg^0.5 m; ``eta(t) = Im(Q e^{iωt})`` for a drive

@@ -47,6 +47,14 @@ def test_shake_frequency_whose_square_underflows(capsys):
     assert "--freq = 1e-308 Hz is too low for --accel" in err and "valid: a frequency > 1e-150 Hz" in err
 
 
+def test_auto_particles_under_an_overflowing_base_drive(capsys):
+    # was: "RuntimeWarning: overflow encountered in scalar multiply" (Scene.enclosure_accel_amplitude, the
+    # lift-off test of particles = auto) before the one-line refusal
+    err = _error(capsys, ["run", "--config=pd", "--base-accel=1.2422241985811658e+308", "--freq=4", "--full-duration",
+                          "--march", "--particles=auto"], up_front=True)
+    assert "DEM steps" in err and "valid: at most 1e+10 steps" in err
+
+
 @pytest.mark.parametrize("item,message", [
     # was: numpy.linalg.LinAlgError: Singular matrix (n_modes = 1e20), or the misleading "a natural
     # frequency lies below 863 rad/s" (n_modes = 1000)
