@@ -822,11 +822,9 @@ class _Marcher:
                          time.process_time() - t_cpu, below, st.dem_steps(), V.validity_text(flags))
 
 
-def _dem_config(scene: "Scene"):
-    """(DEM configuration, largest expected impact speed m/s, largest DEM step s) of a scene."""
-
-    fid = scene.fidelity
-    inputs = scene.inputs
+def fidelity_dem_config(inputs: Inputs, fid: Fidelity) -> DemConfig:
+    """The DEM configuration a coupled run at fidelity ``fid`` uses for ``inputs``: the contacts softened
+    by ``stiffness_scale``, the fidelity's DEM step, skin and friction law."""
     if fid.stiffness_scale != 1.0:  # softened contacts: the common DEM shortcut, a fidelity knob
         inputs = inputs.replace(note="fidelity.stiffness_scale",
                                 particles__kn_pp_coeff=inputs["particles.kn_pp_coeff"] * fid.stiffness_scale,
@@ -835,9 +833,15 @@ def _dem_config(scene: "Scene"):
     # softened contacts overlap more (the peak overlap of an impact grows as stiffness^-0.4): the
     # overlap that stops a run as invalid grows with them, up to 0.45 of the radius
     max_ov = min(0.45, base.max_overlap_fraction * fid.stiffness_scale ** -0.4)
-    cfg = DemConfig.from_inputs(inputs, friction_model=fid.friction_model, dt_fraction=fid.dem_dt_fraction,
-                                dt_limit_fraction=max(0.1, fid.dem_dt_fraction), skin_fraction=fid.skin_fraction,
-                                max_overlap_fraction=max_ov)
+    return DemConfig.from_inputs(inputs, friction_model=fid.friction_model, dt_fraction=fid.dem_dt_fraction,
+                                 dt_limit_fraction=max(0.1, fid.dem_dt_fraction), skin_fraction=fid.skin_fraction,
+                                 max_overlap_fraction=max_ov)
+
+
+def _dem_config(scene: "Scene"):
+    """(DEM configuration, largest expected impact speed m/s, largest DEM step s) of a scene."""
+
+    cfg = fidelity_dem_config(scene.inputs, scene.fidelity)
     # largest expected impact speed: free fall over the box plus twice the enclosure's speed amplitude
     # in the particles-free linear response (an upper bound for the damped scene)
     v_enc = _enclosure_speed_bound(scene)

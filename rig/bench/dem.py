@@ -38,7 +38,7 @@ import time
 import numpy as np
 
 from tmpd.rig.bench.shake_dt import RAYLEIGH_FRACTION, rayleigh_time
-from tmpd.sim.coupled import Fidelity
+from tmpd.sim.coupled import Fidelity, fidelity_dem_config
 from tmpd.sim.dem import DemConfig, DemState, advance
 from tmpd.sim.dem import kernel as K
 from tmpd.sim.dem.initial import random_positions, settle
@@ -76,7 +76,8 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
     bed = settle(cfg)
     out["settle"] = {"simulated_s": bed.settle_time, "steps": bed.steps, "wall_s": time.perf_counter() - t0}
     if lammps is not None:
-        soft_cfg = _default_fidelity_config(inputs)
+        fid = Fidelity.load()
+        soft_cfg = fidelity_dem_config(inputs, fid)
     for level in levels:
         drive = Drive.from_acceleration(freq, level, g)
         v_imp = cfg.numerics.impact_speed_margin * (2 * drive.velocity + math.sqrt(2 * g * cfg.enclosure.height))
@@ -96,7 +97,7 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
         t_c = cfg.contact_time(v_imp)
         t_r = rayleigh_time(inputs)
         own = [("reference", REFERENCE_FRACTION * t_c), ("engine default", dt),
-               ("coupled policy", Fidelity.load().dem_dt_fraction * t_c), ("LAMMPS users' rule", RAYLEIGH_FRACTION * t_r)]
+               ("coupled policy", fid.dem_dt_fraction * t_c), ("LAMMPS users' rule", RAYLEIGH_FRACTION * t_r)]
         rows = []
         for rule, step in own:
             r = _timed(state, drive, warm * dt, step, int(round(1.0 / freq / step)), 1 if rule == "reference" else repeat,
@@ -104,7 +105,7 @@ def bench_dem(steps: int | None = None, repeat: int = 2, freq: float = 10.0, lev
             rows.append({"rule": rule, "dt_s": step, "fraction_of_contact_time": step / t_c, **r})
         for r in rows:
             r["dissipated_error"] = r["dissipated_j"] / rows[0]["dissipated_j"] - 1.0
-        soft = _default_fidelity_level(soft_cfg, bed.positions, drive, repeat)
+        soft = _default_fidelity_level(soft_cfg, fid, bed.positions, drive, repeat)
         out["levels"][-1]["own_steps"] = rows
         out["levels"][-1]["default_fidelity"] = soft
         same = lammps_level(lammps, cfg, bed.positions, dt, drive, level, warm, n_t)
@@ -140,19 +141,7 @@ def _timed(state, drive, t0: float, dt: float, n: int, repeat: int, impact_speed
             "simulated_s_per_wall_s": n * dt / best, "dissipated_j": s.ledger_since(snap).dissipated}
 
 
-def _default_fidelity_config(inputs):
-    """The coupled default's DEM (data/fidelity.toml: softened contacts), as sim.coupled builds it."""
-    fid = Fidelity.load()
-    soft = inputs.replace(note="fidelity.stiffness_scale",
-                          particles__kn_pp_coeff=inputs["particles.kn_pp_coeff"] * fid.stiffness_scale,
-                          particles__kn_pw_coeff=inputs["particles.kn_pw_coeff"] * fid.stiffness_scale)
-    base = DemConfig.from_inputs(soft).numerics
-    cfg = DemConfig.from_inputs(soft, dt_fraction=fid.dem_dt_fraction, dt_limit_fraction=max(0.1, fid.dem_dt_fraction),
-                                max_overlap_fraction=min(0.45, base.max_overlap_fraction * fid.stiffness_scale ** -0.4))
-    return cfg
-
-
-def _default_fidelity_level(cfg, positions, drive, repeat: int) -> dict:
+def _default_fidelity_level(cfg, fid, positions, drive, repeat: int) -> dict:
     """One timed drive cycle of the coupled default's DEM (softened contacts, its fixed step at the
     level's impact speed; the coupled run's adaptive step is longer where the bed rests), from the bed
     ``positions`` (m) settled at the paper's stiffness, as a coupled run starts."""
@@ -164,7 +153,6 @@ def _default_fidelity_level(cfg, positions, drive, repeat: int) -> dict:
     bp, bv, _ = drive.path(np.arange(n) * dt)
     advance(state, bp, bv)
     r = _timed(state, drive, n * dt, dt, n, repeat)
-    fid = Fidelity.load()
     return {"stiffness_scale": fid.stiffness_scale, "dt_s": dt, "fraction_of_contact_time": fid.dem_dt_fraction, **r}
 
 
