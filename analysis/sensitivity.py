@@ -7,6 +7,11 @@ the design's order.  The designs and estimators are SALib's (``SALib.sample.morr
 ``SALib.analyze.sobol``: Saltelli's design with Jansen's and Saltelli's estimators and bootstrap
 confidence intervals), not written here.
 
+A study's metrics come from a table of peak searches (one ``row`` bundle per design row times the
+cases of a metric set, :data:`METRIC_SETS`; the campaign ``rig.sensitivity`` writes):
+:func:`row_metrics` gives one value per design row and metric, NaN where a search failed or its
+peak is not bracketed.
+
 A factor is continuous (``lo``, ``hi`` in its unit, sampled uniformly) or discrete (``levels``: a
 modelling choice such as the friction model; sampled as a uniform number in [0, 1) cut into equal
 bins, so that an elementary effect across a bin edge is the effect of switching the choice).
@@ -24,6 +29,61 @@ from SALib.sample import morris as morris_sample
 from SALib.sample import sobol as sobol_sample
 
 from tmpd.sim.errors import InputError
+
+_M1, _M2 = {"mode": 1, "margin": 0.02}, {"mode": 2, "margin": 0.02}
+#: metric set -> (the peak searches per design row, the metrics and their units). ``fig10``: the steady
+#: peaks at the scene's level (Fig. 10 at 0.11 N): the baseline's, the PD's, the TMPD's two, the
+#: reductions ``1 - peak / baseline peak`` (the TMPD's larger peak) and the peak frequencies.
+#: ``table3``: RE/WE (``energy_primary / work_external`` at the end of each run: the scene's window
+#: from rest) at the PD's and the TMPD's first-mode peaks.
+METRIC_SETS: dict[str, tuple[list[dict], dict[str, str]]] = {
+    "fig10": ([{"config": "baseline", "band": _M1}, {"config": "pd", "band": _M1},
+               {"config": "tmpd", "band": _M1}, {"config": "tmpd", "band": _M2}],
+              {"baseline_peak": "m", "pd_peak": "m", "tmpd_peak": "m", "pd_reduction": "1", "tmpd_reduction": "1",
+               "pd_frequency": "Hz", "tmpd_f1": "Hz", "tmpd_f2": "Hz"}),
+    "table3": ([{"config": "pd", "band": _M1}, {"config": "tmpd", "band": _M1}],
+               {"pd_re_we": "1", "tmpd_re_we": "1"}),
+}
+
+
+def metric_cases(name: str) -> list[dict]:
+    """The peak searches of metric set ``name`` (scene_peak bundles: config and band)."""
+    return [dict(c) for c in METRIC_SETS[name][0]]
+
+
+def row_metrics(table: pd.DataFrame, name: str, n_rows: int) -> pd.DataFrame:
+    """One row per design row (``row`` 0 .. n_rows - 1) with the metrics of set ``name`` (SI; NaN
+    where the row's search is absent, failed or its peak at the band's edge). ``table`` is the
+    study campaign's table (columns ``row`` and ``case``: the bundles' positions)."""
+    cases, units = METRIC_SETS[name]
+    out = pd.DataFrame({"row": np.arange(n_rows)})
+    for m in units:
+        out[m] = np.nan
+    if not len(table) or not {"row", "case", "peak_amplitude"} <= set(table.columns):
+        return out
+    t = table.drop_duplicates(["row", "case"]).set_index(["row", "case"])
+
+    def get(r, c, col):
+        try:
+            v = t.at[(r, c), col]
+        except KeyError:
+            return math.nan
+        edge = "peak_at_edge" in t.columns and bool(t.at[(r, c), "peak_at_edge"])
+        return math.nan if edge else float(v)
+
+    for r in range(n_rows):
+        if name == "fig10":
+            base, pd_, t1, t2 = (get(r, c, "peak_amplitude") for c in range(4))
+            tm = max(t1, t2) if math.isfinite(t1) and math.isfinite(t2) else math.nan
+            vals = {"baseline_peak": base, "pd_peak": pd_, "tmpd_peak": tm, "pd_reduction": 1 - pd_ / base,
+                    "tmpd_reduction": 1 - tm / base, "pd_frequency": get(r, 1, "peak_frequency"),
+                    "tmpd_f1": get(r, 2, "peak_frequency"), "tmpd_f2": get(r, 3, "peak_frequency")}
+        else:
+            vals = {f"{cfg}_re_we": get(r, c, "energy_primary") / get(r, c, "work_external")
+                    for c, cfg in enumerate(("pd", "tmpd"))}
+        for m, v in vals.items():
+            out.loc[r, m] = v
+    return out
 
 
 @dataclass(frozen=True)

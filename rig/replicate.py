@@ -30,11 +30,20 @@ from tmpd.sim.errors import InputError
 REPLICA = ("sec3", "sec3_sweep", "fig10", "fig11", "table3", "fig14", "table4", "fig15")
 #: campaigns of the full replica only (``--quick`` leaves them out: the main job's time)
 FULL_ONLY = ("sec3_sweep",)
+#: the campaigns of an ensemble (``--replicates N``): Sec. 4's, whose DEM points it repeats over N packings.
+#: The rig's Sec. 3 campaigns are not part of it (their spread between seeds is the sensors' noise on the
+#: one rig; the main job runs them once)
+ENSEMBLE = ("fig10", "fig11", "table3", "fig14", "table4", "fig15")
 
 
 def replicate(quick: bool = False, out: str | Path = "results", workers: int | None = None,
-              report: str | Path | None = None, stream=None):
+              report: str | Path | None = None, stream=None, replicates: int = 1):
     """Run every replica campaign into ``out`` and write the report.
+
+    With ``replicates`` N > 1 only the campaigns of :data:`ENSEMBLE` run, each point repeated over N
+    independent packings (replicate 0 is the one-replicate run's point, so a folder of the main
+    job resumes), and the report draws each number's interval over them; the default report is then
+    ``reports/tmpd-ensemble[-quick].pdf``.
 
     Returns
     -------
@@ -46,9 +55,16 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
     stream = stream if stream is not None else sys.stderr
     t0 = time.monotonic()
     out = Path(out)
-    report = Path(report) if report is not None else Path("reports") / f"tmpd-replica{'-quick' if quick else ''}.pdf"
+    if not isinstance(replicates, int) or isinstance(replicates, bool) or replicates < 1:
+        raise InputError(f"--replicates = {replicates!r}: valid: an integer >= 1")
+    stem = "tmpd-ensemble" if replicates > 1 else "tmpd-replica"
+    report = Path(report) if report is not None else Path("reports") / f"{stem}{'-quick' if quick else ''}.pdf"
     runs, absent = [], {}
     for name in REPLICA:
+        if replicates > 1 and name not in ENSEMBLE:
+            absent[name] = "not part of the ensemble (tmpd replicate without --replicates runs it)"
+            print(f"tmpd replicate: {name}: skipped, {absent[name]}", file=stream)
+            continue
         if quick and name in FULL_ONLY:
             absent[name] = "full replica only (tmpd replicate without --quick)"
             print(f"tmpd replicate: {name}: skipped, {absent[name]}", file=stream)
@@ -58,9 +74,11 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
             absent[name] = f"data/campaigns/{name}.toml does not exist yet"
             print(f"tmpd replicate: {name}: skipped, {absent[name]}", file=stream)
             continue
-        print(f"tmpd replicate: {name}: {f}{' --quick' if quick else ''} -> {out / name}", file=stream)
+        n_rep = replicates if replicates > 1 else None
+        print(f"tmpd replicate: {name}: {f}{' --quick' if quick else ''}"
+              f"{f' --replicates {n_rep}' if n_rep else ''} -> {out / name}", file=stream)
         try:
-            s = run_campaign(f, quick=quick, workers=workers, out=out / name, stream=stream)
+            s = run_campaign(f, quick=quick, workers=workers, out=out / name, stream=stream, replicates=n_rep)
         except InputError as exc:
             runs.append({"campaign": name, "file": str(f), "error": str(exc), "ok": False})
             print(f"tmpd replicate: {name}: error: {exc}", file=stream)
@@ -68,7 +86,7 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
         runs.append({**s.to_dict(), "ok": s.ok, "error": None})
     checks = run_checks(out / "check.json", stream)
     rep = build_report([out], report, prefer_quick=quick)
-    summary = {"quick": quick, "out": str(out.resolve()), "campaigns": runs, "absent": absent, "checks": checks,
+    summary = {"quick": quick, "replicates": replicates, "out": str(out.resolve()), "campaigns": runs, "absent": absent, "checks": checks,
                "report": {"pdf": str(rep.pdf), "page_count": len(rep.pages), "missing": rep.missing,
                           "problems": rep.problems, "pages": [p.to_dict() for p in rep.pages]},
                "ok": all(r["ok"] for r in runs) and not rep.problems, "wall_s": time.monotonic() - t0}

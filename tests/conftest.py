@@ -70,6 +70,7 @@ TIERS: dict[str, str] = {
     "rig/test_sec3_campaign.py": "reference",
     "rig/test_sec3_plan.py": "reference",
     "rig/test_sec3_specimen.py": "reference",
+    "rig/test_sensitivity_study.py": "invariant",
     "test_beam.py": "reference",
     "test_cli_modes.py": "invariant",
     "test_cli_run.py": "invariant",

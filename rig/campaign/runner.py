@@ -166,7 +166,7 @@ def _not_run(reason: str) -> dict:
 def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None = None,
                  scheduler: str | None = None, out: str | Path | None = None,
                  stream: IO[str] | None = None, tty: bool | None = None,
-                 dry_run: bool = False) -> Summary:
+                 dry_run: bool = False, replicates: int | None = None) -> Summary:
     """Run (or resume) the campaign in ``path``.
 
     Parameters
@@ -186,6 +186,9 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
         Progress output (default ``sys.stderr``); ``tty`` forces bar or lines.
     dry_run : bool
         Validate and count stored points, run nothing, write no table.
+    replicates : int, optional
+        Override the file's ``campaign.replicates`` (independent packings of every DEM point;
+        replicate 0 is the one-replicate campaign's point).
 
     Returns
     -------
@@ -198,7 +201,7 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
     """
     t0 = time.monotonic()
     stream = stream if stream is not None else sys.stderr
-    campaign: Campaign = load_campaign(path, quick=quick)
+    campaign: Campaign = load_campaign(path, quick=quick, replicates=replicates)
     pts = plan(campaign)
     out_dir = Path(out) if out is not None else Path.cwd() / "results" / campaign.name
     if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):

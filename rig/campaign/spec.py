@@ -386,8 +386,11 @@ def _check_quick(doc: dict) -> None:
     check_keys("quick.campaign", quick.get("campaign", {}), QUICK_CAMPAIGN_KEYS)
 
 
-def load_campaign(path: str | Path, *, quick: bool = False) -> Campaign:
+def load_campaign(path: str | Path, *, quick: bool = False, replicates: int | None = None) -> Campaign:
     """Read and validate a campaign file; resolve its task kind (importing its modules).
+
+    ``replicates`` (an integer >= 1) overrides the file's ``campaign.replicates`` (after ``[quick]``):
+    ``tmpd campaign --replicates N`` and the ensemble of ``tmpd replicate --replicates N``.
 
     Raises
     ------
@@ -434,6 +437,10 @@ def load_campaign(path: str | Path, *, quick: bool = False) -> Campaign:
     seed = camp.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2**63:
         raise InputError(f"campaign.seed = {seed!r}: valid: an integer, 0 <= seed < 2**63")
+    if replicates is not None:
+        if not isinstance(replicates, int) or isinstance(replicates, bool) or replicates < 1:
+            raise InputError(f"--replicates = {replicates!r}: valid: an integer >= 1")
+        camp = {**camp, "replicates": replicates}
     replicates = camp.get("replicates", 1)
     if not isinstance(replicates, int) or isinstance(replicates, bool) or replicates < 1:
         raise InputError(f"campaign.replicates = {replicates!r}: valid: an integer >= 1")

@@ -44,6 +44,7 @@ SUBCOMMANDS: dict[str, str] = {
     "bench": "timing benchmarks (bench dem: the DEM engine on the paper's bed)",
     "campaign": "run or resume a campaign file on local cores or a Dask cluster",
     "report": "PDF comparison of stored results with the paper, figure by figure (never simulates)",
+    "sensitivity": "Morris or Sobol' study of the replica's numbers over uncertain inputs (a campaign; resumes)",
     "replicate": "run every replica campaign (resumes), then write reports/tmpd-replica[-quick].pdf",
 }
 

@@ -26,6 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run on Dask: 'local' for a LocalCluster on loopback, or tcp://HOST:PORT")
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="output directory (default: ./results/<campaign name>)")
+    parser.add_argument("--replicates", type=positive_int, metavar="N", default=None,
+                        help="repeat every point N times, each DEM point from its own packing (overrides "
+                             "campaign.replicates; replicate 0 is the one-replicate campaign's point)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     parser.add_argument("--dry-run", action="store_true",
                         help="validate every point and count stored ones; run nothing")
@@ -33,7 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     summary = run_campaign(args.file, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
-                           out=args.out, dry_run=args.dry_run)
+                           out=args.out, dry_run=args.dry_run,
+                           replicates=args.replicates)
     if args.json:
         print(json.dumps(summary.to_dict(), indent=2, sort_keys=True))
     elif args.dry_run:

@@ -1,4 +1,4 @@
-"""``tmpd replicate [--quick] [--out DIR] [--workers N]``: every replica campaign, the CI bounds,
+"""``tmpd replicate [--quick] [--out DIR] [--workers N] [--replicates N]``: every replica campaign, the CI bounds,
 then the report (:func:`rig.replicate.replicate`; resumes)."""
 from __future__ import annotations
 
@@ -16,13 +16,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="results directory: each campaign goes to DIR/<name>/ (default results/)")
     parser.add_argument("--workers", type=positive_int, metavar="N", default=None,
                         help="local worker processes per campaign (default: all cores; 1 = in this process)")
+    parser.add_argument("--replicates", type=positive_int, metavar="N", default=1,
+                        help="repeat Sec. 4's campaigns over N independent packings (the ensemble; the report "
+                             "gives each number's interval; default 1, the replica; default report "
+                             "tmpd-ensemble[-quick].pdf when N > 1)")
     parser.add_argument("--report", metavar="PDF", default=None,
                         help="the report to write (default reports/tmpd-replica[-quick].pdf)")
     parser.add_argument("--json", action="store_true", help="print the per-campaign summaries and the report as JSON")
 
 
 def run(args: argparse.Namespace) -> int:
-    res, _ = replicate(args.quick, args.out, args.workers, args.report)
+    res, _ = replicate(args.quick, args.out, args.workers, args.report, replicates=args.replicates)
     if args.json:
         print(dumps(res))
         return 0 if res["ok"] else 1

@@ -1,0 +1,80 @@
+"""A sensitivity study end to end on closed-form scenes (glued particles): its design, campaign and indices.
+
+Physics the indices must show: a factor the model does not read (the particles' friction when the bed
+is glued; the particles' density for the baseline, which has none) has an elementary effect of exactly
+zero; more structural damping lowers the baseline's resonant peak (negative signed mu)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from tmpd.rig.sensitivity import load_study, run_study
+from tmpd.sim.errors import InputError
+
+STUDY = """
+[study]
+name = "glued_study"
+method = "morris"
+trajectories = 2
+levels = 4
+seed = 3
+metrics = "fig10"
+
+[scene]
+excitation = "force"
+level = 0.11
+particles = "glued"
+xtol = 0.02
+
+[factors."particles.friction"]
+lo = 0.44
+hi = 0.60
+[factors."particles.density"]
+range = "assumed"
+[factors."beam.damping_ratio"]
+lo = 0.005
+hi = 0.008
+"""
+
+
+def _write(tmp_path, text, name="study.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_glued_study_indices_follow_what_the_model_reads(tmp_path):
+    res = run_study(_write(tmp_path, STUDY), out=tmp_path / "out", workers=1)
+    assert res.rows == 2 * (3 + 1) and not res.missing
+    idx = res.indices.set_index(["metric", "factor"])
+    for m in ("baseline_peak", "pd_peak", "tmpd_peak", "pd_reduction", "tmpd_f1"):
+        assert idx.at[(m, "particles.friction"), "mu_star"] == 0.0
+    assert idx.at[("baseline_peak", "particles.density"), "mu_star"] == 0.0
+    assert idx.at[("pd_peak", "particles.density"), "mu_star"] > 0.0  # the glued bed's mass is the PD's
+    assert idx.at[("baseline_peak", "beam.damping_ratio"), "mu"] < 0.0
+    # the baseline's peak scales as 1/zeta: its elementary effect over [0.005, 0.008] is bounded by that
+    base = res.metrics["baseline_peak"]
+    assert base.min() > 0 and math.isclose(base.max() / base.min(), 0.008 / 0.005, rel_tol=0.05)
+    for f in ("design.csv", "campaign.toml", "metrics.csv", "indices.csv", "study.json"):
+        assert (tmp_path / "out" / f).is_file()
+    again = run_study(tmp_path / "study.toml", out=tmp_path / "out", workers=1)  # resumes: nothing runs
+    assert again.campaign["skipped"] == again.campaign["total"]
+    assert again.metrics.equals(res.metrics)
+
+
+def test_study_refusals_name_the_key(tmp_path):
+    bad = {
+        "unknown input": STUDY.replace('[factors."particles.friction"]', '[factors."particles.colour"]'),
+        "assumed range of a stated input": STUDY.replace("lo = 0.44\nhi = 0.60", 'range = "assumed"'),
+        "inverse below zero": STUDY.replace("lo = 0.005\nhi = 0.008", "lo = -1.0\nhi = 0.008\nscale = \"inverse\""),
+        "bad method": STUDY.replace('method = "morris"', 'method = "fast"'),
+        "odd levels": STUDY.replace("levels = 4", "levels = 3"),
+        "bad metrics": STUDY.replace('metrics = "fig10"', 'metrics = "fig99"'),
+    }
+    words = {"unknown input": "particles.colour", "assumed range of a stated input": "no plausible range",
+             "inverse below zero": "lo > 0", "bad method": "study.method", "odd levels": "levels",
+             "bad metrics": "study.metrics"}
+    for what, text in bad.items():
+        with pytest.raises(InputError, match=words[what]):
+            load_study(_write(tmp_path, text, f"{what.replace(' ', '_')}.toml"))
