@@ -46,7 +46,7 @@ from tmpd.analysis.bounds import SIMULATED_CHECKS, check_modal
 from tmpd.analysis.energy import table3, table4
 from tmpd.analysis.frf import find_peak, frequency_shift, shift_trend, suppression_ratio
 from tmpd.analysis.sec3 import sec3_claims, sec3_peaks, sec3_shift, sweep_comparison
-from tmpd.analysis.results import BENCHMARKS, CAMPAIGNS, BenchFiles, CampaignTable, ResultSet, StoredCheck, campaign_command
+from tmpd.analysis.results import BENCHMARKS, CAMPAIGNS, OPTIONAL, BenchFiles, CampaignTable, ResultSet, StoredCheck, campaign_command
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import UNITS
 from tmpd.sim.structure import build
@@ -613,14 +613,20 @@ def ci_bounds(cfg: dict | None, problems: list[str], stored: StoredCheck | None)
 
 
 def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units: dict,
-                    failed: dict[str, str] | None = None) -> list[dict]:
+                    failed: dict[str, str] | None = None, intervals: dict | None = None) -> list[dict]:
     """Every number of ``paper_results.toml`` (``paper``, SI; ``units``: key -> the paper's unit) beside the
     replica's, in the paper's units.
 
     ``failed`` is :func:`replica_values`' campaigns whose derivation failed: their rows say so.  Each
     row's ``flags`` are the red flags (:func:`analysis.results.table_flags`) of the table its number
-    comes from (empty for the modal keys and for tables without any)."""
+    comes from (empty for the modal keys and for tables without any).
+
+    ``intervals`` (:func:`analysis.ensemble.ensemble_values`: key -> Interval, or a list per element)
+    adds ``lo``, ``hi`` (the interval of the mean over the packings, the paper's units), ``sd`` (one
+    packing's spread), ``n`` and ``inside`` (the paper's number within [lo, hi]) to the rows it covers;
+    the other rows have them None."""
     failed = failed or {}
+    intervals = intervals or {}
     res = paper
     rows = []
     for key, entry in res.items():
@@ -656,6 +662,13 @@ def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units
                 rv = float(v) / factor
                 row.update(replica=rv, abs_diff=rv - pv / factor,
                            rel_diff=(rv / (pv / factor) - 1.0) if pv else None, status="computed", note=rep.note)
+            iv = intervals.get(key)
+            if isinstance(iv, list):
+                iv = iv[i] if i < len(iv) else None
+            row.update(lo=None, hi=None, sd=None, n=None, inside=None)
+            if iv is not None and iv.n > 1:
+                row.update(lo=iv.lo / factor, hi=iv.hi / factor, sd=iv.sd / factor, n=iv.n,
+                           inside=bool(iv.lo <= pv <= iv.hi))
             rows.append(row)
     return rows
 
@@ -680,14 +693,14 @@ _SOURCE = (("sec4.fig10", "fig10"), ("sec4.pd_peak", "fig11"), ("sec4.tmpd_peak"
            ("table3.", "table3"), ("table4.", "table4"), ("fig14.", "fig14"), ("fig15.", "fig15"))
 
 
-def _step(key: str) -> str | None:
+def source_campaign(key: str) -> str | None:
     """The campaign whose derivation step (:data:`REPLICA_PARTS`) gives ``key`` (None: the modal keys)."""
     return next((name for pre, name in _SOURCE if key.startswith(pre)), None)
 
 
 def _row_flags(key: str, rs: ResultSet) -> list[str]:
     """The red flags of the table ``key``'s number comes from (Table 4: the table4 campaign, else Fig. 14)."""
-    name = _step(key)
+    name = source_campaign(key)
     if name == "table4" and rs.get("table4") is None:
         name = "fig14"
     t = rs.get(name) if name else None
@@ -697,7 +710,7 @@ def _row_flags(key: str, rs: ResultSet) -> list[str]:
 def _why_missing(key: str, rs: ResultSet, rep: Value | None, failed: dict[str, str]) -> str:
     if key in NOT_COMPUTED:
         return NOT_COMPUTED[key]
-    name = _step(key)
+    name = source_campaign(key)
     if name is not None:
         if name in failed:
             return f"the {name} values could not be derived ({failed[name]}); the {name} page says more"
@@ -860,7 +873,11 @@ class Context:
     bounds_source: str = ""
     bounds_skipped: list = field(default_factory=list)
     bench_files: Any = None
-    campaigns: dict = field(default_factory=lambda: dict(CAMPAIGNS))
+    intervals: dict = field(default_factory=dict)  # key -> Interval over the packings (analysis.ensemble)
+    bands: dict = field(default_factory=dict)  # figure -> range over the packings (analysis.ensemble.bands)
+    studies: list = field(default_factory=list)  # stored sensitivity studies (analysis.results.load_studies)
+    headline: Any = None  # (per packing, summary) of the ensemble_fig10 campaign (analysis.ensemble.headline)
+    campaigns: dict = field(default_factory=lambda: {**CAMPAIGNS, **OPTIONAL})
     benchmarks: dict = field(default_factory=lambda: dict(BENCHMARKS))
 
     def note(self, name: str) -> str:

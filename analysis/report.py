@@ -38,6 +38,7 @@ from typing import Sequence
 
 import tmpd.analysis.modes_report as modes_report
 from tmpd.analysis.derived import Context, ci_bounds, comparison_rows, replica_values
+from tmpd.analysis.ensemble import bands, ensemble_values, headline
 from tmpd.analysis.figures import pages
 from tmpd.analysis.figures.layout import Book, error_page
 from tmpd.analysis.results import (CAMPAIGNS, calibration_info, campaign_command, campaign_file, fidelity_defaults,
@@ -92,6 +93,12 @@ class Report:
                 "wall_s": self.wall_s}
 
 
+def _headline(rs, paper):
+    """analysis.ensemble.headline of the stored ensemble_fig10 table (None without it)."""
+    t = rs.get("ensemble_fig10")
+    return None if t is None else headline(t, paper)
+
+
 def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str | Path, *,
                  prefer_quick: bool = False, n_modes: int = 4) -> Report:
     """Write the comparison PDF from the stored results in ``results_dirs``.
@@ -132,12 +139,14 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
     # derive
     modal = modes_report.compute(n_modes)
     replica, derivation_failed = replica_values(rs, modal, defaults, paper, calibration)
-    comparison = comparison_rows(rs, replica, paper, paper_units(), derivation_failed)
+    intervals = ensemble_values(rs, modal, defaults, paper, calibration)
+    comparison = comparison_rows(rs, replica, paper, paper_units(), derivation_failed, intervals)
     bounds, bounds_source, bounds_skipped = ci_bounds(bounds_cfg, bounds_problems, stored_check)
     cv = code_version()
     date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     ctx = Context(rs, modal, calibration, load_inputs(), paper, defaults, replica, comparison,
-                  bounds, cv, date, prefer_quick, bounds_source, bounds_skipped, bench_files)
+                  bounds, cv, date, prefer_quick, bounds_source, bounds_skipped, bench_files, intervals, bands(rs),
+                  rs.studies, _headline(rs, paper))
     # draw
     commit = (cv.get("git_commit") or "unknown")[:10] + ("+dirty" if cv.get("git_dirty") else "")
     footer = f"tmpd {cv.get('package') or '?'} · commit {commit} · {date}"

@@ -49,6 +49,11 @@ CAMPAIGNS: dict[str, str] = {
     "fig15": "Fig. 15: volumetric filling ratio through the enclosure height",
 }
 
+#: campaigns the report uses when stored and does not miss when not: the ensembles of "How sure"
+OPTIONAL: dict[str, str] = {
+    "ensemble_fig10": "Fig. 10's peaks at 0.11 N over independent packings (the headline numbers' intervals)",
+}
+
 #: campaign name -> the columns its pages and derivations read (checked when the table is loaded; ``mode``
 #: is made from ``band`` or ``band_low``/``band_high`` by :func:`mode_column`)
 REQUIRED: dict[str, tuple[str, ...]] = {
@@ -371,6 +376,7 @@ class ResultSet:
     bench: list[Path]  # the BENCHMARKS' files or folders (results/bench_accuracy*, ...)
     failed: dict[str, Unusable] = field(default_factory=dict)  # name -> the stored table that cannot be used
     model: dict = field(default_factory=dict)  # the current model_digest() the tables were checked against
+    studies: list = field(default_factory=list)  # StoredStudy: the sensitivity studies found (load_studies)
 
     def get(self, name: str) -> CampaignTable | None:
         return self.tables.get(name)
@@ -399,8 +405,10 @@ def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False,
                          f"campaign results (tmpd campaign ... --out DIR, or results/)")
     model = model_digest() if model is None else model
     tables, missing, failed = {}, {}, {}
-    for name in CAMPAIGNS:
+    for name in (*CAMPAIGNS, *OPTIONAL):
         p, seen = find_table(paths, name, prefer_quick)
+        if p is None and name in OPTIONAL:
+            continue
         if p is None:
             why = "no table " + " or ".join(f"{name}{s}.parquet" for s in ("", "-quick"))
             if seen:
@@ -425,7 +433,48 @@ def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False,
             else:
                 tables[name] = t
     bench = list(dict.fromkeys(q for name in BENCHMARKS for d in paths for q in sorted(d.glob(f"{name}*"))))
-    return ResultSet(paths, tables, missing, bench, failed, model)
+    return ResultSet(paths, tables, missing, bench, failed, model, load_studies(paths))
+
+
+# ----------------------------------------------------------------------------------------- sensitivity studies
+@dataclass
+class StoredStudy:
+    """A sensitivity study's stored results (``tmpd sensitivity``'s folder: study.json, indices.csv,
+    metrics.csv, design.csv)."""
+
+    path: Path
+    doc: dict
+    indices: Any  # pandas.DataFrame (None if not stored: the study's campaign did not finish)
+    metrics: Any
+    design: Any
+    mtime: str = ""
+
+
+def load_studies(paths: Sequence[Path]) -> list[StoredStudy]:
+    """Every readable ``study.json`` one level below the result directories (or in them), in order;
+    an unreadable one is skipped."""
+    out, seen = [], set()
+    for d in paths:
+        for f in [*sorted(d.glob("*/study.json")), *sorted(d.glob("study.json"))]:
+            try:
+                doc = json.loads(f.read_text())
+                name = doc["study"]
+            except (OSError, ValueError, KeyError, TypeError):
+                continue
+            if name in seen:
+                continue
+            seen.add(name)
+            csv = [_read_csv(f.with_name(n)) for n in ("indices.csv", "metrics.csv", "design.csv")]
+            mtime = _dt.datetime.fromtimestamp(f.stat().st_mtime, _dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+            out.append(StoredStudy(f.parent, doc, *csv, mtime))
+    return out
+
+
+def _read_csv(path: Path):
+    try:
+        return pd.read_csv(path) if path.is_file() else None
+    except Exception:  # noqa: BLE001 - a damaged csv is as good as none
+        return None
 
 
 # ----------------------------------------------------------------------------------------- benchmarks

@@ -51,17 +51,18 @@ def metric_cases(name: str) -> list[dict]:
     return [dict(c) for c in METRIC_SETS[name][0]]
 
 
-def row_metrics(table: pd.DataFrame, name: str, n_rows: int) -> pd.DataFrame:
+def row_metrics(table: pd.DataFrame, name: str, n_rows: int, by: str = "row") -> pd.DataFrame:
     """One row per design row (``row`` 0 .. n_rows - 1) with the metrics of set ``name`` (SI; NaN
     where the row's search is absent, failed or its peak at the band's edge). ``table`` is the
-    study campaign's table (columns ``row`` and ``case``: the bundles' positions)."""
+    study campaign's table (columns ``row`` and ``case``: the bundles' positions); ``by =
+    "replicate"`` takes the rows of an ensemble campaign of the set's cases (one per packing)."""
     cases, units = METRIC_SETS[name]
     out = pd.DataFrame({"row": np.arange(n_rows)})
     for m in units:
         out[m] = np.nan
-    if not len(table) or not {"row", "case", "peak_amplitude"} <= set(table.columns):
+    if not len(table) or not {by, "case", "peak_amplitude"} <= set(table.columns):
         return out
-    t = table.drop_duplicates(["row", "case"]).set_index(["row", "case"])
+    t = table.drop_duplicates([by, "case"]).set_index([by, "case"])
 
     def get(r, c, col):
         try:

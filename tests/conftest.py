@@ -28,6 +28,7 @@ import pytest
 TIERS: dict[str, str] = {
     "analysis/test_accuracy.py": "reference",
     "analysis/test_ensemble.py": "invariant",
+    "analysis/test_ensemble_headline.py": "invariant",
     "analysis/test_energy_tables.py": "invariant",
     "analysis/test_figures_layering.py": "invariant",
     "analysis/test_frf_peaks.py": "invariant",

@@ -24,6 +24,11 @@ from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormat
 
 from tmpd.analysis.figures.layout import BAD, GOOD, WARN, draw_table, missing_page, paginate, text_block, unusable_page
 
+#: metric -> SI unit of the sensitivity metrics (analysis.sensitivity METRIC_SETS, copied: a page imports no derivation)
+METRIC_SETS_UNITS = {"baseline_peak": "m", "pd_peak": "m", "tmpd_peak": "m", "pd_reduction": "1",
+                     "tmpd_reduction": "1", "pd_frequency": "Hz", "tmpd_f1": "Hz", "tmpd_f2": "Hz",
+                     "pd_re_we": "1", "tmpd_re_we": "1"}
+
 #: line style per configuration (the paper's Fig. 10 legend: dashed, solid, dashed, dash-dot)
 STYLE = {
     "baseline": dict(color="#333333", ls="--", marker="o", label="1 baseline (empty enclosure)"),
@@ -90,6 +95,31 @@ def _vmark(ax, x, text, colour, y=0.98) -> None:
     ax.axvline(x, color=colour, ls=":", lw=1)
     ax.text(x, y, " " + text, rotation=90, fontsize=6.5, color=colour, va="top", ha="right",
             transform=ax.get_xaxis_transform())
+
+
+def _band(ax, ctx, name: str, x: str, scale: float = 1.0, colour=None, **sel) -> int:
+    """Shade the range over the packings of figure ``name`` (``ctx.bands``) at the rows matching ``sel``,
+    along column ``x``; returns the number of packings (0: no band drawn)."""
+    b = ctx.bands.get(name)
+    if b is None or b.empty:
+        return 0
+    for k, v in sel.items():
+        b = b[np.isclose(b[k].astype(float), float(v))] if isinstance(v, (int, float)) else b[b[k] == v]
+    b = b.sort_values(x)
+    if b.empty:
+        return 0
+    ax.fill_between(b[x].to_numpy(float), scale * b["lo"].to_numpy(float), scale * b["hi"].to_numpy(float),
+                    color=colour, alpha=0.2, lw=0, zorder=1)
+    return int(b["n"].max())
+
+
+def _band_note(ctx, name: str) -> str:
+    """The caption's sentence on a figure's ensemble band ('' without one)."""
+    b = ctx.bands.get(name)
+    if b is None or b.empty:
+        return ""
+    return (f"Shaded: the range of the {int(b['n'].max())} packings (independent random initial beds: "
+            "tmpd replicate --replicates N); lines and markers: their mean.")
 
 
 def _level_marks(paper) -> dict:
@@ -631,6 +661,7 @@ def fig10_page(book, ctx) -> None:
         "(softened contacts change the bed's impact dynamics; a duration cap short of steady state changes the amplitude; "
         "a coarse grid misses the peak), then the unstated particle inputs (density, Poisson's ratio, the damping mass of "
         "Eq. 16) and the modelling choices of the DEM.",
+        _band_note(ctx, "fig10"),
         _quick_tag(ctx, "fig10"),
     ]
     with book.page(title, cap, **_flags(ctx, "fig10")) as (fig, rect):
@@ -641,6 +672,7 @@ def fig10_page(book, ctx) -> None:
                 continue
             f, a = curves[cfg]
             st = STYLE[cfg]
+            _band(ax, ctx, "fig10", "frequency", 1e3, st["color"], config=cfg)
             ax.plot(f, 1e3 * a, color=st["color"], ls=st["ls"], marker=st["marker"], ms=3.5, lw=1.3, label=st["label"])
             p = peaks.get(cfg)
             if p is not None:
@@ -690,6 +722,7 @@ def fig11_page(book, ctx) -> None:
         f"Replica vs paper: PD optimum {said('sec4.pd_optimum_force')}; TMPD optimum mode 1 "
         f"{said('sec4.tmpd_optimum_force_mode1')}, mode 2 {said('sec4.tmpd_optimum_force_mode2')}; largest TMPD(mode 2)/PD "
         f"ratio {said('sec4.tmpd_vs_pd_max_ratio', '')}. A coarse level grid (below) limits where an optimum can fall.",
+        _band_note(ctx, "fig11"),
         _quick_tag(ctx, "fig11"),
     ]
     marks = {1: [(pp["sec4.pd_optimum_force"].value, "PD optimum (paper)", STYLE["pd"]["color"]),
@@ -708,6 +741,7 @@ def fig11_page(book, ctx) -> None:
                     continue
                 st = STYLE[cfg]
                 lab = st["label"] + (" (its only peak)" if mode == 2 and cfg == "pd" else "")
+                _band(ax, ctx, "fig11", "level", 1.0, st["color"], config=cfg, mode=m_use)
                 ax.plot(s["level"], s["ratio"], color=st["color"], ls=st["ls"], lw=1.2, label=lab)
                 edge = s["peak_at_edge"].astype(bool) if "peak_at_edge" in s else np.zeros(len(s), bool)
                 ax.plot(s["level"][~edge], s["ratio"][~edge], ls="none", marker=st["marker"], ms=4, color=st["color"])
@@ -943,6 +977,7 @@ def fig14_page(book, ctx) -> None:
            " Those runs stop at steady state or the duration cap, not after a fixed time, so WE and RE/WE depend on each "
            "run's length; read the ranking across gamma, not the absolute values; tmpd campaign "
            "data/campaigns/table4.toml runs Table 4 as the paper's window."),
+        _band_note(ctx, "fig14"),
         _quick_tag(ctx, "fig14"), *([_quick_tag(ctx, "table4")] if from_table4 else []),
     ]
     with book.page(title, cap, **_flags(ctx, "fig14", *(["table4"] if from_table4 or "table4" in ctx.rs.failed else []))) as (fig, rect):
@@ -954,6 +989,7 @@ def fig14_page(book, ctx) -> None:
             for lvl, g in p[p["mode"] == mode].groupby("level"):
                 mk, colr = _level_style(lvl, pp)
                 g = g.sort_values("gamma")
+                _band(ax, ctx, "fig14", "gamma", 1e3, colr, level=lvl, mode=mode)
                 ax.plot(g["gamma"], 1e3 * g["peak_amplitude"], marker=mk, color=colr, ls="-", lw=1, label=f"{lvl:g} N")
             ax.axvline(g0, color="grey", ls=":", lw=1)
             ax.yaxis.set_major_locator(MaxNLocator(6))
@@ -1005,6 +1041,7 @@ def fig15_page(book, ctx) -> None:
         "numbers, only that the critical ratio falls as the level rises): " + ("; ".join(with_cap[1]) or "no mode-1 rows")
         + f". Grid: {', '.join(f'{v:g}' for v in sorted(p['fill_ratio'].unique()))}; a critical ratio can only fall on "
         "a grid point.",
+        _band_note(ctx, "fig15"),
         _quick_tag(ctx, "fig15"),
     ]
     with book.page(title, cap, **_flags(ctx, "fig15")) as (fig, rect):
@@ -1014,6 +1051,7 @@ def fig15_page(book, ctx) -> None:
             for lvl, g in p[p["mode"] == mode].groupby("level"):
                 mk, colr = _level_style(lvl, pp)
                 g = g.sort_values("fill_ratio")
+                _band(ax, ctx, "fig15", "fill_ratio", 1e3, colr, level=lvl, mode=mode)
                 ax.plot(g["fill_ratio"], 1e3 * g["peak_amplitude"], marker=mk, color=colr, lw=1, label=f"{lvl:g} N")
                 c = next((c for l_, m_, c in found if math.isclose(l_, lvl) and m_ == mode), None)
                 if c is not None:
@@ -1163,11 +1201,20 @@ def bounds_page(book, ctx) -> None:
                    align=["left", "left", "right", "right", "left", "left"])
 
 
+def _interval_cell(r) -> tuple[str, str | None]:
+    """A comparison row's interval over the packings and its colour (paper's number inside: green)."""
+    if r.get("n") is None:
+        return "-", None
+    return f"{_fmt(r['lo'], 3)} .. {_fmt(r['hi'], 3)} ({r['n']})", GOOD if r["inside"] else WARN
+
+
 def comparison_pages(book, ctx) -> None:
     rows = ctx.comparison
     n_num = sum(r["status"] != "coordinate" for r in rows)
     n_comp = sum(r["status"] == "computed" for r in rows)
     within = sum(1 for r in rows if r["status"] == "computed" and r["rel_diff"] is not None and abs(r["rel_diff"]) <= 0.05)
+    n_iv = sum(1 for r in rows if r.get("n"))
+    n_in = sum(1 for r in rows if r.get("n") and r["inside"])
     body, col = [], []
     for r in rows:
         if r["status"] == "coordinate":
@@ -1176,30 +1223,176 @@ def comparison_pages(book, ctx) -> None:
             rep, ad, rd = _fmt(r["replica"]), _fmt(r["abs_diff"]), _pct(r["rel_diff"], 1)
         else:
             rep, ad, rd = "not computed", "-", "-"
+        iv, ivc = _interval_cell(r)
         flags = r.get("flags") or []
-        body.append([r["label"], _fmt(r["paper"]), rep, r["unit"], ad, rd,
+        body.append([r["label"], _fmt(r["paper"]), rep, r["unit"], ad, rd, iv,
                      (f"FLAGGED ({', '.join(dict.fromkeys(f.split(':')[0] for f in flags))} table: see the banner); "
                       if flags else "") + r["note"]])
         col.append([BAD if flags else None, None, "#eeeeee" if r["status"] != "computed" else None, None, None,
-                    _rel_colour(r["rel_diff"]) if r["status"] == "computed" else None, None])
+                    _rel_colour(r["rel_diff"]) if r["status"] == "computed" else None, ivc, None])
     cap = [f"Every number of data/paper_results.toml beside the replica's, in the paper's units: {n_comp} of {n_num} "
            f"numbers have a replica value ({within} within 5 %, green; yellow within 25 %; red beyond). 'not computed' "
            "says why (missing campaign, a level or point not run, or a statement the replica cannot compute); "
            "'coordinate' rows are the study's own levels and ratios, with whether the replica ran them. The note "
            "column says where the replica's number comes from and the likely reason for a difference (calibration, "
            "reduced fidelity, an unstated input); 'FLAGGED' (key in red) means the table it comes from is flagged "
-           "(incomplete, stale, renamed or with points its validity check flagged: the banner and that table's page)."]
+           "(incomplete, stale, renamed or with points its validity check flagged: the banner and that table's page).",
+           (f"Interval: the 95 % t-interval of the mean over the packings (their number in brackets; each packing "
+            f"derived on its own as above): green where the paper's number lies inside ({n_in} of {n_iv}), yellow "
+            "where it does not (a gap that the random packing alone does not explain)." if n_iv else
+            "Interval: '-' everywhere: every campaign here ran one packing (tmpd replicate --replicates N gives "
+            "each number its interval over N packings).")]
     chunks = paginate(list(zip(body, col)), 24)
     for i, chunk in enumerate(chunks):
         title = "Every reported number vs the replica" + (f" ({i + 1}/{len(chunks)})" if len(chunks) > 1 else "")
         with book.page(title, cap, kind="table", **_summary_flags(ctx)) as (fig, rect):
-            draw_table(fig, rect, ["paper key", "paper", "replica", "unit", "diff", "rel. diff", "note (where the replica's number comes from; why it differs or is missing)"],
-                       [r for r, _ in chunk], widths=[2.3, 0.65, 0.8, 0.35, 0.75, 0.6, 5.6], fontsize=6.8,
-                       colours=[c for _, c in chunk], row_height=0.255, wrap_lines={6: 2},
-                       align=["left", "right", "right", "left", "right", "right", "left"])
+            draw_table(fig, rect, ["paper key", "paper", "replica", "unit", "diff", "rel. diff", "95 % interval (n)",
+                                   "note (where the replica's number comes from; why it differs or is missing)"],
+                       [r for r, _ in chunk], widths=[2.3, 0.65, 0.8, 0.35, 0.7, 0.55, 1.25, 4.5], fontsize=6.8,
+                       colours=[c for _, c in chunk], row_height=0.255, wrap_lines={7: 2},
+                       align=["left", "right", "right", "left", "right", "right", "right", "left"])
+
+
+# ----------------------------------------------------------------------------------------- how sure
+#: metrics drawn on a sensitivity page, in order (analysis.sensitivity METRIC_SETS)
+STUDY_METRICS = ("pd_reduction", "tmpd_reduction", "pd_peak", "tmpd_peak", "pd_frequency", "tmpd_f1",
+                 "pd_re_we", "tmpd_re_we")
+_SHOW = {"m": (1e3, "mm"), "1": (1.0, ""), "Hz": (1.0, "Hz")}
+
+
+def _metric_display(metric: str, unit: str):
+    """(factor, unit shown) of a metric: reductions in %, displacements in mm."""
+    if metric.endswith("reduction"):
+        return 100.0, "%"
+    return _SHOW.get(unit, (1.0, unit))
+
+
+def ensemble_page(book, ctx) -> None:
+    title = "How sure: Fig. 10's peaks at 0.11 N over independent packings"
+    t = ctx.rs.get("ensemble_fig10")
+    if t is None or ctx.headline is None:
+        missing_page(book, title, "the ensemble_fig10 campaign (the headline numbers over N packings)",
+                     ["tmpd campaign data/campaigns/ensemble_fig10.toml [--quick] --out results/ensemble_fig10"],
+                     ["Every other number of this report comes from one random initial packing of the 210 particles; "
+                      "this campaign repeats Fig. 10's peak searches over 8 packings and states each number's interval."])
+        return
+    per, summ = ctx.headline
+    rows, col = [], []
+    for _, r in summ.iterrows():
+        k, u = _metric_display(r["metric"], r["unit"])
+        if not r.get("n"):
+            rows.append([r["metric"], _fmt(k * r["paper"]), "-", "-", "-", "-", "0", "-"])
+            col.append([None] * 8)
+            continue
+        rows.append([r["metric"] + (f" ({u})" if u else ""), _fmt(k * r["paper"]), _fmt(k * r["mean"], 5),
+                     f"{_fmt(k * r['lo'], 5)} .. {_fmt(k * r['hi'], 5)}", _fmt(k * r["sd"], 3),
+                     f"{_fmt(k * r['min'], 5)} .. {_fmt(k * r['max'], 5)}", str(int(r["n"])),
+                     "-" if r["inside"] is None else ("yes" if r["inside"] else "no")])
+        col.append([None] * 7 + [None if r["inside"] is None else GOOD if r["inside"] else WARN])
+    n = int(summ["n"].max()) if len(summ) else 0
+    cap = [f"Each row: one number of Fig. 10 from the steady peak searches at A = 0.11 N (baseline, PD, TMPD modes 1 "
+           f"and 2), repeated from {n} independent random packings of the particles (replicate 0 is the default bed; "
+           "each other replicate draws its own, seeded reproducibly). 'mean' and its 95 % t-interval are over the "
+           "packings; 'sd' is one packing's spread (what a single run, or a single filling of the real enclosure, "
+           "scatters by); 'paper inside' asks whether the paper's number lies in the interval of the mean. The TMPD "
+           "peak is the larger of its two modes' (Fig. 10's global maximum); the reductions are 1 - peak / baseline peak.",
+           "Where the paper's number is outside the interval by far more than sd, the random packing does not explain "
+           "the gap: an input or a modelling choice must (the sensitivity pages). The peaks come from peak searches, "
+           "not Fig. 10's frequency grid, so they can differ from that page's by the grid's resolution.",
+           _quick_tag(ctx, "ensemble_fig10")]
+    with book.page(title, cap, **_flags(ctx, "ensemble_fig10")) as (fig, rect):
+        left, bottom, right, top = rect
+        draw_table(fig, (left, bottom + 0.42 * (top - bottom), right, top),
+                   ["metric", "paper", "mean", "95 % interval of the mean", "sd (one packing)", "range", "n",
+                    "paper inside"], rows, widths=[1.6, 0.8, 0.9, 1.9, 1.0, 1.8, 0.4, 0.8], fontsize=7.5, colours=col,
+                   row_height=0.3, align=["left"] + ["right"] * 7)
+        ms = [m for m in ("pd_peak", "tmpd_peak", "pd_reduction", "tmpd_reduction") if m in per]
+        gs = fig.add_gridspec(1, len(ms), left=left + 0.04, right=right - 0.01, bottom=bottom + 0.04,
+                              top=bottom + 0.36 * (top - bottom), wspace=0.45)
+        for i, m in enumerate(ms):
+            ax = fig.add_subplot(gs[0, i])
+            r = summ[summ["metric"] == m].iloc[0]
+            k, u = _metric_display(m, r["unit"])
+            v = k * per[m].to_numpy(float)
+            ax.plot(np.zeros(len(v)) + np.linspace(-0.15, 0.15, len(v)), v, "o", ms=4, color="#1f77b4",
+                    label="one packing")
+            if r.get("n"):
+                ax.errorbar([0.45], [k * r["mean"]], yerr=[[k * (r["mean"] - r["lo"])], [k * (r["hi"] - r["mean"])]],
+                            fmt="s", color="k", capsize=4, label="mean, 95 %")
+            if math.isfinite(r["paper"]):
+                ax.axhline(k * r["paper"], color="#d62728", lw=1.5, ls="--", label="paper")
+            ax.set_xlim(-0.5, 0.9)
+            ax.set_xticks([])
+            ax.set_title(f"{m} ({u})" if u else m, fontsize=8)
+            ax.grid(alpha=0.3, axis="y")
+            if i == 0:
+                ax.legend(fontsize=6.5, loc="best")
+
+
+def sensitivity_pages(book, ctx) -> None:
+    title = "Which input matters: global sensitivity of the headline numbers"
+    if not ctx.studies:
+        missing_page(book, title, "a sensitivity study (tmpd sensitivity)",
+                     ["tmpd sensitivity data/sensitivity/morris_fig10.toml --out results/morris_fig10"],
+                     ["Morris screening of Fig. 10's numbers over every unstated input, the stated particle inputs "
+                      "within a measurement uncertainty and the modelling choices; then Sobol' indices for the few "
+                      "that matter (data/sensitivity/)."])
+        return
+    for st in ctx.studies:
+        doc, idx = st.doc, st.indices
+        name = doc.get("study", "?")
+        t = f"{title}: {name} ({doc.get('method', '?')})"
+        if idx is None or not len(idx):
+            missing_page(book, t, f"the indices of study {name} (its campaign has not finished)",
+                         [f"tmpd sensitivity {doc.get('file', 'STUDY.toml')} --out {st.path}"])
+            continue
+        morris = doc.get("method") == "morris"
+        metrics = [m for m in STUDY_METRICS if m in set(idx["metric"])][:6]
+        units = {m: METRIC_SETS_UNITS.get(m, "") for m in metrics}
+        camp = doc.get("campaign") or {}
+        wall = doc.get("wall_s")
+        fac = doc.get("factors") or []
+        cap = [(f"{'Morris elementary effects' if morris else 'Sobol indices'} of each metric to each factor "
+                f"({len(fac)} factors, {doc.get('rows', '?')} design rows, {camp.get('total', '?')} peak searches; "
+                f"design and estimators: SALib). "
+                + ("Bars: mu* (the mean absolute change of the metric when the factor moves across its whole range; "
+                   "the metric's unit), with its 95 % bootstrap half-width; the dot: sigma (spread of the effects: "
+                   "an interaction or a nonlinearity where it is comparable with mu*). Top 8 factors per metric."
+                   if morris else "Bars: first-order S1 (light) and total ST (dark) with their 95 % bootstrap "
+                   "half-widths: the share of the metric's variance that the factor explains alone / with its "
+                   "interactions.")),
+               f"Study file {doc.get('file', '?')}; results in {st.path} ({st.mtime})"
+               + (f"; {wall / 60:.1f} min wall" if isinstance(wall, (int, float)) else "")
+               + f". Campaign fidelity: {', '.join(f'{k} = {v}' for k, v in (camp.get('fidelity') or {}).items()) or 'see the study file'}."]
+        with book.page(t, cap, kind="figure") as (fig, rect):
+            ncol = 3
+            nrow = max(1, math.ceil(len(metrics) / ncol))
+            gs = _grid(fig, rect, nrow, ncol, wspace=1.1, hspace=0.45)
+            for i, m in enumerate(metrics):
+                ax = fig.add_subplot(gs[i // ncol, i % ncol])
+                g = idx[idx["metric"] == m]
+                k, u = _metric_display(m, units[m])
+                if morris:
+                    g = g.sort_values("mu_star", ascending=False).head(8).iloc[::-1]
+                    y = np.arange(len(g))
+                    ax.barh(y, k * g["mu_star"], xerr=k * g["mu_star_conf"], color="#1f77b4", alpha=0.8,
+                            error_kw={"lw": 0.8})
+                    ax.plot(k * g["sigma"], y, "o", ms=3, color="k")
+                    ax.set_xlabel(f"mu* ({u})" if u else "mu*", fontsize=7)
+                else:
+                    g = g.sort_values("ST", ascending=False).head(8).iloc[::-1]
+                    y = np.arange(len(g))
+                    ax.barh(y + 0.2, g["ST"], height=0.4, xerr=g["ST_conf"], color="#1f3f77")
+                    ax.barh(y - 0.2, g["S1"], height=0.4, xerr=g["S1_conf"], color="#9ecae1")
+                    ax.set_xlabel("S1, ST", fontsize=7)
+                ax.set_yticks(y)
+                ax.set_yticklabels([str(f).replace("fidelity.", "") for f in g["factor"]], fontsize=6)
+                ax.tick_params(axis="x", labelsize=6)
+                ax.set_title(m, fontsize=8)
+                ax.grid(alpha=0.3, axis="x")
 
 
 #: the report's pages, in order
 PAGES = (title_page, inputs_pages, modal_page, calibration_page, sec3_pages, sec3_sweep_page, fig10_page, fig11_page,
-         energy_history_page, table3_pages, fig14_page, fig15_page, closure_page, bench_page, bounds_page,
-         comparison_pages)
+         energy_history_page, table3_pages, fig14_page, fig15_page, closure_page, ensemble_page, sensitivity_pages,
+         bench_page, bounds_page, comparison_pages)

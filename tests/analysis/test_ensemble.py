@@ -13,10 +13,10 @@ import math
 import pytest
 
 from test_report import CAMPAIGN_FILES
-from tmpd.analysis.derived import replica_values
-from tmpd.analysis.ensemble import ensemble, replicate_sets
+from tmpd.analysis.derived import comparison_rows, replica_values
+from tmpd.analysis.ensemble import bands, ensemble, ensemble_values, replicate_sets
 from tmpd.analysis.modes_report import compute
-from tmpd.analysis.results import load_results_dirs, paper_results
+from tmpd.analysis.results import load_results_dirs, paper_results, paper_units
 from tmpd.rig.campaign.runner import run_campaign
 
 
@@ -67,3 +67,25 @@ def test_ensemble_of_lists_and_of_a_key_only_one_replicate_has():
     ens = ensemble(per)
     assert [iv.mean if iv else None for iv in ens["a"]] == [1.5, None, 4.0]
     assert ens["b"].method == "none" and ens["b"].n == 1 and "word" not in ens
+
+
+def test_intervals_reach_the_comparison_and_the_bands_are_the_replicates_range(fig10):
+    t = fig10.get("fig10")
+    f = t.frame.copy()
+    pd_rows = f["config"] == "pd"
+    f.loc[pd_rows, "amplitude"] *= 1.0 + 0.01 * f.loc[pd_rows, "replicate"]
+    rs = type(fig10)(**{**fig10.__dict__, "tables": {"fig10": type(t)(**{**t.__dict__, "frame": f})}})
+    paper = paper_results()
+    ivs = ensemble_values(rs, compute(), {}, paper, {})
+    assert ivs and all(k.startswith("sec4.fig10") for k in ivs)  # only the replicated campaign's keys
+    rep = replica_values(rs, compute(), {}, paper, {})[0]
+    rows = {r["label"]: r for r in comparison_rows(rs, rep, paper, paper_units(), {}, ivs)}
+    r = rows["sec4.fig10_pd_peak"]
+    iv = ivs["sec4.fig10_pd_peak"]
+    assert r["n"] == 3 and r["lo"] == pytest.approx(1e3 * iv.lo) and r["hi"] == pytest.approx(1e3 * iv.hi)
+    assert r["inside"] == (iv.lo <= paper["sec4.fig10_pd_peak"].value <= iv.hi)
+    assert rows["modal.tmpd_free_f1"]["n"] is None  # no spread claimed where none was measured
+    b = bands(rs)["fig10"]
+    g = f[pd_rows].groupby("frequency")["amplitude"]
+    pb = b[b["config"] == "pd"].set_index("frequency")
+    assert (pb["lo"] == g.min()).all() and (pb["hi"] == g.max()).all() and (pb["n"] == 3).all()
