@@ -23,27 +23,37 @@ SIMULATED_CHECKS = ("check_sec3_rig",)
 
 @dataclass(frozen=True)
 class Bound:
-    """One bound: ``value`` must not exceed ``limit`` (both relative errors)."""
+    """One bound: ``value`` must not exceed ``limit`` (both relative errors), unless ``excused``: a
+    deviation listed with its attribution in ``data/deviations.toml`` (its text)."""
 
     check: str
     name: str
     value: float
     limit: float
     detail: str
+    excused: str = ""
 
     @property
     def passed(self) -> bool:
-        return self.value <= self.limit
+        return self.value <= self.limit or bool(self.excused)
+
+    @property
+    def verdict(self) -> str:
+        """``pass``, ``pass (listed deviation)`` or ``FAIL``."""
+        if self.value <= self.limit:
+            return "pass"
+        return "pass (listed deviation)" if self.excused else "FAIL"
 
     def row(self) -> dict:
-        return {**asdict(self), "passed": self.passed}
+        return {**asdict(self), "passed": self.passed, "verdict": self.verdict}
 
 
 _KNOWN = {"analytic_vs_fe": {"limit", "modes", "elements_per_segment", "reason"},
           "paper_frequency": {"limit", "keys", "reason"},
           "pd_peak_in_band": {"limit", "reason"},
           "sec3_rig_peaks": {"limit", "level", "step_hz", "half_points", "min_dwell_s", "configs", "reason"},
-          "sec3_rig_control": {"limit", "reason"}}
+          "sec3_rig_control": {"limit", "reason"},
+          "ensemble_bands": {"limit", "keys", "reason"}}
 
 
 def load_bounds(path: Path | None = None) -> dict:
@@ -60,6 +70,39 @@ def load_bounds(path: Path | None = None) -> dict:
     if missing:
         raise InputError(f"{path.name}: missing checks: {', '.join(sorted(missing))}")
     return doc
+
+
+def load_deviations(path: Path | None = None) -> dict[str, dict]:
+    """``data/deviations.toml``: paper key -> ``{"attribution", "evidence"}``, the gaps between the
+    replica and the paper that are known and attributed (a band check on them passes as a listed deviation)."""
+    path = path or data_dir() / "deviations.toml"
+    if not path.exists():
+        return {}
+    doc = read_toml(path, "deviations file")
+    known = set(load_results())
+    out = {}
+    for section, tab in doc.items():
+        for key, e in (tab.items() if isinstance(tab, dict) else ()):
+            full = f"{section}.{key}"
+            if full not in known:
+                raise InputError(f"{path.name}: [{full}]: not a key of data/paper_results.toml")
+            if not isinstance(e, dict) or set(e) != {"attribution", "evidence"}:
+                raise InputError(f"{path.name}: [{full}] has keys {sorted(e) if isinstance(e, dict) else e!r}; "
+                                 "valid: attribution, evidence")
+            out[full] = e
+    return out
+
+
+def band_bound(key: str, iv, paper_value: float, limit: float, deviations: dict) -> Bound:
+    """The ensemble-band bound of one paper key: the relative distance of the paper's number from the
+    replica's interval over the packings (0 inside it), against ``limit``; excused if listed."""
+    p = float(paper_value)
+    dist = max(iv.lo - p, p - iv.hi, 0.0) / abs(p) if p else max(iv.lo - p, p - iv.hi, 0.0)
+    dev = deviations.get(key)
+    return Bound("ensemble_bands", key, dist, limit,
+                 f"paper {p:.5g} vs interval {iv.lo:.5g}..{iv.hi:.5g} (mean {iv.mean:.5g}, sd {iv.sd:.3g}, "
+                 f"{iv.n} packings; SI)" + (f"; listed deviation: {dev['attribution']}" if dev and dist > limit else ""),
+                 dev["attribution"] if dev else "")
 
 
 def check_modal(bounds: dict) -> list[Bound]:

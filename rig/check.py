@@ -7,11 +7,15 @@ configurations' resonances (:func:`check_sec3_rig`, which simulates).  Each retu
 """
 from __future__ import annotations
 
-from tmpd.analysis.bounds import Bound, check_modal, load_bounds
+from tmpd.analysis.bounds import Bound, band_bound, check_modal, load_bounds, load_deviations
+from tmpd.analysis.ensemble import ensemble_values, headline
+from tmpd.analysis.modes_report import compute
+from tmpd.analysis.results import calibration_info, fidelity_defaults, load_results_dirs, paper_results
+from tmpd.analysis.uncertainty import Interval
 from tmpd.rig.sec3 import campaign_controller, modal_peak_frequencies, peak_grid, run_sec3, sec3_peaks
 from tmpd.sim.errors import InputError
 
-__all__ = ["CHECKS", "Bound", "check_modal", "check_sec3_rig", "load_bounds", "run_checks"]
+__all__ = ["CHECKS", "Bound", "check_bands", "check_modal", "check_sec3_rig", "load_bounds", "run_checks"]
 
 
 def check_sec3_rig(bounds: dict) -> list[Bound]:
@@ -53,6 +57,41 @@ def check_sec3_rig(bounds: dict) -> list[Bound]:
                      bounds["sec3_rig_control"]["limit"],
                      f"largest |control error| of {n_pts} points at G = {float(b['level']):g} m/s^2: "
                      f"{worst[0]} at {worst[1]['frequency']:.2f} Hz"))
+    return out
+
+
+def stored_intervals(results) -> dict:
+    """Paper key -> Interval over the packings, from the stored tables in the folders ``results``: the
+    ensemble_fig10 campaign's headline numbers (:func:`analysis.ensemble.headline`) and every replicated
+    report campaign's numbers (:func:`analysis.ensemble.ensemble_values`)."""
+    rs = load_results_dirs(results)
+    paper = paper_results()
+    out = ensemble_values(rs, compute(), fidelity_defaults(), paper, calibration_info())
+    t = rs.get("ensemble_fig10")
+    if t is not None:
+        _, summ = headline(t, paper)
+        for _, r in summ.iterrows():
+            if r.get("n", 0) and r["paper_key"]:
+                out[r["paper_key"]] = Interval(r["mean"], r["lo"], r["hi"], r["sd"], int(r["n"]), 0.95, r["method"])
+    return out
+
+
+def check_bands(bounds: dict, results) -> list[Bound]:
+    """``ensemble_bands``: each key's paper number against the replica's interval over the packings
+    stored in ``results`` (folders), widened by the limit, or a listed deviation
+    (:func:`analysis.bounds.band_bound`). A key without a stored interval raises (naming the key and
+    the campaign to run)."""
+    b = bounds["ensemble_bands"]
+    ivs = stored_intervals(results)
+    paper, dev = paper_results(), load_deviations()
+    out = []
+    for key in b["keys"]:
+        iv = ivs.get(key)
+        if isinstance(iv, list) or iv is None or iv.n < 2:
+            raise InputError(f"ensemble_bands: {key} has no interval over packings in {', '.join(map(str, results))}; "
+                             "valid: a folder holding ensemble_fig10 (tmpd campaign data/campaigns/ensemble_fig10.toml) "
+                             "or a replicated campaign (tmpd replicate --replicates N)")
+        out.append(band_bound(key, iv, paper[key].value, b["limit"], dev))
     return out
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,9 @@ from tmpd.analysis.ensemble import headline
 from tmpd.analysis.report import build_report
 from tmpd.analysis.results import load_results_dirs, paper_results
 from tmpd.rig.campaign.runner import run_campaign
+from tmpd.rig.check import check_bands, load_bounds
 from tmpd.rig.sensitivity import run_study
+from tmpd.sim.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[2]
 #: a study over closed-form scenes (the bed glued): seconds
@@ -81,3 +84,27 @@ def test_report_draws_the_how_sure_pages(stored, tmp_path):
     sens = [k for t, k in kinds.items() if t.startswith("Which input matters")]
     assert ens == ["figure"] and sens == ["figure"], kinds
     assert not any(k == "error" for k in kinds.values()), kinds
+
+
+def test_band_check_fails_outside_the_band_and_passes_a_listed_deviation(stored, tmp_path, monkeypatch):
+    data = tmp_path / "data"
+    shutil.copytree(ROOT / "data", data)
+    monkeypatch.setenv("TMPD_DATA_DIR", str(data))
+    bounds = load_bounds()
+    bounds["ensemble_bands"]["keys"] = ["sec4.fig10_pd_peak", "sec4.fig10_baseline_peak"]
+    (data / "deviations.toml").unlink(missing_ok=True)
+    rows = {b.name: b for b in check_bands(bounds, [stored / "results"])}
+    base, pd_ = rows["sec4.fig10_baseline_peak"], rows["sec4.fig10_pd_peak"]
+    assert base.passed and base.value < 1e-3  # zeta is calibrated to it
+    assert pd_.value > bounds["ensemble_bands"]["limit"] and not pd_.passed  # glued: far from the paper's PD
+    (data / "deviations.toml").write_text('[sec4.fig10_pd_peak]\nattribution = "glued bed in this test"\n'
+                                          'evidence = "tests/analysis/test_ensemble_headline.py"\n')
+    pd_ = {b.name: b for b in check_bands(bounds, [stored / "results"])}["sec4.fig10_pd_peak"]
+    assert pd_.passed and pd_.verdict == "pass (listed deviation)" and "glued bed" in pd_.detail
+    (data / "deviations.toml").write_text('[sec4.no_such_key]\nattribution = "x"\nevidence = "y"\n')
+    with pytest.raises(InputError, match="no_such_key"):
+        check_bands(bounds, [stored / "results"])
+    bounds["ensemble_bands"]["keys"] = ["table3.pd_we"]  # no replicated table3 stored
+    (data / "deviations.toml").unlink()
+    with pytest.raises(InputError, match="table3.pd_we has no interval"):
+        check_bands(bounds, [stored / "results"])
