@@ -27,6 +27,7 @@ import pytest
 #: test module (path under tests/) -> its tier
 TIERS: dict[str, str] = {
     "analysis/test_accuracy.py": "reference",
+    "analysis/test_attribution.py": "invariant",
     "analysis/test_ensemble.py": "invariant",
     "analysis/test_ensemble_headline.py": "invariant",
     "analysis/test_energy_tables.py": "invariant",
