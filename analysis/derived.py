@@ -877,6 +877,7 @@ class Context:
     bands: dict = field(default_factory=dict)  # figure -> range over the packings (analysis.ensemble.bands)
     studies: list = field(default_factory=list)  # stored sensitivity studies (analysis.results.load_studies)
     headline: Any = None  # (per packing, summary) of the ensemble_fig10 campaign (analysis.ensemble.headline)
+    attributions: list = field(default_factory=list)  # [(StoredStudy, analysis.attribution.attribution or error)]
     campaigns: dict = field(default_factory=lambda: {**CAMPAIGNS, **OPTIONAL})
     benchmarks: dict = field(default_factory=lambda: dict(BENCHMARKS))
 

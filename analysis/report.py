@@ -38,7 +38,9 @@ from typing import Sequence
 
 import tmpd.analysis.modes_report as modes_report
 from tmpd.analysis.derived import Context, ci_bounds, comparison_rows, replica_values
+from tmpd.analysis.attribution import GAP_KEYS, attribution
 from tmpd.analysis.ensemble import bands, ensemble_values, headline
+from tmpd.analysis.sensitivity import SIZE
 from tmpd.analysis.figures import pages
 from tmpd.analysis.figures.layout import Book, error_page
 from tmpd.analysis.results import (CAMPAIGNS, calibration_info, campaign_command, campaign_file, fidelity_defaults,
@@ -93,6 +95,35 @@ class Report:
                 "wall_s": self.wall_s}
 
 
+def _attributions(studies, head, replica: dict, inputs, defaults: dict, paper: dict) -> list:
+    """analysis.attribution.attribution of each stored fig10 study with metrics, from the replica's values:
+    the ensemble_fig10 means when stored (``head``), else the fig10 campaign's values. ``[(study, result
+    or the exception)]``."""
+    out = []
+    vals = {}
+    if head is not None:
+        vals = {r["metric"]: r["mean"] for _, r in head[1].iterrows() if r.get("n")}
+    else:
+        for m, k in GAP_KEYS.items():
+            v = replica.get(k)
+            if v is not None and isinstance(v.value, (int, float)):
+                vals[m] = float(v.value)
+    pv = {m: float(paper[k].value) for m, k in GAP_KEYS.items() if k in paper}
+    for st in studies:
+        if st.doc.get("metrics_set") != "fig10" or st.metrics is None or st.design is None:
+            continue
+        nominal = {}
+        for f in st.doc.get("factors", []):
+            n = f["name"]
+            nominal[n] = (defaults.get(n.split(".", 1)[1]) if n.startswith("fidelity.") else 0.0 if n == SIZE
+                          else inputs[n] if n in inputs else None)
+        try:
+            out.append((st, attribution(st.doc, st.design, st.metrics, vals, pv, nominal)))
+        except Exception as exc:  # noqa: BLE001 - the page says why; the others go on
+            out.append((st, exc))
+    return out
+
+
 def _headline(rs, paper):
     """analysis.ensemble.headline of the stored ensemble_fig10 table (None without it)."""
     t = rs.get("ensemble_fig10")
@@ -140,13 +171,15 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
     modal = modes_report.compute(n_modes)
     replica, derivation_failed = replica_values(rs, modal, defaults, paper, calibration)
     intervals = ensemble_values(rs, modal, defaults, paper, calibration)
+    head = _headline(rs, paper)
     comparison = comparison_rows(rs, replica, paper, paper_units(), derivation_failed, intervals)
     bounds, bounds_source, bounds_skipped = ci_bounds(bounds_cfg, bounds_problems, stored_check)
     cv = code_version()
     date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     ctx = Context(rs, modal, calibration, load_inputs(), paper, defaults, replica, comparison,
                   bounds, cv, date, prefer_quick, bounds_source, bounds_skipped, bench_files, intervals, bands(rs),
-                  rs.studies, _headline(rs, paper))
+                  rs.studies, head)
+    ctx.attributions = _attributions(rs.studies, head, replica, ctx.inputs, defaults, paper)
     # draw
     commit = (cv.get("git_commit") or "unknown")[:10] + ("+dirty" if cv.get("git_dirty") else "")
     footer = f"tmpd {cv.get('package') or '?'} · commit {commit} · {date}"

@@ -30,6 +30,8 @@ from SALib.sample import sobol as sobol_sample
 
 from tmpd.sim.errors import InputError
 
+#: a study's derived factor: an offset (m) on the enclosure's three inner dimensions (rig.sensitivity)
+SIZE = "enclosure.inner_size"
 _M1, _M2 = {"mode": 1, "margin": 0.02}, {"mode": 2, "margin": 0.02}
 #: metric set -> (the peak searches per design row, the metrics and their units). ``fig10``: the steady
 #: peaks at the scene's level (Fig. 10 at 0.11 N): the baseline's, the PD's, the TMPD's two, the

@@ -54,7 +54,7 @@ import numpy as np
 import pandas as pd
 
 from tmpd.analysis.jsonio import dumps
-from tmpd.analysis.sensitivity import (METRIC_SETS, Factor, metric_cases, morris_design, morris_indices, row_metrics,
+from tmpd.analysis.sensitivity import (METRIC_SETS, SIZE, Factor, metric_cases, morris_design, morris_indices, row_metrics,
                                        sobol_design, sobol_indices)
 from tmpd.rig.campaign.runner import run_campaign
 from tmpd.rig.campaign.spec import check_keys
@@ -64,8 +64,6 @@ from tmpd.sim.parameters import INPUT_SCHEMA, load_inputs
 
 STUDY_KEYS = ("name", "method", "trajectories", "levels", "base", "seed", "metrics", "description")
 FACTOR_KEYS = ("range", "lo", "hi", "scale", "integer", "levels", "reason")
-#: a derived factor: an offset (m) on the enclosure's three inner dimensions
-SIZE = "enclosure.inner_size"
 _DIMS = ("enclosure.inner_length", "enclosure.inner_width", "enclosure.inner_height")
 
 

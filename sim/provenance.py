@@ -40,16 +40,25 @@ def _digest(files) -> str:
     return h.hexdigest()[:16]
 
 
+#: the data files a simulation reads (``data/``, or ``$TMPD_DATA_DIR``): what :func:`model_digest` hashes.
+#: Not the files that judge a result (``paper_results.toml``, ``check_bounds.toml``, ``deviations.toml``):
+#: a changed bound or attribution must not make every stored result stale
+MODEL_FILES = ("inputs.toml", "assumed.toml", "calibrated.toml", "fidelity.toml", "dem_numerics.toml",
+               "validity.toml", "shaker.toml")
+
+
 def model_digest() -> dict:
-    """What every simulated result depends on besides its inputs: hashes of the data files
-    (``data/*.toml``: inputs, assumptions, calibration, fidelity defaults, the DEM's numerics, the
-    validity envelope; ``$TMPD_DATA_DIR`` if set) and of the simulator's sources (``sim/**/*.py``).
+    """What every simulated result depends on besides its inputs: hashes of the data files of
+    :data:`MODEL_FILES` (inputs, assumptions, calibration, fidelity defaults, the DEM's numerics, the
+    validity envelope, the shaker; ``$TMPD_DATA_DIR`` if set) and of the simulator's sources
+    (``sim/**/*.py``).
 
     A stored result whose digest differs was computed by another model. The campaign tasks add
     their own module's hash (:func:`file_digest`) to make the point keys' context.
     """
     sim_dir = Path(__file__).resolve().parent
-    return {"data": _digest(data_dir().glob("*.toml")), "sim": _digest(sim_dir.rglob("*.py"))}
+    d = data_dir()
+    return {"data": _digest(p for p in (d / n for n in MODEL_FILES) if p.is_file()), "sim": _digest(sim_dir.rglob("*.py"))}
 
 
 def file_digest(path: str | Path) -> str:

@@ -1392,7 +1392,65 @@ def sensitivity_pages(book, ctx) -> None:
                 ax.grid(alpha=0.3, axis="x")
 
 
+def attribution_pages(book, ctx) -> None:
+    """Per stored fig10 study: what could close Fig. 10's gaps (analysis.attribution)."""
+    for st, att in ctx.attributions:
+        name = st.doc.get("study", "?")
+        title = f"Attribution: what could close Fig. 10's gaps ({name})"
+        if isinstance(att, BaseException):
+            unusable_page(book, title, name, st.path, f"attribution failed: {type(att).__name__}: {att}",
+                          [f"tmpd sensitivity {st.doc.get('file', 'STUDY.toml')} --out {st.path}"])
+            continue
+        sur = att["surrogate"]
+        src = ("the ensemble_fig10 campaign's means over its packings" if ctx.headline is not None
+               else "the fig10 campaign's values (one packing)")
+        rows, col = [], []
+        for m, r in att["reach"].items():
+            k, u = _metric_display(m, METRIC_SETS_UNITS.get(m, ""))
+            gap = None
+            top = r.head(4)
+            for i, (_, x) in enumerate(top.iterrows()):
+                if i == 0:
+                    gap = x["effect"] / x["share_of_gap"] if x["share_of_gap"] else math.nan
+                rows.append([m if i == 0 else "", (f"{_fmt(k * gap, 3)} {u}" if i == 0 else ""),
+                             f"{sur.r2.get(m, math.nan):.2f}" if i == 0 else "", str(x["factor"]).replace("fidelity.", ""),
+                             f"{_fmt(k * x['effect'], 3)} {u}", _pct(x["share_of_gap"], 0),
+                             "yes" if x["closes_alone"] else "no"])
+                col.append([None] * 6 + [GOOD if x["closes_alone"] else None])
+        frows, fcol = [], []
+        for f in att["fits"]:
+            fit = f["fit"]
+            ch = ", ".join(f"{k.replace('fidelity.', '')}={v}" for k, v in f["choices"].items()) or "defaults"
+            vals = "; ".join(f"{n.split('.')[-1]} {_fmt(v, 4)}" for n, v in fit.values.items())
+            res = ", ".join(f"{m} {100 * v:+.1f} pts" for m, v in fit.residual.items())
+            frows.append([ch, vals, res, ", ".join(n.split(".")[-1] for n in fit.at_bound) or "none"])
+            fcol.append([None, None, GOOD if max(abs(v) for v in fit.residual.values()) < 0.02 else WARN, None])
+        cap = [f"Gaps: the paper's number minus the replica's ({src}). For each, the factors of study {name} whose "
+               "change over their range moves the metric most (the study's linear surrogate: least squares over its "
+               "design, r2 its fit; effect: the change across the whole range or, for a choice, the largest switch; "
+               "share: effect / gap; 'closes alone': same sign and at least as large). The surrogate is fitted at the "
+               "study's fidelity; adding its effects to the replica's values assumes they transfer.",
+               "Inverse fit: the particle-side inputs (density, restitution, friction, diameter, count, Poisson's ratio, "
+               "enclosure size) within their ranges that bring both reductions closest to the paper's (bounded linear "
+               "least squares, scipy.optimize.lsq_linear), the structure at its calibrated values, per modelling "
+               "choice; residual in percentage points (green: both within 2 points); 'at bound': inputs the fit "
+               "pushed to an end of the plausible range (a fit that wants more than is plausible)."]
+        with book.page(title, cap, kind="table") as (fig, rect):
+            left, bottom, right, top = rect
+            mid = bottom + 0.45 * (top - bottom)
+            draw_table(fig, (left, mid, right, top), ["metric", "gap", "r2", "factor", "effect", "share", "closes alone"],
+                       rows, widths=[1.3, 1.0, 0.5, 2.3, 1.2, 0.8, 0.9], fontsize=7, colours=col, row_height=0.26,
+                       title="Which factor could close each gap", align=["left", "right", "right", "left", "right",
+                                                                         "right", "left"])
+            draw_table(fig, (left, bottom, right, mid - 0.03), ["modelling choice", "fitted particle-side inputs (SI)",
+                                                                "residual", "at bound"],
+                       frows, widths=[2.0, 5.0, 2.2, 2.0], fontsize=6.5, colours=fcol, row_height=0.3,
+                       wrap_lines={1: 3}, title="Inverse fit to the paper's two reductions",
+                       align=["left", "left", "left", "left"])
+
+
 #: the report's pages, in order
 PAGES = (title_page, inputs_pages, modal_page, calibration_page, sec3_pages, sec3_sweep_page, fig10_page, fig11_page,
          energy_history_page, table3_pages, fig14_page, fig15_page, closure_page, ensemble_page, sensitivity_pages,
+         attribution_pages,
          bench_page, bounds_page, comparison_pages)

@@ -108,3 +108,9 @@ def test_band_check_fails_outside_the_band_and_passes_a_listed_deviation(stored,
     (data / "deviations.toml").unlink()
     with pytest.raises(InputError, match="table3.pd_we has no interval"):
         check_bands(bounds, [stored / "results"])
+
+
+def test_report_attributes_the_gaps_over_the_stored_study(stored, tmp_path):
+    rep = build_report([stored / "results"], tmp_path / "r.pdf")
+    att = [p for p in rep.pages if p.title.startswith("Attribution")]
+    assert [p.kind for p in att] == ["table"], [(p.title, p.kind) for p in rep.pages]
