@@ -198,6 +198,8 @@ def load_study(path: str | Path) -> Study:
             doc = tomllib.load(fh)
     except FileNotFoundError:
         raise InputError(f"study file {str(path)!r}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"study file {str(path)!r}: is a directory; valid: a study TOML file") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"study file {str(path)!r}: not valid TOML text: {exc}") from None
     check_keys("", doc, ("study", "scene", "fidelity", "factors"))

@@ -78,3 +78,11 @@ def test_study_refusals_name_the_key(tmp_path):
     for what, text in bad.items():
         with pytest.raises(InputError, match=words[what]):
             load_study(_write(tmp_path, text, f"{what.replace(' ', '_')}.toml"))
+
+
+def test_study_file_faults_are_one_line_errors(tmp_path):
+    (tmp_path / "bin.toml").write_bytes(b"\xff\xfe\x00binary")
+    for path, words in ((tmp_path / "bin.toml", "not valid TOML"), (tmp_path, "is a directory"),
+                        (tmp_path / "none.toml", "no such file")):
+        with pytest.raises(InputError, match=words):
+            load_study(path)
