@@ -17,9 +17,8 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     bounds = load_bounds()
-    rows = [b for check in CHECKS for b in check(bounds)]
-    if args.results:
-        rows += check_bands(bounds, args.results)
+    bands = check_bands(bounds, args.results) if args.results else []  # stored tables: refused before the rig runs
+    rows = [b for check in CHECKS for b in check(bounds)] + bands
     failed = [b for b in rows if not b.passed]
     if args.json:
         print(dumps({"passed": not failed, "bounds": [b.row() for b in rows]}))
