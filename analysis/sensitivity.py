@@ -53,18 +53,24 @@ def metric_cases(name: str) -> list[dict]:
     return [dict(c) for c in METRIC_SETS[name][0]]
 
 
-def row_metrics(table: pd.DataFrame, name: str, n_rows: int, by: str = "row") -> pd.DataFrame:
+def row_metrics(table: pd.DataFrame, name: str, n_rows: int, by: str = "row", keep_edge: bool = False) -> pd.DataFrame:
     """One row per design row (``row`` 0 .. n_rows - 1) with the metrics of set ``name`` (SI; NaN
-    where the row's search is absent, failed or its peak at the band's edge). ``table`` is the
-    study campaign's table (columns ``row`` and ``case``: the bundles' positions); ``by =
-    "replicate"`` takes the rows of an ensemble campaign of the set's cases (one per packing)."""
+    where the row's search is absent or failed, and where its peak is at the band's edge unless
+    ``keep_edge``: then the search's best run, a lower bound of the peak, counted in the column
+    ``edge_searches``). ``table`` is the study campaign's table (columns ``row`` and ``case``: the
+    bundles' positions); ``by = "replicate"`` takes the rows of an ensemble campaign of the set's
+    cases (one per packing)."""
     cases, units = METRIC_SETS[name]
     out = pd.DataFrame({"row": np.arange(n_rows)})
     for m in units:
         out[m] = np.nan
+    out["edge_searches"] = 0
     if not len(table) or not {by, "case", "peak_amplitude"} <= set(table.columns):
         return out
     t = table.drop_duplicates([by, "case"]).set_index([by, "case"])
+    if "peak_at_edge" in t.columns:
+        edges = t["peak_at_edge"].astype(bool).groupby(level=0).sum()
+        out["edge_searches"] = [int(edges.get(r, 0)) for r in range(n_rows)]
 
     def get(r, c, col):
         try:
@@ -72,7 +78,7 @@ def row_metrics(table: pd.DataFrame, name: str, n_rows: int, by: str = "row") ->
         except KeyError:
             return math.nan
         edge = "peak_at_edge" in t.columns and bool(t.at[(r, c), "peak_at_edge"])
-        return math.nan if edge else float(v)
+        return math.nan if edge and not keep_edge else float(v)
 
     for r in range(n_rows):
         if name == "fig10":

@@ -56,13 +56,15 @@ import pandas as pd
 from tmpd.analysis.jsonio import dumps
 from tmpd.analysis.sensitivity import (METRIC_SETS, SIZE, Factor, metric_cases, morris_design, morris_indices, row_metrics,
                                        sobol_design, sobol_indices)
+from tmpd.analysis.results import load_campaign_table, table_flags
 from tmpd.rig.campaign.runner import run_campaign
 from tmpd.rig.campaign.spec import check_keys
 from tmpd.sim.coupled import Fidelity
 from tmpd.sim.errors import InputError
 from tmpd.sim.parameters import INPUT_SCHEMA, load_inputs
+from tmpd.sim.provenance import model_digest
 
-STUDY_KEYS = ("name", "method", "trajectories", "levels", "base", "seed", "metrics", "description")
+STUDY_KEYS = ("name", "method", "trajectories", "levels", "base", "seed", "metrics", "description", "edge_peaks")
 FACTOR_KEYS = ("range", "lo", "hi", "scale", "integer", "levels", "reason")
 _DIMS = ("enclosure.inner_length", "enclosure.inner_width", "enclosure.inner_height")
 
@@ -108,6 +110,7 @@ class Study:
     levels: int = 4
     base: int = 8
     description: str = ""
+    edge_peaks: str = "drop"
 
     def design(self) -> tuple[pd.DataFrame, np.ndarray]:
         """The design (sampled values per row, in the factors' sampled quantities) and its unit coordinates."""
@@ -217,6 +220,10 @@ def load_study(path: str | Path) -> Study:
         v = st.get(k, 4 if k != "base" else 8)
         if not isinstance(v, int) or isinstance(v, bool) or v < lo:
             raise InputError(f"study.{k} = {v!r}; valid: an integer >= {lo}")
+    edge = st.get("edge_peaks", "drop")
+    if edge not in ("drop", "keep"):
+        raise InputError(f"study.edge_peaks = {edge!r}; valid: 'drop' (a search whose peak is at its band's edge "
+                         "gives no value) or 'keep' (its best run: a lower bound of the peak)")
     inputs = load_inputs()
     facs = doc.get("factors", {})
     if not isinstance(facs, dict) or len(facs) < 2:
@@ -228,7 +235,7 @@ def load_study(path: str | Path) -> Study:
     study = Study(path=path.resolve(), name=st["name"], method=method, seed=seed, metrics=st["metrics"],
                   factors=factors, scene=dict(doc.get("scene", {})), fidelity=dict(doc.get("fidelity", {})),
                   trajectories=st.get("trajectories", 4), levels=st.get("levels", 4), base=st.get("base", 8),
-                  description=st.get("description", ""))
+                  description=st.get("description", ""), edge_peaks=edge)
     study.design()  # the design's own checks (levels even, base a power of two), before anything runs
     return study
 
@@ -294,6 +301,8 @@ class StudyResult:
     indices: pd.DataFrame | None = None
     missing: dict = field(default_factory=dict)
     wall_s: float = 0.0
+    flags: list = field(default_factory=list)  # the stored table's flags (stale, incomplete, ...), text
+    edge_searches: int = 0  # searches whose peak is at their band's edge (kept as lower bounds, or dropped)
 
     def to_dict(self) -> dict:
         return {"study": self.study.name, "file": str(self.study.path), "method": self.study.method,
@@ -303,12 +312,16 @@ class StudyResult:
                      "levels": list(f.factor.levels) or None, "reason": f.reason} for f in self.study.factors],
                 "rows": self.rows, "campaign": self.campaign,
                 "indices": None if self.indices is None else self.indices.to_dict(orient="records"),
-                "missing": self.missing, "wall_s": self.wall_s}
+                "missing": self.missing, "wall_s": self.wall_s, "flags": self.flags,
+                "edge_peaks": self.study.edge_peaks, "edge_searches": self.edge_searches}
 
 
 def run_study(path: str | Path, out: str | Path | None = None, workers: int | None = None,
-              scheduler: str | None = None, dry_run: bool = False, stream=None) -> StudyResult:
-    """Run (or resume) a study (module docstring) into ``out`` (default ``results/<name>``)."""
+              scheduler: str | None = None, dry_run: bool = False, stream=None, stored: bool = False) -> StudyResult:
+    """Run (or resume) a study (module docstring) into ``out`` (default ``results/<name>``).
+
+    ``stored``: run nothing; derive the metrics and indices from the stored table as it is, its
+    flags (a table computed by another model is ``stale``) kept in the result and printed."""
     t0 = time.monotonic()
     stream = stream if stream is not None else sys.stderr
     study = load_study(path)
@@ -324,12 +337,27 @@ def run_study(path: str | Path, out: str | Path | None = None, workers: int | No
     shown.to_csv(out / "design.csv", index=False)
     cfile = out / "campaign.toml"
     cfile.write_text(campaign_text(study, design))
-    summary = run_campaign(cfile, workers=workers, scheduler=scheduler, out=out, stream=stream, dry_run=dry_run)
-    res = StudyResult(study, out.resolve(), len(design), summary.to_dict())
-    if not dry_run and summary.table:
-        table = pd.read_parquet(summary.table)
-        metrics = row_metrics(table, study.metrics, max(where) + 1).iloc[where].reset_index(drop=True)
+    table_path = out / f"{study.name}.parquet"
+    if stored:
+        if not table_path.is_file():
+            raise InputError(f"--stored: no table {table_path}; valid: a folder where this study ran "
+                             f"(tmpd sensitivity {path} --out {out})")
+        t = load_campaign_table(table_path, study.name, lambda _n: cfile)
+        flags = [f"{f.kind}: {f.text}" for f in table_flags(t, model_digest())]
+        res = StudyResult(study, out.resolve(), len(design), {"total": len(t.frame), "skipped": len(t.frame),
+                                                                "run": 0, "failed": 0, "table": str(table_path)},
+                          flags=flags)
+    else:
+        summary = run_campaign(cfile, workers=workers, scheduler=scheduler, out=out, stream=stream, dry_run=dry_run)
+        res = StudyResult(study, out.resolve(), len(design), summary.to_dict())
+        table_path = Path(summary.table) if summary.table else None
+    if not dry_run and table_path is not None and table_path.is_file():
+        table = pd.read_parquet(table_path)
+        metrics = row_metrics(table, study.metrics, max(where) + 1,
+                              keep_edge=study.edge_peaks == "keep").iloc[where].reset_index(drop=True)
         metrics["row"] = np.arange(len(design))
+        res.edge_searches = int(metrics["edge_searches"].sum())
+        metrics = metrics.drop(columns="edge_searches")
         metrics.to_csv(out / "metrics.csv", index=False)
         res.metrics = metrics
         parts = []

@@ -20,11 +20,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", metavar="ADDR", default=None,
                         help="run on Dask: 'local' for a LocalCluster on loopback, or tcp://HOST:PORT")
     parser.add_argument("--dry-run", action="store_true", help="validate the study and its points; run nothing")
+    parser.add_argument("--stored", action="store_true",
+                        help="run nothing: derive the metrics and indices from the stored table as it is (its flags, "
+                             "such as stale: computed by another model, are printed and kept in study.json)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
 def run(args: argparse.Namespace) -> int:
-    res = run_study(args.file, args.out, args.workers, args.scheduler, args.dry_run)
+    res = run_study(args.file, args.out, args.workers, args.scheduler, args.dry_run, stored=args.stored)
     if args.json:
         print(dumps(res.to_dict()))
         return 0 if not res.missing and res.campaign.get("failed", 0) == 0 else 1
@@ -32,6 +35,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"tmpd sensitivity: {res.study.name}: {res.study.method}, {len(res.study.factors)} factors, "
           f"{res.rows} design rows, {c['total']} points ({c['skipped']} stored, {c.get('run', 0)} run, "
           f"{c.get('failed', 0)} failed); {res.wall_s:.1f} s; out {res.out}")
+    for f in res.flags:
+        print(f"tmpd sensitivity: stored table flagged: {f}")
+    if res.edge_searches:
+        print(f"tmpd sensitivity: {res.edge_searches} searches peaked at their band's edge: "
+              + ("kept as lower bounds of the peak (study.edge_peaks = 'keep')" if res.study.edge_peaks == "keep"
+                 else "their metrics dropped (study.edge_peaks = 'drop')"))
     if args.dry_run:
         return 0
     units = METRIC_SETS[res.study.metrics][1]
