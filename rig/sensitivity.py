@@ -342,17 +342,17 @@ def run_study(path: str | Path, out: str | Path | None = None, workers: int | No
         if not table_path.is_file():
             raise InputError(f"--stored: no table {table_path}; valid: a folder where this study ran "
                              f"(tmpd sensitivity {path} --out {out})")
-        t = load_campaign_table(table_path, study.name, lambda _n: cfile)
-        flags = [f"{f.kind}: {f.text}" for f in table_flags(t, model_digest())]
-        res = StudyResult(study, out.resolve(), len(design), {"total": len(t.frame), "skipped": len(t.frame),
-                                                                "run": 0, "failed": 0, "table": str(table_path)},
-                          flags=flags)
+        n = len(pd.read_parquet(table_path, columns=["key"]))
+        res = StudyResult(study, out.resolve(), len(design), {"total": n, "skipped": n, "run": 0, "failed": 0,
+                                                                "table": str(table_path)})
     else:
         summary = run_campaign(cfile, workers=workers, scheduler=scheduler, out=out, stream=stream, dry_run=dry_run)
         res = StudyResult(study, out.resolve(), len(design), summary.to_dict())
         table_path = Path(summary.table) if summary.table else None
     if not dry_run and table_path is not None and table_path.is_file():
-        table = pd.read_parquet(table_path)
+        t = load_campaign_table(table_path, study.name, lambda _n: cfile)
+        res.flags = [f.text for f in table_flags(t, model_digest())]
+        table = t.frame
         metrics = row_metrics(table, study.metrics, max(where) + 1,
                               keep_edge=study.edge_peaks == "keep").iloc[where].reset_index(drop=True)
         metrics["row"] = np.arange(len(design))

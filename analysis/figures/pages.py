@@ -1361,10 +1361,15 @@ def sensitivity_pages(book, ctx) -> None:
                    if morris else "Bars: first-order S1 (light) and total ST (dark) with their 95 % bootstrap "
                    "half-widths: the share of the metric's variance that the factor explains alone / with its "
                    "interactions.")),
+               (f"{doc['edge_searches']} of the searches peaked at their band's edge: "
+                + ("kept as their best run, a lower bound of the peak (study.edge_peaks = 'keep')."
+                   if doc.get("edge_peaks") == "keep" else "their metrics dropped.") if doc.get("edge_searches") else ""),
                f"Study file {doc.get('file', '?')}; results in {st.path} ({st.mtime})"
                + (f"; {wall / 60:.1f} min wall" if isinstance(wall, (int, float)) else "")
                + f". Campaign fidelity: {', '.join(f'{k} = {v}' for k, v in (camp.get('fidelity') or {}).items()) or 'see the study file'}."]
-        with book.page(t, cap, kind="figure") as (fig, rect):
+        banner = [("bad" if f.startswith("stale") or f.startswith("incomplete") else "unknown", f"study table: {f}")
+                  for f in doc.get("flags") or []]
+        with book.page(t, cap, kind="figure", banner=banner) as (fig, rect):
             ncol = 3
             nrow = max(1, math.ceil(len(metrics) / ncol))
             gs = _grid(fig, rect, nrow, ncol, wspace=1.1, hspace=0.45)

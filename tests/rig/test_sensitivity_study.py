@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import math
 
+import pandas as pd
 import pytest
+
+from tmpd.analysis.sensitivity import row_metrics
 
 from tmpd.rig.sensitivity import load_study, run_study
 from tmpd.sim.errors import InputError
@@ -86,3 +89,24 @@ def test_study_file_faults_are_one_line_errors(tmp_path):
                         (tmp_path / "none.toml", "no such file")):
         with pytest.raises(InputError, match=words):
             load_study(path)
+
+
+def test_stored_analysis_runs_nothing_and_says_how_current_the_table_is(tmp_path):
+    first = run_study(_write(tmp_path, STUDY), out=tmp_path / "out", workers=1)
+    again = run_study(tmp_path / "study.toml", out=tmp_path / "out", stored=True)
+    assert again.campaign["run"] == 0 and again.metrics.equals(first.metrics)
+    assert again.flags == first.flags and not any(f.startswith("stale") for f in again.flags)
+    with pytest.raises(InputError, match="--stored: no table"):
+        run_study(tmp_path / "study.toml", out=tmp_path / "elsewhere", stored=True)
+
+
+def test_edge_peaks_are_dropped_or_kept_as_lower_bounds():
+    table = pd.DataFrame({"row": [0, 0, 0, 0, 1, 1, 1, 1], "case": [0, 1, 2, 3] * 2,
+                          "peak_amplitude": [10.0, 6.0, 2.0, 1.0, 10.0, 7.0, 2.5, 1.0],
+                          "peak_frequency": [7.1, 7.0, 5.6, 9.9, 7.1, 7.0, 5.6, 9.9],
+                          "peak_at_edge": [False, True, False, False, False, False, False, False]})
+    drop = row_metrics(table, "fig10", 2)
+    keep = row_metrics(table, "fig10", 2, keep_edge=True)
+    assert math.isnan(drop.at[0, "pd_peak"]) and keep.at[0, "pd_peak"] == 6.0
+    assert list(keep["edge_searches"]) == [1, 0] and drop.at[1, "pd_reduction"] == pytest.approx(0.3)
+    assert keep.at[0, "tmpd_peak"] == 2.0 and keep.at[0, "tmpd_reduction"] == pytest.approx(0.8)
