@@ -112,16 +112,16 @@ def surrogate(factors: list[FactorRange], design: pd.DataFrame, metrics: pd.Data
 
 def reach(sur: Surrogate, metric: str, gap: float) -> pd.DataFrame:
     """Per factor: the largest change of ``metric`` over the factor's range (``effect``, signed, the
-    metric's unit), and whether that alone can close ``gap`` (paper minus replica: same sign, at
+    metric's unit; a discrete factor: the switch from its first choice, the model's, to the other choice
+    that moves the metric most towards the gap), and whether that alone can close ``gap`` (paper minus replica: same sign, at
     least as large); sorted by ``|effect|``."""
     c = sur.coef[metric]
     rows = []
     for f in sur.factors:
         if f.levels:
-            vals = [0.0] + [float(c[k]) for k in f.columns()]
-            # the largest switch between any two choices, signed as the gap wants it
-            best = max(((b - a) for a in vals for b in vals), key=lambda d: d * math.copysign(1, gap) if gap else abs(d))
-            eff = best
+            # from the first choice (the model's) to the other choice that moves the metric most towards the gap
+            vals = [float(c[k]) for k in f.columns()]
+            eff = max(vals, key=lambda d: d * math.copysign(1, gap)) if gap else max(vals, key=abs)
         else:
             eff = float(c[f.name])
         closes = bool(gap and eff * gap > 0 and abs(eff) >= abs(gap)) or (gap == 0)
@@ -203,20 +203,52 @@ def study_surrogate(doc: dict, design: pd.DataFrame, metrics: pd.DataFrame) -> S
     return surrogate(ranges, design, metrics, sampled=sampled)
 
 
+def morris_surrogate(doc: dict, indices: pd.DataFrame, levels: int = 4) -> Surrogate:
+    """The first-order additive surrogate of a Morris study: each factor's coefficient its mean elementary
+    effect ``mu`` (the metric's change per the factor's whole range; a discrete factor's switch from its
+    first to each other choice: ``mu`` times the design's step, 2/3 at 4 levels). No intercept: the
+    level is the caller's ``offset``. Where ``sigma`` is comparable with ``mu*`` the factor's effect
+    depends on where the others are (an interaction or a curvature) and the additive model is rough;
+    :func:`attribution` reports ``sigma / mu*`` beside each effect."""
+    ranges = factor_ranges(doc["factors"])
+    step = levels / (2.0 * (levels - 1))
+    cols = ["intercept"] + [c for f in ranges for c in f.columns()]
+    coef = {}
+    for m, g in indices.groupby("metric", sort=False):
+        mu = dict(zip(g["factor"], g["mu"]))
+        v = [0.0]
+        for f in ranges:
+            v += [step * float(mu.get(f.name, 0.0))] * len(f.levels[1:]) if f.levels else [float(mu.get(f.name, 0.0))]
+        coef[m] = v
+    return Surrogate(ranges, pd.DataFrame(coef, index=cols), n=0)
+
+
 def attribution(doc: dict, design: pd.DataFrame, metrics: pd.DataFrame, replica: dict, paper: dict,
-                nominal: dict) -> dict:
+                nominal: dict, indices: pd.DataFrame | None = None) -> dict:
     """Fig. 10's gaps attributed over a stored fig10 study.
 
     ``replica``: metric -> the replica's value the gap is measured from (the full-fidelity ensemble's
     mean, SI); ``paper``: metric -> the paper's; ``nominal``: factor -> the model's value (SI; discrete:
     its choice). Returns ``surrogate`` (the fit), ``reach`` (metric -> :func:`reach` table for the gap
     paper - replica) and ``fits`` (one row per modelling choice: the particle-side inputs fitted to both
-    reductions, with the surrogate's level moved to the replica's (the effects transferred)."""
-    sur = study_surrogate(doc, design, metrics)
-    out = {"surrogate": sur, "reach": {}, "fits": []}
+    reductions, with the surrogate's level moved to the replica's (the effects transferred).
+
+    With a Morris study's ``indices`` the surrogate is :func:`morris_surrogate` (its mean elementary
+    effects: the screening's own estimate of each factor's effect, robust to the other factors'
+    nonlinearity, which a least-squares fit over the trajectories is not), and each reach row gains
+    ``mu_star`` and ``sigma_ratio`` (sigma / mu*); otherwise the least-squares :func:`study_surrogate`."""
+    morris = indices is not None and doc.get("method") == "morris" and len(indices)
+    sur = morris_surrogate(doc, indices, int(doc.get("levels", 4))) if morris else study_surrogate(doc, design, metrics)
+    out = {"surrogate": sur, "reach": {}, "fits": [], "kind": "morris" if morris else "least squares"}
     for m in GAP_KEYS:
         if m in sur.coef.columns and m in replica and m in paper:
-            out["reach"][m] = reach(sur, m, paper[m] - replica[m])
+            r = reach(sur, m, paper[m] - replica[m])
+            if morris:
+                g = indices[indices["metric"] == m].set_index("factor")
+                r["mu_star"] = [float(g.at[f, "mu_star"]) if f in g.index else math.nan for f in r["factor"]]
+                r["sigma_ratio"] = [float(g.at[f, "sigma"] / g.at[f, "mu_star"]) if f in g.index and g.at[f, "mu_star"]
+                                    else math.nan for f in r["factor"]]
+            out["reach"][m] = r
     at0 = {f.name: nominal.get(f.name) for f in sur.factors}
     for f in sur.factors:
         if at0[f.name] is None:

@@ -668,7 +668,7 @@ def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units
             row.update(lo=None, hi=None, sd=None, n=None, inside=None)
             if iv is not None and iv.n > 1:
                 row.update(lo=iv.lo / factor, hi=iv.hi / factor, sd=iv.sd / factor, n=iv.n,
-                           inside=bool(iv.lo <= pv <= iv.hi))
+                           inside=bool(iv.lo - 1e-9 * abs(pv) <= pv <= iv.hi + 1e-9 * abs(pv)))
             rows.append(row)
     return rows
 

@@ -118,7 +118,7 @@ def _attributions(studies, head, replica: dict, inputs, defaults: dict, paper: d
             nominal[n] = (defaults.get(n.split(".", 1)[1]) if n.startswith("fidelity.") else 0.0 if n == SIZE
                           else inputs[n] if n in inputs else None)
         try:
-            out.append((st, attribution(st.doc, st.design, st.metrics, vals, pv, nominal)))
+            out.append((st, attribution(st.doc, st.design, st.metrics, vals, pv, nominal, st.indices)))
         except Exception as exc:  # noqa: BLE001 - the page says why; the others go on
             out.append((st, exc))
     return out

@@ -52,6 +52,7 @@ CAMPAIGNS: dict[str, str] = {
 #: campaigns the report uses when stored and does not miss when not: the ensembles of "How sure"
 OPTIONAL: dict[str, str] = {
     "ensemble_fig10": "Fig. 10's peaks at 0.11 N over independent packings (the headline numbers' intervals)",
+    "attribution_fig10": "Fig. 10's PD and TMPD peaks at 0.11 N at the particle-side extreme and per modelling choice",
 }
 
 #: campaign name -> the columns its pages and derivations read (checked when the table is loaded; ``mode``

@@ -306,6 +306,8 @@ class StudyResult:
 
     def to_dict(self) -> dict:
         return {"study": self.study.name, "file": str(self.study.path), "method": self.study.method,
+                "trajectories": self.study.trajectories, "levels": self.study.levels, "base": self.study.base,
+                "seed": self.study.seed,
                 "metrics_set": self.study.metrics, "out": str(self.out), "factors": [
                     {"name": f.name, "lo": None if f.factor.discrete else f.factor.lo,
                      "hi": None if f.factor.discrete else f.factor.hi, "scale": f.scale,

@@ -1397,6 +1397,29 @@ def sensitivity_pages(book, ctx) -> None:
                 ax.grid(alpha=0.3, axis="x")
 
 
+def _attribution_runs(ctx, t):
+    """Header and rows of the attribution_fig10 campaign's runs: each setting's PD and TMPD reductions."""
+    f = t.runs
+    base = float(ctx.paper["sec4.fig10_baseline_peak"].value)
+    if ctx.headline is not None:
+        s = ctx.headline[1].set_index("metric")
+        base = float(s.at["baseline_peak", "mean"]) if "baseline_peak" in s.index else base
+    ref = {m: float(ctx.headline[1].set_index("metric").at[m, "mean"]) for m in ("pd_reduction", "tmpd_reduction")} \
+        if ctx.headline is not None else {}
+    rows = []
+    spec = (t.spec or {}).get("sweep", {}).get("setting", [])
+    for sk, g in f.groupby("setting", sort=True):
+        what = spec[int(sk)] if int(sk) < len(spec) else sk
+        label = "; ".join(f"{k.split('.')[-1]}={v}" for d in (what.values() if isinstance(what, dict) else [])
+                          for k, v in d.items()) if isinstance(what, dict) else str(what)
+        red = {c: 1 - float(g[g["config"] == c]["peak_amplitude"].max()) / base for c in ("pd", "tmpd")
+               if (g["config"] == c).any()}
+        rows.append([label] + [f"{100 * red[c]:.2f} %" + (f" ({100 * (red[c] - ref[c + '_reduction']):+.2f} pts)"
+                                                           if c + "_reduction" in ref else "") if c in red else "-"
+                               for c in ("pd", "tmpd")])
+    return (["setting", "PD reduction (vs ensemble mean)", "TMPD mode-1 reduction (vs ensemble mean)"], rows)
+
+
 def attribution_pages(book, ctx) -> None:
     """Per stored fig10 study: what could close Fig. 10's gaps (analysis.attribution)."""
     for st, att in ctx.attributions:
@@ -1407,21 +1430,22 @@ def attribution_pages(book, ctx) -> None:
                           [f"tmpd sensitivity {st.doc.get('file', 'STUDY.toml')} --out {st.path}"])
             continue
         sur = att["surrogate"]
+        morris = att.get("kind") == "morris"
         src = ("the ensemble_fig10 campaign's means over its packings" if ctx.headline is not None
                else "the fig10 campaign's values (one packing)")
         rows, col = [], []
         for m, r in att["reach"].items():
             k, u = _metric_display(m, METRIC_SETS_UNITS.get(m, ""))
-            gap = None
             top = r.head(4)
+            gap = next((x["effect"] / x["share_of_gap"] for _, x in top.iterrows() if x["share_of_gap"]), math.nan)
             for i, (_, x) in enumerate(top.iterrows()):
-                if i == 0:
-                    gap = x["effect"] / x["share_of_gap"] if x["share_of_gap"] else math.nan
+                fit = (f"{x['sigma_ratio']:.2f}" if morris and math.isfinite(x.get("sigma_ratio", math.nan)) else
+                       "-" if morris else f"{sur.r2.get(m, math.nan):.2f}")
                 rows.append([m if i == 0 else "", (f"{_fmt(k * gap, 3)} {u}" if i == 0 else ""),
-                             f"{sur.r2.get(m, math.nan):.2f}" if i == 0 else "", str(x["factor"]).replace("fidelity.", ""),
-                             f"{_fmt(k * x['effect'], 3)} {u}", _pct(x["share_of_gap"], 0),
+                             str(x["factor"]).replace("fidelity.", ""), f"{_fmt(k * x['effect'], 3)} {u}",
+                             (f"{_fmt(k * x['mu_star'], 3)} {u}" if morris else "-"), fit, _pct(x["share_of_gap"], 0),
                              "yes" if x["closes_alone"] else "no"])
-                col.append([None] * 6 + [GOOD if x["closes_alone"] else None])
+                col.append([None] * 7 + [GOOD if x["closes_alone"] else None])
         frows, fcol = [], []
         for f in att["fits"]:
             fit = f["fit"]
@@ -1431,10 +1455,13 @@ def attribution_pages(book, ctx) -> None:
             frows.append([ch, vals, res, ", ".join(n.split(".")[-1] for n in fit.at_bound) or "none"])
             fcol.append([None, None, GOOD if max(abs(v) for v in fit.residual.values()) < 0.02 else WARN, None])
         cap = [f"Gaps: the paper's number minus the replica's ({src}). For each, the factors of study {name} whose "
-               "change over their range moves the metric most (the study's linear surrogate: least squares over its "
-               "design, r2 its fit; effect: the change across the whole range or, for a choice, the largest switch; "
-               "share: effect / gap; 'closes alone': same sign and at least as large). The surrogate is fitted at the "
-               "study's fidelity; adding its effects to the replica's values assumes they transfer.",
+               "change over their range moves the metric most: "
+               + ("effect = Morris' mean elementary effect mu (signed; a choice: its switch), mu* its mean absolute "
+                  "value, sigma/mu* near or above 1: the effect depends on the other factors (the additive estimate is "
+                  "rough)" if morris else "the study's linear least-squares surrogate (fit: its r2)")
+               + "; share: effect / gap; 'closes alone': same sign and at least as large. The effects are the study's "
+               "fidelity's; adding them to the replica's values assumes they transfer: the full-fidelity runs below "
+               "test that.",
                "Inverse fit: the particle-side inputs (density, restitution, friction, diameter, count, Poisson's ratio, "
                "enclosure size) within their ranges that bring both reductions closest to the paper's (bounded linear "
                "least squares, scipy.optimize.lsq_linear), the structure at its calibrated values, per modelling "
@@ -1443,15 +1470,21 @@ def attribution_pages(book, ctx) -> None:
         with book.page(title, cap, kind="table") as (fig, rect):
             left, bottom, right, top = rect
             mid = bottom + 0.45 * (top - bottom)
-            draw_table(fig, (left, mid, right, top), ["metric", "gap", "r2", "factor", "effect", "share", "closes alone"],
-                       rows, widths=[1.3, 1.0, 0.5, 2.3, 1.2, 0.8, 0.9], fontsize=7, colours=col, row_height=0.26,
-                       title="Which factor could close each gap", align=["left", "right", "right", "left", "right",
-                                                                         "right", "left"])
-            draw_table(fig, (left, bottom, right, mid - 0.03), ["modelling choice", "fitted particle-side inputs (SI)",
-                                                                "residual", "at bound"],
+            draw_table(fig, (left, mid, right, top), ["metric", "gap", "factor", "effect", "mu*",
+                                                      "sigma/mu*" if morris else "fit r2", "share", "closes alone"],
+                       rows, widths=[1.2, 0.9, 2.3, 1.1, 1.0, 0.7, 0.7, 0.8], fontsize=7, colours=col, row_height=0.26,
+                       title="Which factor could close each gap (screening)",
+                       align=["left", "right", "left", "right", "right", "right", "right", "left"])
+            low = bottom + 0.2 * (top - bottom) if ctx.rs.get("attribution_fig10") is not None else bottom
+            draw_table(fig, (left, low, right, mid - 0.03), ["modelling choice", "fitted particle-side inputs (SI)",
+                                                             "residual", "at bound"],
                        frows, widths=[2.0, 5.0, 2.2, 2.0], fontsize=6.5, colours=fcol, row_height=0.3,
-                       wrap_lines={1: 3}, title="Inverse fit to the paper's two reductions",
+                       wrap_lines={1: 3, 2: 2, 3: 2}, title="Inverse fit to the paper's two reductions (screening surrogate)",
                        align=["left", "left", "left", "left"])
+            at = ctx.rs.get("attribution_fig10")
+            if at is not None:
+                draw_table(fig, (left, bottom, right, low - 0.03), *_attribution_runs(ctx, at), fontsize=6.5,
+                           row_height=0.26, title="Full fidelity: the searches themselves (attribution_fig10)")
 
 
 #: the report's pages, in order

@@ -6,12 +6,11 @@ the continuous factors to targets the function reaches inside the ranges returns
 them, and a target beyond the ranges ends at a bound with the residual the bound leaves."""
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 import pytest
 
-from tmpd.analysis.attribution import FactorRange, inverse_fit, reach, surrogate
-from tmpd.analysis.sensitivity import Factor, morris_design
+from tmpd.analysis.attribution import FactorRange, inverse_fit, morris_surrogate, reach, surrogate
+from tmpd.analysis.sensitivity import Factor, morris_design, morris_indices
 from tmpd.sim.errors import InputError
 
 FACTORS = [Factor("a", 1.0, 3.0), Factor("b", -2.0, 2.0), Factor("law", levels=("coulomb", "mindlin"))]
@@ -62,3 +61,28 @@ def test_inverse_fit_refuses_what_it_cannot_fit(fitted):
         inverse_fit(sur, {"y1": 1.0}, free=["law"], at={"a": 1.0, "b": 0.0})
     with pytest.raises(InputError, match="no value for b"):
         inverse_fit(sur, {"y1": 1.0}, free=["a"], at={"law": "coulomb"})
+
+
+def test_a_choice_reaches_from_the_models_choice_only():
+    three = [FactorRange("a", 0.0, 1.0), FactorRange("law", levels=("x", "y", "z"))]
+    design = pd.DataFrame({"a": [0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.5], "law": ["x", "x", "y", "y", "z", "z", "x"]})
+    y = pd.DataFrame({"m": 1.0 * design["a"] + design["law"].map({"x": 0.0, "y": -0.3, "z": 0.2})})
+    sur = surrogate(three, design, y)
+    # towards a negative gap the switch x -> y (-0.3), towards a positive one x -> z (+0.2): never y -> z
+    assert reach(sur, "m", gap=-1.0).set_index("factor").at["law", "effect"] == pytest.approx(-0.3)
+    assert reach(sur, "m", gap=+1.0).set_index("factor").at["law", "effect"] == pytest.approx(0.2)
+
+
+def test_the_morris_surrogate_is_the_mean_effects_of_a_linear_function(fitted):
+    design, _ = fitted
+    unit = morris_design(FACTORS, trajectories=4, seed=5)[1]
+    rows = []
+    for m in ("y1", "y2"):
+        g = morris_indices(FACTORS, unit, truth(design)[m].to_numpy())
+        g.insert(0, "metric", m)
+        rows.append(g)
+    doc = {"factors": [{"name": "a", "lo": 1.0, "hi": 3.0}, {"name": "b", "lo": -2.0, "hi": 2.0},
+                       {"name": "law", "levels": ["coulomb", "mindlin"]}]}
+    sur = morris_surrogate(doc, pd.concat(rows))
+    assert sur.coef.loc["a", "y1"] == pytest.approx(0.4) and sur.coef.loc["b", "y2"] == pytest.approx(2.0)
+    assert sur.coef.loc["law=mindlin", "y1"] == pytest.approx(0.1) and sur.coef.loc["law=mindlin", "y2"] == pytest.approx(-0.4)
