@@ -110,3 +110,12 @@ def test_edge_peaks_are_dropped_or_kept_as_lower_bounds():
     assert math.isnan(drop.at[0, "pd_peak"]) and keep.at[0, "pd_peak"] == 6.0
     assert list(keep["edge_searches"]) == [1, 0] and drop.at[1, "pd_reduction"] == pytest.approx(0.3)
     assert keep.at[0, "tmpd_peak"] == 2.0 and keep.at[0, "tmpd_reduction"] == pytest.approx(0.8)
+
+
+def test_a_study_on_dask_gives_the_serial_indices(tmp_path):
+    pytest.importorskip("distributed")
+    serial = run_study(_write(tmp_path, STUDY), out=tmp_path / "serial", workers=1)
+    dask = run_study(tmp_path / "study.toml", out=tmp_path / "dask", scheduler="local", workers=2)
+    assert dask.campaign["executor"] == "dask" and dask.campaign["failed"] == 0
+    pd.testing.assert_frame_equal(dask.metrics, serial.metrics)
+    pd.testing.assert_frame_equal(dask.indices, serial.indices)
