@@ -96,9 +96,10 @@ class Report:
 
 
 def _attributions(studies, head, replica: dict, inputs, defaults: dict, paper: dict) -> list:
-    """analysis.attribution.attribution of each stored fig10 study with metrics, from the replica's values:
-    the ensemble_fig10 means when stored (``head``), else the fig10 campaign's values. ``[(study, result
-    or the exception)]``."""
+    """analysis.attribution.attribution of each stored fig10 Morris study with metrics and indices (the
+    screening over every factor: its mean effects are the first-order estimate the attribution uses; a
+    Sobol' study of a few factors has none), from the replica's values: the ensemble_fig10 means when
+    stored (``head``), else the fig10 campaign's values. ``[(study, result or the exception)]``."""
     out = []
     vals = {}
     if head is not None:
@@ -110,7 +111,8 @@ def _attributions(studies, head, replica: dict, inputs, defaults: dict, paper: d
                 vals[m] = float(v.value)
     pv = {m: float(paper[k].value) for m, k in GAP_KEYS.items() if k in paper}
     for st in studies:
-        if st.doc.get("metrics_set") != "fig10" or st.metrics is None or st.design is None:
+        if (st.doc.get("metrics_set") != "fig10" or st.doc.get("method") != "morris" or st.metrics is None
+                or st.design is None or st.indices is None):
             continue
         nominal = {}
         for f in st.doc.get("factors", []):
