@@ -303,6 +303,7 @@ class StudyResult:
     wall_s: float = 0.0
     flags: list = field(default_factory=list)  # the stored table's flags (stale, incomplete, ...), text
     edge_searches: int = 0  # searches whose peak is at their band's edge (kept as lower bounds, or dropped)
+    span_s: float = math.nan  # s, the stored points' first start to last finish (their manifests)
 
     def to_dict(self) -> dict:
         return {"study": self.study.name, "file": str(self.study.path), "method": self.study.method,
@@ -315,7 +316,8 @@ class StudyResult:
                 "rows": self.rows, "campaign": self.campaign,
                 "indices": None if self.indices is None else self.indices.to_dict(orient="records"),
                 "missing": self.missing, "wall_s": self.wall_s, "flags": self.flags,
-                "edge_peaks": self.study.edge_peaks, "edge_searches": self.edge_searches}
+                "edge_peaks": self.study.edge_peaks, "edge_searches": self.edge_searches,
+                "span_s": None if math.isnan(self.span_s) else self.span_s}
 
 
 def run_study(path: str | Path, out: str | Path | None = None, workers: int | None = None,
@@ -354,6 +356,7 @@ def run_study(path: str | Path, out: str | Path | None = None, workers: int | No
     if not dry_run and table_path is not None and table_path.is_file():
         t = load_campaign_table(table_path, study.name, lambda _n: cfile)
         res.flags = [f.text for f in table_flags(t, model_digest())]
+        res.span_s = float(t.span_s)
         table = t.frame
         metrics = row_metrics(table, study.metrics, max(where) + 1,
                               keep_edge=study.edge_peaks == "keep").iloc[where].reset_index(drop=True)

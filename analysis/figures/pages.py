@@ -1350,7 +1350,7 @@ def sensitivity_pages(book, ctx) -> None:
         metrics = [m for m in STUDY_METRICS if m in set(idx["metric"])][:6]
         units = {m: METRIC_SETS_UNITS.get(m, "") for m in metrics}
         camp = doc.get("campaign") or {}
-        wall = doc.get("wall_s")
+        wall = doc.get("span_s") if isinstance(doc.get("span_s"), (int, float)) else doc.get("wall_s")
         fac = doc.get("factors") or []
         cap = [(f"{'Morris elementary effects' if morris else 'Sobol indices'} of each metric to each factor "
                 f"({len(fac)} factors, {doc.get('rows', '?')} design rows, {camp.get('total', '?')} peak searches; "
@@ -1365,7 +1365,7 @@ def sensitivity_pages(book, ctx) -> None:
                 + ("kept as their best run, a lower bound of the peak (study.edge_peaks = 'keep')."
                    if doc.get("edge_peaks") == "keep" else "their metrics dropped.") if doc.get("edge_searches") else ""),
                f"Study file {doc.get('file', '?')}; results in {st.path} ({st.mtime})"
-               + (f"; {wall / 60:.1f} min wall" if isinstance(wall, (int, float)) else "")
+               + (f"; its points ran over {wall / 60:.1f} min" if isinstance(wall, (int, float)) else "")
                + f". Campaign fidelity: {', '.join(f'{k} = {v}' for k, v in (camp.get('fidelity') or {}).items()) or 'see the study file'}."]
         banner = [("bad" if f.startswith("stale") or f.startswith("incomplete") else "unknown", f"study table: {f}")
                   for f in doc.get("flags") or []]
