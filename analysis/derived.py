@@ -45,6 +45,7 @@ from tmpd.analysis.accuracy import choose, compare
 from tmpd.analysis.bounds import SIMULATED_CHECKS, check_modal
 from tmpd.analysis.energy import table3, table4
 from tmpd.analysis.frf import find_peak, frequency_shift, shift_trend, suppression_ratio
+from tmpd.analysis.uncertainty import ROUNDING, agrees
 from tmpd.analysis.sec3 import sec3_claims, sec3_peaks, sec3_shift, sweep_comparison
 from tmpd.analysis.results import BENCHMARKS, CAMPAIGNS, OPTIONAL, BenchFiles, CampaignTable, ResultSet, StoredCheck, campaign_command
 from tmpd.sim.errors import InputError
@@ -668,7 +669,7 @@ def comparison_rows(rs: ResultSet, replica: dict[str, Value], paper: dict, units
             row.update(lo=None, hi=None, sd=None, n=None, inside=None)
             if iv is not None and iv.n > 1:
                 row.update(lo=iv.lo / factor, hi=iv.hi / factor, sd=iv.sd / factor, n=iv.n,
-                           inside=bool(iv.lo - 1e-9 * abs(pv) <= pv <= iv.hi + 1e-9 * abs(pv)))
+                           inside=agrees(iv, pv, ROUNDING))
             rows.append(row)
     return rows
 

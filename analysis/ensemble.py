@@ -20,7 +20,7 @@ import pandas as pd
 from tmpd.analysis.derived import fig11_ratios, peak_rows, replica_values, source_campaign
 from tmpd.analysis.results import ResultSet
 from tmpd.analysis.sensitivity import METRIC_SETS, row_metrics
-from tmpd.analysis.uncertainty import Interval, interval
+from tmpd.analysis.uncertainty import ROUNDING, Interval, agrees, interval
 
 
 def replicate_count(rs: ResultSet) -> dict[str, int]:
@@ -127,12 +127,6 @@ PAPER_KEYS = {"baseline_peak": "sec4.fig10_baseline_peak", "pd_peak": "sec4.fig1
               "tmpd_f1": "sec4.tmpd_peak_frequency_mode1", "tmpd_f2": "sec4.tmpd_peak_frequency_mode2"}
 
 
-def _inside(iv: Interval, p: float) -> bool:
-    """The paper's number within the interval, to rounding (a closed-form value's zero-width interval)."""
-    pad = 1e-9 * abs(p)
-    return bool(iv.lo - pad <= p <= iv.hi + pad)
-
-
 def headline(t, paper: dict, level: float = 0.95, method: str = "t"):
     """The ensemble_fig10 campaign's numbers over its packings: ``(per packing, summary)``. Per packing:
     the Fig. 10 metrics of each replicate (:func:`analysis.sensitivity.row_metrics`, SI). Summary: one
@@ -154,5 +148,5 @@ def headline(t, paper: dict, level: float = 0.95, method: str = "t"):
         iv = interval(v, level, method)
         rows.append({"metric": m, "unit": unit, "paper_key": key, "paper": pv, "mean": iv.mean, "lo": iv.lo,
                      "hi": iv.hi, "sd": iv.sd, "min": float(v.min()), "max": float(v.max()), "n": iv.n,
-                     "method": iv.method, "inside": _inside(iv, pv) if math.isfinite(pv) else None})
+                     "method": iv.method, "inside": agrees(iv, pv, ROUNDING) if math.isfinite(pv) else None})
     return per, pd.DataFrame(rows)

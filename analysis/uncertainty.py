@@ -92,6 +92,11 @@ def interval(values, level: float = 0.95, method: str = "t") -> Interval:
                     method)
 
 
+#: relative tolerance of "the paper's number is inside the interval": rounding only (a closed-form value's
+#: zero-width interval over identical replicates)
+ROUNDING = 1e-9
+
+
 def agrees(iv: Interval, reference: float, tolerance: float = 0.0) -> bool:
     """Whether ``reference`` lies in ``iv`` widened by ``tolerance x |reference|`` on each side."""
     if not tolerance >= 0.0:

@@ -358,11 +358,10 @@ def run_study(path: str | Path, out: str | Path | None = None, workers: int | No
         res.flags = [f.text for f in table_flags(t, model_digest())]
         res.span_s = float(t.span_s)
         table = t.frame
-        metrics = row_metrics(table, study.metrics, max(where) + 1,
-                              keep_edge=study.edge_peaks == "keep").iloc[where].reset_index(drop=True)
+        distinct = row_metrics(table, study.metrics, max(where) + 1, keep_edge=study.edge_peaks == "keep")
+        res.edge_searches = int(distinct["edge_searches"].sum())  # each distinct point's searches once
+        metrics = distinct.drop(columns="edge_searches").iloc[where].reset_index(drop=True)
         metrics["row"] = np.arange(len(design))
-        res.edge_searches = int(metrics["edge_searches"].sum())
-        metrics = metrics.drop(columns="edge_searches")
         metrics.to_csv(out / "metrics.csv", index=False)
         res.metrics = metrics
         parts = []

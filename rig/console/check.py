@@ -8,6 +8,10 @@ from tmpd.analysis.jsonio import dumps
 from tmpd.rig.check import CHECKS, check_bands, load_bounds
 
 
+LISTED = "pass (listed deviation)"  # analysis.bounds.Bound.verdict of a listed deviation
+SHORT = {LISTED: "pass*"}
+
+
 def add_arguments(parser) -> None:
     parser.add_argument("--results", metavar="DIR", nargs="+", default=None,
                         help="also check the headline numbers' intervals over packings stored in DIR (ensemble_fig10, "
@@ -26,8 +30,8 @@ def run(args) -> int:
         print(f"{'check':16s} {'name':34s} {'value':>9s} {'limit':>9s}  result  detail")
         for b in rows:
             print(f"{b.check:16s} {b.name:34s} {100 * b.value:8.4f}% {100 * b.limit:8.4f}%  "
-                  f"{'pass*' if b.excused and b.value > b.limit else 'pass' if b.passed else 'FAIL':6s}  {b.detail}")
-        n_dev = sum(1 for b in rows if b.excused and b.value > b.limit)
+                  f"{SHORT.get(b.verdict, b.verdict):6s}  {b.detail}")
+        n_dev = sum(1 for b in rows if b.verdict == LISTED)
         print(f"{len(rows) - len(failed)} of {len(rows)} bounds hold"
               + (f" ({n_dev} as deviations listed with their attribution in data/deviations.toml: pass*)" if n_dev else ""))
     for b in failed:
