@@ -21,7 +21,7 @@ from pathlib import Path
 
 from tmpd.analysis.jsonio import dumps
 from tmpd.analysis.report import build_report, campaign_file
-from tmpd.rig.campaign.runner import run_campaign
+from tmpd.rig.campaign.runner import CampaignRun, run_campaigns
 from tmpd.rig.campaign.store import code_version
 from tmpd.rig.check import run_checks as _run_bounds
 from tmpd.sim.errors import InputError
@@ -37,13 +37,17 @@ ENSEMBLE = ("fig10", "fig11", "table3", "fig14", "table4", "fig15")
 
 
 def replicate(quick: bool = False, out: str | Path = "results", workers: int | None = None,
-              report: str | Path | None = None, stream=None, replicates: int = 1):
+              report: str | Path | None = None, stream=None, replicates: int = 1, scheduler: str | None = None):
     """Run every replica campaign into ``out`` and write the report.
 
     With ``replicates`` N > 1 only the campaigns of :data:`ENSEMBLE` run, each point repeated over N
     independent packings (replicate 0 is the one-replicate run's point, so a folder of the main
     job resumes), and the report draws each number's interval over them; the default report is then
     ``reports/tmpd-ensemble[-quick].pdf``.
+
+    Every campaign's points share one executor (:func:`rig.campaign.runner.run_campaigns`: local
+    processes, ``workers`` of them, or Dask at ``scheduler``), the chains with the most work left
+    first, so no core waits for a campaign's last points while another campaign has work.
 
     Returns
     -------
@@ -60,6 +64,7 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
     stem = "tmpd-ensemble" if replicates > 1 else "tmpd-replica"
     report = Path(report) if report is not None else Path("reports") / f"{stem}{'-quick' if quick else ''}.pdf"
     runs, absent = [], {}
+    planned: list[tuple[str, CampaignRun]] = []
     for name in REPLICA:
         if replicates > 1 and name not in ENSEMBLE:
             absent[name] = "not part of the ensemble (tmpd replicate without --replicates runs it)"
@@ -78,12 +83,15 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
         print(f"tmpd replicate: {name}: {f}{' --quick' if quick else ''}"
               f"{f' --replicates {n_rep}' if n_rep else ''} -> {out / name}", file=stream)
         try:
-            s = run_campaign(f, quick=quick, workers=workers, out=out / name, stream=stream, replicates=n_rep)
+            planned.append((name, CampaignRun(f, quick=quick, out=out / name, replicates=n_rep)))
         except InputError as exc:
             runs.append({"campaign": name, "file": str(f), "error": str(exc), "ok": False})
             print(f"tmpd replicate: {name}: error: {exc}", file=stream)
-            continue
-        runs.append({**s.to_dict(), "ok": s.ok, "error": None})
+    if planned:  # one executor for all: a core one campaign leaves idle takes another's points
+        summaries = run_campaigns([r for _, r in planned], workers=workers, scheduler=scheduler, stream=stream)
+        runs.extend({**s.to_dict(), "ok": s.ok, "error": None} for s in summaries)
+        order = {n: i for i, n in enumerate(REPLICA)}
+        runs.sort(key=lambda r: order[r["campaign"]] if r["campaign"] in order else len(order))
     checks = run_checks(out / "check.json", stream)
     rep = build_report([out], report, prefer_quick=quick)
     summary = {"quick": quick, "replicates": replicates, "out": str(out.resolve()), "campaigns": runs, "absent": absent, "checks": checks,

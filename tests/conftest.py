@@ -49,6 +49,7 @@ TIERS: dict[str, str] = {
     "campaign/test_campaign_replicates.py": "invariant",
     "campaign/test_campaign_runner.py": "invariant",
     "campaign/test_campaign_sdof.py": "reference",
+    "campaign/test_campaign_shared.py": "invariant",
     "campaign/test_campaign_spec.py": "invariant",
     "campaign/test_campaign_stale.py": "invariant",
     "campaign/test_campaign_store.py": "invariant",

@@ -48,14 +48,17 @@ from .tasks import TaskRef, evaluate, import_modules
 
 @dataclass(frozen=True)
 class Job:
-    """One point to evaluate: its key, the task input dict, its seed, a label, and the key of the job
-    whose result it waits for (a chained campaign's predecessor; None: ready at once)."""
+    """One point to evaluate: its key, the task input dict, its seed, a label, the key of the job
+    whose result it waits for (a chained campaign's predecessor; None: ready at once), its own task
+    (None: the run's), and its group (the campaign it belongs to when several share one run)."""
 
     key: str
     point: dict
     seed: int
     label: str
     after: str | None = None
+    ref: TaskRef | None = None
+    group: str = ""
 
 
 class JobQueue:
@@ -70,8 +73,8 @@ class JobQueue:
     Order: without chains, the order given. With chains the ready job that goes first is the one
     whose chain has the most work left, estimated as the jobs left in the chain (this one and those
     waiting on it) times the chain's mean cost per job so far (the ``cost`` given to
-    :meth:`release`, s), or the mean over every chain where it has none yet; ties keep the order
-    given. A key given twice is a :class:`ValueError`. The longest chain sets a chained campaign's wall time, so it should never wait behind a
+    :meth:`release`, s), or where it has none yet the mean over its group's jobs (its campaign's,
+    when several campaigns share the queue), or else over every job; ties keep the order given. A key given twice is a :class:`ValueError`. The longest chain sets a chained campaign's wall time, so it should never wait behind a
     shorter one (:attr:`prioritised`; the local process executor then keeps no more jobs submitted
     than it has workers, else the submitted ones would run in submission order; Dask's keeps its
     window, its scheduler orders what is submitted).
@@ -82,12 +85,14 @@ class JobQueue:
         self._waiting: dict[str, list[Job]] = {}
         self._order: dict[str, int] = {}
         results = results or {}
+        self._group: dict[str, str] = {}  # job key -> its group
         for n, job in enumerate(jobs):
             if job.key in self._order:  # the executors key jobs (and Dask its futures) by job key
                 raise ValueError(f"job key {job.key!r} given twice (jobs {self._order[job.key]} and {n}: "
                                  f"{job.label}); every job needs its own key (the campaign's plan refuses "
                                  "duplicate points)")
             self._order[job.key] = n
+            self._group[job.key] = job.group
             if job.after is None:
                 self._ready.append((n, job))
             elif job.after in results:
@@ -101,6 +106,8 @@ class JobQueue:
         for _, job in self._ready:
             self._walk(job.key, job.key)
         self._cost: dict[str, list[float]] = {}  # chain -> [total cost (s), jobs]
+        self._group_cost: dict[str, list[float]] = {}  # group -> [total cost (s), jobs]
+        self._all_cost = [0.0, 0]
 
     def _walk(self, key: str, chain: str) -> None:
         """Label ``key`` and the jobs waiting on it (transitively) with ``chain`` and count each one's
@@ -116,7 +123,7 @@ class JobQueue:
 
     @staticmethod
     def _with(job: Job, previous) -> Job:
-        return Job(job.key, {**job.point, "previous": previous}, job.seed, job.label, job.after)
+        return Job(job.key, {**job.point, "previous": previous}, job.seed, job.label, job.after, job.ref, job.group)
 
     def __bool__(self) -> bool:
         return bool(self._ready)
@@ -134,8 +141,9 @@ class JobQueue:
         chain = self._chain.get(job.key, job.key)
         total, n = self._cost.get(chain, (0.0, 0))
         if n == 0:
-            done = [c for c in self._cost.values() if c[1] > 0]
-            total, n = (sum(c[0] for c in done), sum(c[1] for c in done)) if done else (0.0, 1)
+            total, n = self._group_cost.get(job.group, (0.0, 0))
+        if n == 0:
+            total, n = self._all_cost if self._all_cost[1] else (0.0, 1)
         return self._left.get(job.key, 1) * total / n
 
     def popleft(self) -> Job:
@@ -152,9 +160,10 @@ class JobQueue:
         the jobs waiting for it become ready."""
         chain = self._chain.get(key, key)
         if cost is not None and math.isfinite(cost) and cost >= 0:
-            c = self._cost.setdefault(chain, [0.0, 0])
-            c[0] += float(cost)
-            c[1] += 1
+            for c in (self._cost.setdefault(chain, [0.0, 0]),
+                      self._group_cost.setdefault(self._group.get(key, ""), [0.0, 0]), self._all_cost):
+                c[0] += float(cost)
+                c[1] += 1
         for j in self._waiting.pop(key, []):
             self._ready.append((self._order.get(j.key, len(self._order)), self._with(j, previous)))
 
@@ -223,7 +232,7 @@ class SerialExecutor(Executor):
             job = queue.popleft()
             self.in_flight = {}
             self._started(job)
-            outcome = evaluate(ref, job.point, job.seed)
+            outcome = evaluate(job.ref or ref, job.point, job.seed)
             self.in_flight = {}
             yield job, outcome
 
@@ -306,7 +315,7 @@ class ProcessExecutor(Executor):
         def submit(source: deque) -> bool:
             job = source.popleft()
             try:
-                fut = self._pool.submit(evaluate, ref, job.point, job.seed)
+                fut = self._pool.submit(evaluate, job.ref or ref, job.point, job.seed)
             except BrokenProcessPool:  # a worker died since the last wait: it is noticed below
                 source.appendleft(job)
                 return False
@@ -449,7 +458,7 @@ class DaskExecutor(Executor):
         ac = as_completed()
 
         def submit(job: Job) -> None:
-            fut = self.client.submit(evaluate, ref, job.point, job.seed, key=f"tmpd-point-{job.key}",
+            fut = self.client.submit(evaluate, job.ref or ref, job.point, job.seed, key=f"tmpd-point-{job.key}",
                                      pure=False, retries=self.retries)
             pending[fut.key] = (fut, job)
             self._started(job)

@@ -43,11 +43,14 @@ class Progress:
         Force bar (True) or log lines (False); default: ``stream.isatty()``.
     min_interval : float
         Seconds between redraws of the bar (s).
+    named : bool
+        Name the campaign on every log line (several campaigns share the stream).
     """
 
     def __init__(self, name: str, total: int, skipped: int = 0, stream: IO[str] | None = None,
-                 tty: bool | None = None, min_interval: float = 0.1, clock=time.monotonic):
+                 tty: bool | None = None, min_interval: float = 0.1, clock=time.monotonic, named: bool = False):
         self.name = name
+        self.named = named
         self.total = int(total)
         self.skipped = int(skipped)
         self.stream = stream if stream is not None else sys.stderr
@@ -101,7 +104,7 @@ class Progress:
                 self._line(f"tmpd campaign: failed {key[:12]} {label}: {error}")
             self._draw(force=self.done >= self.total)
         else:
-            line = f"tmpd campaign: [{self.done}/{self.total}] {status:<6} {key[:12]}  {label}  ({wall_s:.3g} s)"
+            line = f"tmpd campaign: {self.name + ' ' if self.named else ''}[{self.done}/{self.total}] {status:<6} {key[:12]}  {label}  ({wall_s:.3g} s)"
             if error:
                 line += f": {error}"
             self._line(line)

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import sys
 import time
+from contextlib import ExitStack
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -50,6 +51,7 @@ from .executor import Job, JobQueue, default_workers, make_executor
 from .faults import describe, environment_fault
 from .progress import Progress
 from .spec import Campaign, Point, load_campaign, plan
+from .tasks import TaskRef
 from .store import Store, points_sha256, table_metadata
 
 
@@ -199,118 +201,210 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
     InputError
         For anything wrong in the file or the options, before any point runs.
     """
-    t0 = time.monotonic()
-    stream = stream if stream is not None else sys.stderr
-    campaign: Campaign = load_campaign(path, quick=quick, replicates=replicates)
-    pts = plan(campaign)
-    out_dir = Path(out) if out is not None else Path.cwd() / "results" / campaign.name
+    check_workers(workers)
+    run = CampaignRun(path, quick=quick, out=out, replicates=replicates, dry_run=dry_run)
+    return run_campaigns([run], workers=workers, scheduler=scheduler, stream=stream, tty=tty)[0]
+
+
+def check_workers(workers) -> None:
+    """``workers`` is None or an integer >= 1, else an :class:`InputError`."""
     if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):
         raise InputError(f"--workers = {workers!r}: valid: an integer >= 1")
-    check_cache_dir()  # a DEM point would fail only after its simulation; cheap, so for every kind
-    store = Store(out_dir)
-    summary = Summary(campaign=campaign.name, file=str(campaign.path), out=str(out_dir.resolve()),
-                      table=None, csv=None, quick=quick, executor="none", workers=0, total=len(pts),
-                      code_version=code_version(), dry_run=dry_run)
-    keys = [p.key for p in pts]
-    with store.lock():
-        store.clean_temps()
-        frames: dict[str, Any] = {}
-        todo: list[Point] = []
+
+
+class CampaignRun:
+    """One campaign of a run: its file loaded and planned, its store, and what it has done.
+
+    Building one loads and validates the file and every point (an :class:`InputError` for anything
+    wrong, before any point runs); :func:`run_campaigns` then opens, evaluates and finishes it.
+    """
+
+    def __init__(self, path: str | Path, *, quick: bool = False, out: str | Path | None = None,
+                 replicates: int | None = None, dry_run: bool = False):
+        self.t0 = time.monotonic()
+        self.campaign: Campaign = load_campaign(path, quick=quick, replicates=replicates)
+        self.points = plan(self.campaign)
+        self.keys = [p.key for p in self.points]
+        out_dir = Path(out) if out is not None else Path.cwd() / "results" / self.campaign.name
+        check_cache_dir()  # a DEM point would fail only after its simulation; cheap, so for every kind
+        self.store = Store(out_dir)
+        self.dry_run = dry_run
+        self.summary = Summary(campaign=self.campaign.name, file=str(self.campaign.path),
+                               out=str(out_dir.resolve()), table=None, csv=None, quick=quick, executor="none",
+                               workers=0, total=len(self.points), code_version=code_version(), dry_run=dry_run)
+        self.frames: dict[str, Any] = {}
+        self.todo: list[Point] = []
+        self.by_key: dict[str, Point] = {}
+        self.recorded: set[str] = set()
+        self.progress: Progress | None = None
+        self.prefix = ""  # the job keys' prefix when several campaigns share one queue
+
+    def open(self, stream: IO[str], tty: bool | None) -> None:
+        """Under the store's lock (held by the caller): clean temporary files, check every stored
+        point, move another plan's table aside (not on a dry run)."""
+        self.t0 = time.monotonic()
+        self.store.clean_temps()
         reasons: dict[str, int] = {}
-        for p in pts:
-            frame, reason = store.check(p)
+        for p in self.points:
+            frame, reason = self.store.check(p)
             if frame is None:
-                todo.append(p)
+                self.todo.append(p)
                 reasons[reason] = reasons.get(reason, 0) + 1
             else:
-                frames[p.key] = frame
-        summary.skipped = len(pts) - len(todo)
-        summary.recomputed = {k: v for k, v in reasons.items() if k != "not stored"}
-        if dry_run:
-            summary.wall_s = time.monotonic() - t0
-            return summary
-        _move_stale_table(store, campaign.table_name, keys, summary)
-        progress = Progress(campaign.table_name, len(pts), summary.skipped, stream=stream, tty=tty)
-        by_key = {p.key: p for p in todo}
-        recorded: set[str] = set()
+                self.frames[p.key] = frame
+        self.by_key = {p.key: p for p in self.todo}
+        self.summary.skipped = len(self.points) - len(self.todo)
+        self.summary.recomputed = {k: v for k, v in reasons.items() if k != "not stored"}
+        if not self.dry_run:
+            _move_stale_table(self.store, self.campaign.table_name, self.keys, self.summary)
+            self.progress = Progress(self.campaign.table_name, len(self.points), self.summary.skipped,
+                                     stream=stream, tty=tty, named=bool(self.prefix))
+
+    def jobs(self) -> list[Job]:
+        """The points to run as jobs (keys prefixed by :attr:`prefix`), the campaign's task on each."""
+        pre = self.prefix
+        return [Job(pre + p.key, p.task_input(), p.seed, p.label(), pre + p.after if p.after else None,
+                    self.campaign.task, self.campaign.name) for p in self.todo]
+
+    def results(self) -> dict:
+        """The stored results a chained campaign's waiting points start from, by (prefixed) job key."""
+        if not self.campaign.chain:
+            return {}
+        return {self.prefix + k: _records(f) for k, f in self.frames.items()}
+
+    def fail(self, point: Point, error: str, environment: bool = False) -> None:
+        self.recorded.add(point.key)
+        self.summary.failed += 1
+        entry = {"index": point.index, "key": point.key, "label": point.label(), "error": error}
+        if environment:
+            entry["environment"] = True
+        self.summary.failures.append(entry)
+
+    def record(self, point: Point, outcome: dict, queue: JobQueue) -> None:
+        """Store one point's outcome; release (or fail) the points of its chain waiting for it."""
+        summary, progress = self.summary, self.progress
+        summary.run += 1
+        if summary.environment_fault is not None:  # stopped: nothing more is stored
+            self.fail(point, f"not stored: environment fault: {summary.environment_fault}", True)
+            return
+        try:
+            frame = self.store.save(self.campaign.name, self.campaign.kind.name, point, outcome)
+        except OSError as exc:  # the output folder refuses (disk full, permission, read-only)
+            fault = environment_fault("storing a point's result", exc)
+            summary.environment_fault = describe(fault)
+            self.fail(point, f"not stored: environment fault: {summary.environment_fault}", True)
+            progress.point_done(point.key, point.label(), "failed", float(outcome.get("wall_s") or 0.0),
+                                summary.failures[-1]["error"])
+            return
+        self.recorded.add(point.key)
+        if frame is not None:
+            self.frames[point.key] = frame
+            queue.release(self.prefix + point.key, _records(frame), float(outcome.get("wall_s") or 0.0))
+        else:
+            self.fail(point, outcome.get("error"))
+        progress.point_done(point.key, point.label(), "ok" if frame is not None else "failed",
+                            float(outcome.get("wall_s") or 0.0), None if frame is not None
+                            else outcome.get("error"))
+        if frame is None:  # the points of its chain after it cannot run
+            for job in queue.fail(self.prefix + point.key):
+                self.record(self.by_key[job.key[len(self.prefix):]], _not_run(
+                    f"the point before it in its chain ({point.label()}) failed"), queue)
+
+    def stop(self, fault: str) -> None:
+        """The run stopped at an environment fault: every point not recorded failed as not run."""
+        for p in self.todo:
+            if p.key not in self.recorded:
+                self.fail(p, f"not run: the run stopped at an environment fault: {fault}", True)
+
+    def finish(self) -> Summary:
+        """Assemble and write the table from the stored results (not on a dry run); the summary."""
+        summary = self.summary
+        if not self.dry_run:
+            table = assemble(self.points, self.frames)
+            context = self.points[0].identity.get("context") if self.points else None
+            meta = table_metadata(campaign=self.campaign.name, table=self.campaign.table_name,
+                                  quick=self.campaign.quick, keys=self.keys,
+                                  ok=sum(1 for k in self.keys if k in self.frames), context=context)
+            pq_path, csv_path = self.store.write_table(self.campaign.table_name, table, meta)
+            summary.table, summary.csv = str(pq_path.resolve()), str(csv_path.resolve())
+            summary.complete = meta["complete"]
+        summary.failures.sort(key=lambda f: f["index"])
+        summary.wall_s = time.monotonic() - self.t0
+        return summary
+
+
+def run_campaigns(runs: list[CampaignRun], *, workers: int | None = None, scheduler: str | None = None,
+                  stream: IO[str] | None = None, tty: bool | None = None) -> list[Summary]:
+    """Run (or resume) several campaigns on one executor, so the workers are shared between them.
+
+    Every campaign's points go into one :class:`~rig.campaign.executor.JobQueue` (keys prefixed by
+    the campaign's position when there are several): a worker that one campaign leaves idle (its
+    chains waiting, its last points running) takes another's; with chains anywhere the chain with the
+    most work left goes first, its cost estimated from its own campaign's points. Each campaign keeps
+    its own store, lock, progress lines, table and :class:`Summary`; its ``wall_s`` runs from the
+    shared start to its own last point.  An environment fault storing any point stops the run.
+
+    Returns the summaries in the order of ``runs``.
+    """
+    stream = stream if stream is not None else sys.stderr
+    check_workers(workers)
+    if len(runs) > 1:
+        for i, r in enumerate(runs):
+            r.prefix = f"{i}/"
+    by_prefix = {r.prefix: r for r in runs}
+
+    def owner(key: str) -> CampaignRun:
+        return by_prefix[key[:key.index("/") + 1]] if len(runs) > 1 else runs[0]
+
+    with ExitStack() as stack:
+        for r in runs:
+            stack.enter_context(r.store.lock())
+            r.open(stream, tty if len(runs) == 1 else False)  # several campaigns: lines, not bars
+        if all(r.dry_run for r in runs):
+            return [r.finish() for r in runs]
+        todo = sum(len(r.todo) for r in runs)
         if todo:
             n_workers = workers
             if scheduler is None and n_workers is None:
                 n_workers = default_workers()
             if scheduler is None:
-                n_workers = min(n_workers, len(todo))
+                n_workers = min(n_workers, todo)
             executor = make_executor(n_workers, scheduler)
-            summary.executor = executor.name
-            summary.workers = executor.workers
-            queue = JobQueue([Job(p.key, p.task_input(), p.seed, p.label(), p.after) for p in todo],
-                             {k: _records(f) for k, f in frames.items()} if campaign.chain else None)
-            executor.on_start = lambda job: progress.set_current(job.label)
-            progress.start(len(todo), executor.describe())
-
-            def fail(point: Point, error: str, environment: bool = False) -> None:
-                recorded.add(point.key)
-                summary.failed += 1
-                entry = {"index": point.index, "key": point.key, "label": point.label(), "error": error}
-                if environment:
-                    entry["environment"] = True
-                summary.failures.append(entry)
-
-            def record(point: Point, outcome: dict) -> None:
-                summary.run += 1
-                if summary.environment_fault is not None:  # stopped: nothing more is stored
-                    fail(point, f"not stored: environment fault: {summary.environment_fault}", True)
-                    return
-                try:
-                    frame = store.save(campaign.name, campaign.kind.name, point, outcome)
-                except OSError as exc:  # the output folder refuses (disk full, permission, read-only)
-                    fault = environment_fault("storing a point's result", exc)
-                    summary.environment_fault = describe(fault)
-                    fail(point, f"not stored: environment fault: {summary.environment_fault}", True)
-                    progress.point_done(point.key, point.label(), "failed", float(outcome.get("wall_s") or 0.0),
-                                        summary.failures[-1]["error"])
-                    return
-                recorded.add(point.key)
-                if frame is not None:
-                    frames[point.key] = frame
-                    queue.release(point.key, _records(frame), float(outcome.get("wall_s") or 0.0))
-                else:
-                    fail(point, outcome.get("error"))
-                progress.point_done(point.key, point.label(), "ok" if frame is not None else "failed",
-                                    float(outcome.get("wall_s") or 0.0), None if frame is not None
-                                    else outcome.get("error"))
-                if frame is None:  # the points of its chain after it cannot run
-                    for job in queue.fail(point.key):
-                        record(by_key[job.key], _not_run(f"the point before it in its chain "
-                                                         f"({point.label()}) failed"))
-
+            jobs = [j for r in runs for j in r.jobs()]
+            results = {k: v for r in runs for k, v in r.results().items()}
+            queue = JobQueue(jobs, results if any(r.campaign.chain for r in runs) else None)
+            modules = tuple(dict.fromkeys(m for r in runs for m in r.campaign.task.modules))
+            default_ref = runs[0].campaign.task if len(runs) == 1 else TaskRef("", modules)
+            for r in runs:
+                r.summary.executor, r.summary.workers = executor.name, executor.workers
+            executor.on_start = lambda job: owner(job.key).progress.set_current(job.label)
+            for r in runs:
+                r.progress.start(len(r.todo), executor.describe())
+            fault = None
             try:
                 with executor:
-                    for job, outcome in executor.run(campaign.task, queue):
-                        point = by_key[job.key]
-                        record(point, outcome)
-                        if summary.environment_fault is not None:
+                    for job, outcome in executor.run(default_ref, queue):
+                        r = owner(job.key)
+                        r.record(r.by_key[job.key[len(r.prefix):]], outcome, queue)
+                        r.summary.wall_s = time.monotonic() - r.t0
+                        if r.summary.environment_fault is not None:
+                            fault = r.summary.environment_fault
                             break  # the rest could not be stored either: stop (closing the executor)
-                        if executor.in_flight:
-                            progress.set_current(next(iter(executor.in_flight.values())).label)
-                        else:
-                            progress.set_current("")
+                        flying = [j for j in executor.in_flight.values() if owner(j.key) is r]
+                        r.progress.set_current(flying[0].label if flying else "")
             finally:
-                progress.close()
-            if summary.environment_fault is not None:
-                for p in todo:
-                    if p.key not in recorded:
-                        fail(p, f"not run: the run stopped at an environment fault: {summary.environment_fault}",
-                             True)
-        table = assemble(pts, frames)
-        context = pts[0].identity.get("context") if pts else None
-        meta = table_metadata(campaign=campaign.name, table=campaign.table_name, quick=campaign.quick, keys=keys,
-                              ok=sum(1 for k in keys if k in frames), context=context)
-        pq_path, csv_path = store.write_table(campaign.table_name, table, meta)
-        summary.table, summary.csv = str(pq_path.resolve()), str(csv_path.resolve())
-        summary.complete = meta["complete"]
-    summary.failures.sort(key=lambda f: f["index"])
-    summary.wall_s = time.monotonic() - t0
-    return summary
+                for r in runs:
+                    r.progress.close()
+            if fault is not None:
+                for r in runs:
+                    r.stop(fault)
+        last = {id(r): r.summary.wall_s for r in runs}
+        out = [r.finish() for r in runs]
+    if len(runs) > 1:  # a shared run's campaign took from the start to its last point, not to the last table
+        for r, summary in zip(runs, out):
+            if r.todo:
+                summary.wall_s = last[id(r)]
+    return out
 
 
 def _move_stale_table(store: Store, stem: str, keys: list[str], summary: Summary) -> None:

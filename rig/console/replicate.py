@@ -1,4 +1,4 @@
-"""``tmpd replicate [--quick] [--out DIR] [--workers N] [--replicates N]``: every replica campaign, the CI bounds,
+"""``tmpd replicate [--quick] [--out DIR] [--workers N] [--scheduler ADDR] [--replicates N]``: every replica campaign, the CI bounds,
 then the report (:func:`rig.replicate.replicate`; resumes)."""
 from __future__ import annotations
 
@@ -15,7 +15,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", default="results",
                         help="results directory: each campaign goes to DIR/<name>/ (default results/)")
     parser.add_argument("--workers", type=positive_int, metavar="N", default=None,
-                        help="local worker processes per campaign (default: all cores; 1 = in this process)")
+                        help="worker processes, shared by every campaign (default: all cores; 1 = in this "
+                             "process; with --scheduler local, the LocalCluster's)")
+    parser.add_argument("--scheduler", metavar="ADDR", default=None,
+                        help="run the points on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
     parser.add_argument("--replicates", type=positive_int, metavar="N", default=1,
                         help="repeat Sec. 4's campaigns over N independent packings (the ensemble; the report "
                              "gives each number's interval; default 1, the replica; default report "
@@ -26,7 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    res, _ = replicate(args.quick, args.out, args.workers, args.report, replicates=args.replicates)
+    res, _ = replicate(args.quick, args.out, args.workers, args.report, replicates=args.replicates,
+                       scheduler=args.scheduler)
     if args.json:
         print(dumps(res))
         return 0 if res["ok"] else 1
