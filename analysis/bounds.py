@@ -18,7 +18,7 @@ from tmpd.sim.structure import build
 
 #: the checks of ``data/check_bounds.toml`` that simulate (:mod:`rig.check`): the report reads their
 #: rows from a stored ``check.json`` instead of running them
-SIMULATED_CHECKS = ("check_sec3_rig",)
+SIMULATED_CHECKS = ("check_sec3_rig", "check_coupled_peaks")
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,10 @@ _KNOWN = {"analytic_vs_fe": {"limit", "modes", "elements_per_segment", "reason"}
           "pd_peak_in_band": {"limit", "reason"},
           "sec3_rig_peaks": {"limit", "level", "step_hz", "half_points", "min_dwell_s", "configs", "reason"},
           "sec3_rig_control": {"limit", "reason"},
-          "ensemble_bands": {"limit", "keys", "reason"}}
+          "ensemble_bands": {"limit", "keys", "reason"},
+          "coupled_peaks": {"limit", "limit_mode2", "reason"},
+          "reference_peaks": {"limit", "limit_mode2", "reason"},
+          "peak_regression": {"limit", "reason"}}
 
 
 def load_bounds(path: Path | None = None) -> dict:
@@ -64,8 +67,9 @@ def load_bounds(path: Path | None = None) -> dict:
             raise InputError(f"{path.name}: unknown check {name!r}; valid: {', '.join(_KNOWN)}")
         if set(tab) != _KNOWN[name]:
             raise InputError(f"{path.name}: [{name}] has keys {sorted(tab)}; valid: {sorted(_KNOWN[name])}")
-        if not 0 < tab["limit"] < 1:
-            raise InputError(f"{path.name}: {name}.limit = {tab['limit']!r}; valid: a relative error in (0, 1)")
+        for k in ("limit", "limit_mode2"):
+            if k in tab and not (isinstance(tab[k], (int, float)) and not isinstance(tab[k], bool) and 0 < tab[k] < 1):
+                raise InputError(f"{path.name}: {name}.{k} = {tab[k]!r}; valid: a relative error in (0, 1)")
     missing = set(_KNOWN) - set(doc)
     if missing:
         raise InputError(f"{path.name}: missing checks: {', '.join(sorted(missing))}")

@@ -501,6 +501,60 @@ def _table4_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> di
     return out
 
 
+#: the coupled resonances tmpd check holds (rig.check.check_coupled_peaks), by name: (config, level (N),
+#: mode, gamma or None for the default enclosure) of the search, and the paper's key (and index in it)
+COUPLED_PEAKS = {
+    "sec4.pd_peak_frequency": ("pd", 0.11, 1, None, "sec4.pd_peak_frequency", None),
+    "sec4.tmpd_peak_frequency_mode1": ("tmpd", 0.11, 1, None, "sec4.tmpd_peak_frequency_mode1", None),
+    "sec4.tmpd_peak_frequency_mode2": ("tmpd", 0.11, 2, None, "sec4.tmpd_peak_frequency_mode2", None),
+    "fig14.peak_frequency_mode1 gamma=1": ("tmpd", 0.24, 1, 1.0, "fig14.peak_frequency_mode1", 0),
+    "fig14.peak_frequency_mode1 gamma=2": ("tmpd", 0.24, 1, 2.0, "fig14.peak_frequency_mode1", 1),
+    "fig14.peak_frequency_mode1 gamma=3": ("tmpd", 0.24, 1, 3.0, "fig14.peak_frequency_mode1", 2),
+}
+
+
+def coupled_peak_paper(paper: dict) -> dict[str, float]:
+    """The paper's frequency (Hz) of every :data:`COUPLED_PEAKS` name."""
+    out = {}
+    for name, (_, _, _, _, key, i) in COUPLED_PEAKS.items():
+        v = paper[key].value
+        out[name] = float(v if i is None else v[i])
+    return out
+
+
+def coupled_peak_search_values(t: CampaignTable) -> dict[str, tuple[float, float]]:
+    """``name -> (peak frequency, resolution)`` (Hz) of the :data:`COUPLED_PEAKS` found in a table of peak
+    searches (the check_peaks campaign's), one search each, replicates averaged."""
+    p = t.runs  # not peak_rows: its groups would drop the rows without a gamma
+    out = {}
+    for name, (cfg, level, mode, gamma, _, _) in COUPLED_PEAKS.items():
+        sel = (p["config"] == cfg) & np.isclose(p["level"].astype(float), level) & (p["mode"] == mode)
+        if "gamma" in p.columns:
+            g = p["gamma"].astype(float)
+            sel &= g.isna() if gamma is None else np.isclose(g, gamma)
+        elif gamma is not None:
+            continue
+        row = p[sel]
+        if len(row):
+            res = float(row["peak_resolution"].mean()) if "peak_resolution" in row else float("nan")
+            out[name] = (float(row["peak_frequency"].mean()), res)
+    return out
+
+
+def coupled_peak_replica_values(replica: dict[str, Value]) -> dict[str, float]:
+    """The :data:`COUPLED_PEAKS` among the replica's derived values (:func:`replica_values`: Fig. 11's
+    searches at 0.11 N, Fig. 14's at 0.24 N), by name (Hz)."""
+    out = {}
+    for name, (_, _, _, _, key, i) in COUPLED_PEAKS.items():
+        v = replica.get(key)
+        if v is None:
+            continue
+        x = v.value if i is None else (v.value[i] if isinstance(v.value, list) and i < len(v.value) else None)
+        if x is not None and not (isinstance(x, float) and math.isnan(x)):
+            out[name] = float(x)
+    return out
+
+
 def _fig14_values(rs: ResultSet, defaults: dict, paper: dict, done: dict) -> dict[str, Value]:
     """Fig. 14 mode-1 peak frequencies (``done``: the values derived so far)."""
     out: dict[str, Value] = {}

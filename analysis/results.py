@@ -84,6 +84,28 @@ def _project_root() -> Path:
     return Path(__file__).resolve().parent.parent
 
 
+def reference_dir() -> Path:
+    """The shipped reference's folder (``data/reference/``, or ``$TMPD_DATA_DIR/reference/``;
+    :mod:`rig.reference` writes it)."""
+    return data_dir() / "reference"
+
+
+def load_reference_info(dirs: Sequence[Path]) -> dict | None:
+    """The first ``reference.json`` in ``dirs`` (a shipped reference's record: when, commit, machine,
+    fidelity, the replicate's summary), or None; one that does not parse is ``{"problem": why}``."""
+    for d in dirs:
+        p = Path(d) / "reference.json"
+        if p.is_file():
+            try:
+                doc = json.loads(p.read_text())
+            except (OSError, ValueError) as exc:
+                return {"problem": f"{p} does not parse ({exc})", "path": str(p)}
+            if not isinstance(doc, dict):
+                return {"problem": f"{p} is not a JSON object", "path": str(p)}
+            return {**doc, "path": str(p)}
+    return None
+
+
 def campaign_file(name: str) -> Path:
     """``data/campaigns/<name>.toml`` of the project."""
     return _project_root() / "data" / "campaigns" / f"{name}.toml"
@@ -199,17 +221,29 @@ def find_table(dirs: Sequence[Path], name: str, prefer_quick: bool = False) -> t
 
 
 def _manifests(path: Path, keys) -> tuple[list, float]:
-    """From the point manifests (``points/<key>.json``): the distinct code versions that produced the
+    """From the point manifests (``points/<key>.json``, or the reference's ``manifests.json`` beside the
+    table): the distinct code versions that produced the
     points, and the span (s) from the first point's start (its finish less its wall time) to the
     last one's finish, the campaign's elapsed time if it ran in one go (a resumed one's includes
     its pauses); nan without manifests."""
     out, starts, ends = {}, [], []
     pts = path.parent / "points"
-    for k in dict.fromkeys(keys):
+    compact = {}
+    if not pts.is_dir() and (path.parent / "manifests.json").is_file():  # the reference's (rig.reference)
         try:
-            doc = json.loads((pts / f"{k}.json").read_text())
+            compact = json.loads((path.parent / "manifests.json").read_text())
         except (OSError, ValueError):
-            continue
+            compact = {}
+    for k in dict.fromkeys(keys):
+        if compact:
+            doc = compact.get(k)
+            if not isinstance(doc, dict):
+                continue
+        else:
+            try:
+                doc = json.loads((pts / f"{k}.json").read_text())
+            except (OSError, ValueError):
+                continue
         cv = doc.get("code_version") or {}
         tag = (cv.get("git_commit") or "unknown")[:10] + ("+dirty" if cv.get("git_dirty") else "")
         out[tag] = out.get(tag, 0) + 1
@@ -378,6 +412,7 @@ class ResultSet:
     failed: dict[str, Unusable] = field(default_factory=dict)  # name -> the stored table that cannot be used
     model: dict = field(default_factory=dict)  # the current model_digest() the tables were checked against
     studies: list = field(default_factory=list)  # StoredStudy: the sensitivity studies found (load_studies)
+    reference: dict | None = None  # reference.json of a shipped reference among the dirs (load_reference_info)
 
     def get(self, name: str) -> CampaignTable | None:
         return self.tables.get(name)
@@ -434,7 +469,7 @@ def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False,
             else:
                 tables[name] = t
     bench = list(dict.fromkeys(q for name in BENCHMARKS for d in paths for q in sorted(d.glob(f"{name}*"))))
-    return ResultSet(paths, tables, missing, bench, failed, model, load_studies(paths))
+    return ResultSet(paths, tables, missing, bench, failed, model, load_studies(paths), load_reference_info(paths))
 
 
 # ----------------------------------------------------------------------------------------- sensitivity studies

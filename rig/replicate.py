@@ -23,13 +23,15 @@ from tmpd.analysis.jsonio import dumps
 from tmpd.analysis.report import build_report, campaign_file
 from tmpd.rig.campaign.runner import CampaignRun, run_campaigns
 from tmpd.rig.campaign.store import code_version
+from tmpd.rig.check import CHECK_CAMPAIGNS
 from tmpd.rig.check import run_checks as _run_bounds
 from tmpd.sim.errors import InputError
 
 #: the campaigns of the replica, in the paper's order
-REPLICA = ("sec3", "sec3_sweep", "fig10", "fig11", "table3", "fig14", "table4", "fig15")
-#: campaigns of the full replica only (``--quick`` leaves them out: the main job's time)
-FULL_ONLY = ("sec3_sweep",)
+REPLICA = ("sec3", "sec3_sweep", "fig10", "fig11", "table3", "fig14", "table4", "fig15", *CHECK_CAMPAIGNS)
+#: campaigns of the full replica only (``--quick`` leaves them out: the main job's time). The check's
+#: coupled peaks (``check_peaks*``) go into the reference, whose regression bound holds tmpd check's searches
+FULL_ONLY = ("sec3_sweep", *CHECK_CAMPAIGNS)
 #: the campaigns of an ensemble (``--replicates N``): Sec. 4's, whose DEM points it repeats over N packings.
 #: The rig's Sec. 3 campaigns are not part of it (their spread between seeds is the sensors' noise on the
 #: one rig; the main job runs them once)
@@ -58,6 +60,7 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
     """
     stream = stream if stream is not None else sys.stderr
     t0 = time.monotonic()
+    started = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
     out = Path(out)
     if not isinstance(replicates, int) or isinstance(replicates, bool) or replicates < 1:
         raise InputError(f"--replicates = {replicates!r}: valid: an integer >= 1")
@@ -92,27 +95,35 @@ def replicate(quick: bool = False, out: str | Path = "results", workers: int | N
         runs.extend({**s.to_dict(), "ok": s.ok, "error": None} for s in summaries)
         order = {n: i for i, n in enumerate(REPLICA)}
         runs.sort(key=lambda r: order[r["campaign"]] if r["campaign"] in order else len(order))
-    checks = run_checks(out / "check.json", stream)
+    checks = run_checks(out / "check.json", stream, peaks_out=out, workers=workers)
     rep = build_report([out], report, prefer_quick=quick)
-    summary = {"quick": quick, "replicates": replicates, "out": str(out.resolve()), "campaigns": runs, "absent": absent, "checks": checks,
+    summary = {"started_utc": started, "quick": quick, "replicates": replicates, "out": str(out.resolve()), "campaigns": runs, "absent": absent, "checks": checks,
                "report": {"pdf": str(rep.pdf), "page_count": len(rep.pages), "missing": rep.missing,
                           "problems": rep.problems, "pages": [p.to_dict() for p in rep.pages]},
                "ok": all(r["ok"] for r in runs) and not rep.problems, "wall_s": time.monotonic() - t0}
+    _write_json(out / "replicate.json", summary)
     return summary, rep
 
 
-def run_checks(path: Path, stream) -> dict:
-    """Every CI bound (:data:`rig.check.CHECKS`, some of which simulate), stored as ``path``
-    in the ``tmpd check --json`` layout plus ``errors``, ``date`` and ``code_version``, for the report."""
-    t0 = time.monotonic()
-    bounds, errors = _run_bounds()
-    rows = [b.row() for b in bounds]
-    doc = {"passed": not errors and all(r["passed"] for r in rows), "bounds": rows, "errors": errors,
-           "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "code_version": code_version()}
+def _write_json(path: Path, doc) -> None:
+    """``doc`` as JSON at ``path``, atomically (the summary the reference copies: rig.reference)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".{os.getpid()}.tmp")
     tmp.write_text(dumps(doc))
     os.replace(tmp, path)
+
+
+def run_checks(path: Path, stream, peaks_out: Path | None = None, workers: int | None = None) -> dict:
+    """Every CI bound (:data:`rig.check.CHECKS`, some of which simulate), stored as ``path``
+    in the ``tmpd check --json`` layout plus ``errors``, ``date`` and ``code_version``, for the report.
+    The coupled-peak searches go to ``peaks_out/<campaign>/`` (the full replica's own results folder:
+    stored there already, so not run twice)."""
+    t0 = time.monotonic()
+    bounds, errors = _run_bounds(peaks_out=peaks_out, workers=workers)
+    rows = [b.row() for b in bounds]
+    doc = {"passed": not errors and all(r["passed"] for r in rows), "bounds": rows, "errors": errors,
+           "date": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "code_version": code_version()}
+    _write_json(path, doc)
     n_ok = sum(r["passed"] for r in rows)
     print(f"tmpd replicate: CI bounds: {n_ok} of {len(rows)} hold"
           + (f"; {len(errors)} check(s) could not run" if errors else "") + f" ({time.monotonic() - t0:.1f} s) -> {path}",

@@ -64,6 +64,7 @@ TIERS: dict[str, str] = {
     "fuzz/test_fuzz_cli.py": "fuzz",
     "fuzz/test_fuzz_files.py": "fuzz",
     "fuzz/test_fuzz_regressions.py": "invariant",
+    "rig/test_check_peaks.py": "reference",
     "rig/test_points.py": "invariant",
     "rig/test_rig_controller.py": "invariant",
     "rig/test_rig_sensors.py": "invariant",

@@ -222,6 +222,9 @@ def title_page(book, ctx) -> None:
             "inputs: data/inputs.toml (stated), data/assumed.toml (assumed), data/calibrated.toml (calibrated; "
             "the next pages list every value)",
         ]
+        ref = ctx.rs.reference
+        if ref:
+            lines.append(_reference_line(ref, ctx))
         text_block(fig, (left, top - 0.15, right, top), lines, fontsize=10)
         header = ["campaign", "what it replicates", "table", "points", "seed", "compute (s)", "span (min)",
                   "fidelity (non-default)", "results from commit"]
@@ -244,6 +247,22 @@ def title_page(book, ctx) -> None:
                    widths=[0.55, 2.75, 1.35, 0.45, 0.4, 0.75, 0.6, 3.2, 1.3],
                    fontsize=7, colours=col, row_height=0.42, title="Campaigns", wrap_lines={1: 2, 7: 3, 8: 3})
         book.note("campaign table")
+
+
+def _reference_line(ref: dict, ctx) -> str:
+    """The title page's line on a shipped reference (its reference.json): when, from which commit, on
+    which machine, and how many of its tables are stale."""
+    if ref.get("problem"):
+        return f"shipped reference: {ref['problem']}"
+    cv, m = ref.get("code_version") or {}, ref.get("machine") or {}
+    stale = [n for n, t in ctx.rs.tables.items() if any(f.kind == "stale" for f in t.flags)]
+    wall = (ref.get("replicate") or {}).get("wall_s")
+    return (f"shipped reference: computed {str(ref.get('written_utc', '?'))[:16].replace('T', ' ')} UTC"
+            f" at commit {(cv.get('git_commit') or 'unknown')[:10]}{'+dirty' if cv.get('git_dirty') else ''}"
+            f" on {m.get('cores', '?')} cores ({m.get('cpu') or 'cpu unknown'})"
+            + (f", replicate {wall / 3600:.2f} h" if isinstance(wall, (int, float)) else "")
+            + (f"; STALE: {len(stale)} of {len(ctx.rs.tables)} tables computed by another model ({', '.join(stale)})"
+               if stale else "; every table current"))
 
 
 def _display(value, unit: str):

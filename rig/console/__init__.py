@@ -46,6 +46,7 @@ SUBCOMMANDS: dict[str, str] = {
     "report": "PDF comparison of stored results with the paper, figure by figure (never simulates)",
     "sensitivity": "Morris or Sobol' study of the replica's numbers over uncertain inputs (a campaign; resumes)",
     "replicate": "run every replica campaign (resumes), then write reports/tmpd-replica[-quick].pdf",
+    "reference": "copy a full replica's tables into the shipped reference, data/reference/",
 }
 
 

@@ -7,11 +7,14 @@ import sys
 
 from tmpd.analysis.jsonio import dumps
 from tmpd.analysis.report import build_report
+from tmpd.analysis.results import reference_dir
+from tmpd.sim.errors import InputError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("results", nargs="*", metavar="RESULTS", default=None,
-                        help="result directories, searched in order (default: results/)")
+                        help="result directories, searched in order (default: the shipped reference, "
+                             "data/reference/)")
     parser.add_argument("-o", "--output", metavar="PDF", default="reports/tmpd-report.pdf",
                         help="the PDF to write (default reports/tmpd-report.pdf)")
     parser.add_argument("--quick", action="store_true",
@@ -20,7 +23,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    dirs = args.results or ["results"]
+    dirs = args.results or [reference_dir()]
+    if not args.results:
+        if not dirs[0].is_dir():
+            raise InputError(f"no shipped reference at {dirs[0]}; valid: a results folder (tmpd report RESULTS), "
+                             "or write the reference first (tmpd reference RESULTS)")
+        print(f"tmpd report: from the shipped reference, {dirs[0]}", file=sys.stderr)
     rep = build_report(dirs, args.output, prefer_quick=args.quick)
     problems = rep.problems
     for line in problems:  # one line each, no traceback (the PDF's error pages hold the details)

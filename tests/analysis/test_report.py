@@ -261,7 +261,8 @@ def test_replicate_runs_every_campaign_then_the_report(replicated):
     root, results, summary, rep = replicated
     assert summary["ok"]
     assert [c["campaign"] for c in summary["campaigns"]] == ["fig10", "fig11", "table3", "fig14", "table4", "fig15"]
-    assert summary["absent"] == {name: f"data/campaigns/{name}.toml does not exist yet" for name in ("sec3", "sec3_sweep")}
+    assert summary["absent"] == {name: f"data/campaigns/{name}.toml does not exist yet"
+                                 for name in ("sec3", "sec3_sweep", "check_peaks")}
     assert all(c["failed"] == 0 and c["run"] == c["total"] for c in summary["campaigns"])
     assert summary["report"]["page_count"] == len(rep.pages) and rep.pdf == root / "reports" / "r.pdf"
     assert set(summary["report"]["missing"]) == {"sec3_sweep"}  # sec3 is stored although its file is absent
@@ -385,3 +386,55 @@ def test_bench_page_reads_the_adaptive_step_benchmark(stored, tmp_path):
     rep = build_report([empty], tmp_path / "e.pdf")
     page = next(p for p in rep.pages if p.title.startswith("Speed vs error"))
     assert page.kind == "missing"
+
+
+def test_the_reference_holds_the_replica_and_the_report_builds_from_it(stored, tmp_path):
+    """tmpd reference: the replica's tables (provenance kept), compact manifests and the benchmark; the
+    report from the reference gives the same numbers, commits and compute times as from the results."""
+    from tmpd.rig.reference import write_reference
+
+    _, stored_results = stored
+    results = tmp_path / "results"  # the stored Sec. 3 table is a quick one, which a reference refuses
+    shutil.copytree(stored_results, results, ignore=lambda d, names: ["sec3"] if "sec3" in names else [])
+    ref = tmp_path / "reference"
+    doc = write_reference(results, dest=ref, bench=[results / "bench_accuracy"], command="tmpd reference")
+    assert set(doc["campaigns"]) == {"fig10", "fig11", "table3", "fig14", "table4", "fig15"}
+    assert (ref / "reference.json").is_file() and (ref / "check.json").is_file()
+    assert not list(ref.rglob("points"))  # no per-point files: manifests.json per campaign
+    assert doc["machine"]["cores"] and doc["replicate"]["campaigns"]  # the replicate's own summary
+    a = build_report([results], tmp_path / "a.pdf")
+    b = build_report([ref], tmp_path / "b.pdf")
+    val = {r["key"]: r["replica"] for r in a.comparison}
+    assert {r["key"]: r["replica"] for r in b.comparison} == val
+    for name in doc["campaigns"]:
+        assert b.campaigns[name]["compute_s"] == pytest.approx(a.campaigns[name]["compute_s"])
+        assert b.campaigns[name]["flags"] == a.campaigns[name]["flags"]
+        for k in ("span_s", "commits"):
+            if k in a.campaigns[name]:
+                assert b.campaigns[name][k] == a.campaigns[name][k], (name, k)
+    assert not any(p.kind == "missing" and p.title.startswith("Speed vs error") for p in b.pages)
+    # a table of another model is stale in the reference, and the title page says so
+    rs = load_results_dirs([ref], model={**load_results_dirs([ref]).model, "sim": "0" * 16})
+    assert all(any(f.kind == "stale" for f in t.flags) for t in rs.tables.values())
+    from tmpd.analysis.figures.pages import _reference_line
+
+    class Ctx:
+        pass
+
+    ctx = Ctx()
+    ctx.rs = rs
+    line = _reference_line(rs.reference, ctx)
+    assert "STALE: 6 of 6 tables" in line and f"{doc['machine']['cores']} cores" in line
+
+
+def test_the_reference_refuses_quick_tables_and_an_empty_folder(stored, tmp_path):
+    from tmpd.rig.reference import write_reference
+    from tmpd.sim.errors import InputError
+
+    _, results = stored
+    with pytest.raises(InputError, match="sec3-quick.parquet: a quick table; valid: a full-fidelity run"):
+        write_reference(results, dest=tmp_path / "ref")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(InputError, match="no campaign table found"):
+        write_reference(tmp_path / "empty", dest=tmp_path / "ref")
+    assert not (tmp_path / "ref").exists()  # nothing written
