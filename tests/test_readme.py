@@ -59,3 +59,17 @@ def test_the_main_jobs_campaigns_validate(name, tmp_path):
              str(tmp_path / name))
     assert p.returncode == 0, p.stderr
     assert "points valid" in p.stdout
+
+
+def test_the_results_table_is_generated_from_the_shipped_reference():
+    """README's results block is there exactly when a reference is shipped, and then it is what
+    ``tmpd reference`` generates from it (no number typed by hand)."""
+    from tmpd.analysis.readme import BEGIN, END, comparison_of, results_block
+
+    text = (ROOT / "README.md").read_text()
+    ref = ROOT / "data" / "reference"
+    assert (BEGIN in text) == ref.is_dir(), "README's generated block and data/reference/ go together"
+    if ref.is_dir():
+        rows, info = comparison_of([ref])
+        got = text[text.index(BEGIN):text.index(END) + len(END)]
+        assert got == results_block(rows, info), "README's results table differs from the reference: run tmpd reference"

@@ -425,6 +425,21 @@ def test_the_reference_holds_the_replica_and_the_report_builds_from_it(stored, t
     ctx.rs = rs
     line = _reference_line(rs.reference, ctx)
     assert "STALE: 6 of 6 tables" in line and f"{doc['machine']['cores']} cores" in line
+    # README's results table, generated from the reference's comparison rows: every number is the report's
+    from tmpd.analysis.readme import BEGIN, END, ROWS, comparison_of, replace_block, results_block
+
+    rows, info = comparison_of([ref])
+    block = results_block(rows, info)
+    assert block.startswith(BEGIN) and block.endswith(END) and info["format"] == "tmpd.reference/1"
+    table = [ln for ln in block.splitlines() if ln.startswith("| ") and not ln.startswith("| result")]
+    assert len(table) == len(ROWS)
+    pd_row = next(ln for ln in table if ln.startswith("| Fig. 10, PD peak"))
+    want = next(r for r in b.comparison if r["key"] == "sec4.fig10_pd_peak")["replica"]
+    assert pd_row.split(" | ")[2].split(" / ")[0] == f"{want:.4g}"
+    text = f"intro\n{BEGIN}\nold\n{END}\nrest\n"
+    assert replace_block(text, block) == f"intro\n{block}\nrest\n"
+    with pytest.raises(ValueError, match="no generated block"):
+        replace_block("no markers", block)
 
 
 def test_the_reference_refuses_quick_tables_and_an_empty_folder(stored, tmp_path):
