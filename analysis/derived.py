@@ -509,8 +509,11 @@ COUPLED_PEAKS = {
     "sec4.tmpd_peak_frequency_mode2": ("tmpd", 0.11, 2, None, "sec4.tmpd_peak_frequency_mode2", None),
     "fig14.peak_frequency_mode1 gamma=1": ("tmpd", 0.24, 1, 1.0, "fig14.peak_frequency_mode1", 0),
     "fig14.peak_frequency_mode1 gamma=2": ("tmpd", 0.24, 1, 2.0, "fig14.peak_frequency_mode1", 1),
-    "fig14.peak_frequency_mode1 gamma=3": ("tmpd", 0.24, 1, 3.0, "fig14.peak_frequency_mode1", 2),
 }
+# Not gamma = 3: at 0.24 N its runs do not reach a steady state within the 20 s cap (the bed is thrown in
+# the tall enclosure) and the amplitude is flat within 7 % over 5.56-5.63 Hz, so a steady peak search does
+# not resolve its frequency (measured 2026-12-21: data/campaigns/check_peaks_fig14.toml with gamma = 3
+# ended at 5.5945 Hz, every run at the cap)
 
 
 def coupled_peak_paper(paper: dict) -> dict[str, float]:
