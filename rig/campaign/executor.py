@@ -249,14 +249,27 @@ def _watch_parent(lifeline) -> None:
     os._exit(3)
 
 
-def _init_worker(modules: tuple[str, ...], lifeline) -> None:
-    """Worker start: ignore SIGINT, exit when the parent dies, import the task's modules.
+#: the environment variables that choose the model's data and the bed cache (sim.parameters.data_dir,
+#: sim.coupled.cache_dir): a worker takes the parent's values at the pool's start, since a *forkserver*
+#: worker otherwise inherits the fork server's environment, which is the parent's when the server started
+#: (a later change in the parent, e.g. another data folder, would silently not reach the workers)
+WORKER_ENV = ("TMPD_DATA_DIR", "TMPD_CACHE_DIR")
+
+
+def _init_worker(modules: tuple[str, ...], lifeline, env: dict | None = None) -> None:
+    """Worker start: take the parent's :data:`WORKER_ENV`, ignore SIGINT, exit when the parent dies,
+    import the task's modules.
 
     The parent holds the only write end of the ``lifeline`` pipe; when the
     parent dies, by SIGKILL or otherwise, the worker sees EOF and exits.
     (The parent pid is not watched: with *forkserver* a worker's parent is the
     fork server, which outlives the runner while its workers live.)
     """
+    for k, v in (env or {}).items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_watch_parent, args=(lifeline,), daemon=True, name="tmpd-lifeline").start()
     try:
@@ -293,7 +306,8 @@ class ProcessExecutor(Executor):
 
     def _new_pool(self, modules: tuple[str, ...]) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
-                                   initializer=_init_worker, initargs=(modules, self._lifeline_r))
+                                   initializer=_init_worker,
+                                   initargs=(modules, self._lifeline_r, {k: os.environ.get(k) for k in WORKER_ENV}))
 
     def run(self, ref: TaskRef, jobs: Sequence[Job] | JobQueue) -> Iterator[tuple[Job, dict]]:
         """Yield ``(job, outcome)`` as points finish.

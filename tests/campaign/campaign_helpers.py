@@ -107,3 +107,11 @@ def _warm() -> None:
 def warm(point: dict, seed: int) -> dict:
     """Reports how often this process ran the warmup hook, and its pid."""
     return {"x": point["x"], "warmups": WARMUPS["count"], "pid": os.getpid()}
+
+
+@register_task("env_probe")
+def env_probe(point: dict, seed: int):
+    """The data folder the worker's model would read (sim.parameters.data_dir)."""
+    from tmpd.sim.parameters import data_dir
+
+    return {"data_dir": str(data_dir())}

@@ -117,3 +117,23 @@ def test_a_chain_not_started_is_estimated_from_its_own_campaign():
     q.release("b0", [], 1.0)
     # c0 (2 jobs left) at b's mean (1 s) = 2 s; b1 alone at 1 s; a1: 1 job at a's 100 s
     assert [q.popleft().key for _ in range(3)] == ["a1", "c0", "b1"]
+
+
+def test_workers_read_the_data_folder_of_the_run_not_of_the_first_pool(tmp_path, monkeypatch):
+    """A forkserver worker inherits the fork server's environment; the pool hands each worker the
+    parent's TMPD_DATA_DIR, so a second run in the same process after changing it computes with it."""
+    f = write(tmp_path / "probe.toml", """
+    [campaign]
+    name = "probe"
+    task = "env_probe"
+    modules = ["campaign_helpers"]
+
+    [sweep]
+    x = [1, 2, 3]
+    """)
+    first = run_campaign(f, workers=2, out=tmp_path / "a", stream=io.StringIO())
+    assert set(pd.read_parquet(first.table)["data_dir"]) != {str(tmp_path / "data")}
+    (tmp_path / "data").mkdir()
+    monkeypatch.setenv("TMPD_DATA_DIR", str(tmp_path / "data"))
+    second = run_campaign(f, workers=2, out=tmp_path / "b", stream=io.StringIO())
+    assert set(pd.read_parquet(second.table)["data_dir"]) == {str(tmp_path / "data")}

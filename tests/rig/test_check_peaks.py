@@ -1,6 +1,7 @@
 """tmpd check's coupled resonances (rig.check.check_coupled_peaks): a deliberately shifted model, a
 TMPD beam 3 % stiffer in a copied data folder, fails the regression bound against a reference
-computed from the stated model, and the reference is named stale."""
+computed from the stated model, the reference is named stale, and the searched peaks move as the
+modal analysis says the structure's frequencies do."""
 from __future__ import annotations
 
 import io
@@ -18,12 +19,13 @@ from tmpd.rig.reference import write_reference
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _one_search(path: Path) -> Path:
-    """data/campaigns/check_peaks.toml with only the TMPD's first peak at 0.11 N."""
+def _tmpd_searches(path: Path) -> Path:
+    """data/campaigns/check_peaks.toml with only the TMPD's two peaks at 0.11 N."""
     text = (ROOT / "data" / "campaigns" / "check_peaks.toml").read_text()
     sweep = re.search(r"case = \[\n(.*?)\n\]", text, re.S)
-    first_tmpd = next(ln for ln in sweep.group(1).splitlines() if "tmpd" in ln and "0.11" in ln and "mode = 1" in ln)
-    path.write_text(text.replace(sweep.group(0), "case = [\n" + first_tmpd.rstrip(",") + "\n]"))
+    tmpd = [ln for ln in sweep.group(1).splitlines() if "tmpd" in ln and "0.11" in ln]
+    assert len(tmpd) == 2
+    path.write_text(text.replace(sweep.group(0), "case = [\n" + "\n".join(tmpd) + "\n]"))
     return path
 
 
@@ -37,27 +39,45 @@ def _stiffer_tmpd_beam(dest: Path, factor: float) -> Path:
     return dest
 
 
+def _modal_shift(data: Path, config: str, particles: str) -> list[float]:
+    """The relative change of the first two natural frequencies of ``config`` in the data folder ``data``."""
+    from tmpd.analysis.modes_report import compute
+
+    def freqs():
+        row = next(r for r in compute(2)["configurations"] if r["config"] == config and r["particles"] == particles)
+        return [m["analytic_hz"] for m in row["modes"][:2]]
+
+    before = freqs()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("TMPD_DATA_DIR", str(data))
+        after = freqs()
+    return [a / b - 1.0 for a, b in zip(after, before)]
+
+
 @pytest.mark.slow
 def test_a_stiffer_tmpd_beam_fails_the_peak_regression(tmp_path, monkeypatch):
     bounds = load_bounds()
-    camp = _one_search(tmp_path / "check_peaks.toml")
-    s = run_campaign(camp, workers=1, out=tmp_path / "results" / "check_peaks", stream=io.StringIO())
+    camp = _tmpd_searches(tmp_path / "check_peaks.toml")
+    s = run_campaign(camp, workers=2, out=tmp_path / "results" / "check_peaks", stream=io.StringIO())
     assert s.ok
     write_reference(tmp_path / "results", dest=tmp_path / "ref")
-    name = "sec4.tmpd_peak_frequency_mode1"
+    names = ("sec4.tmpd_peak_frequency_mode1", "sec4.tmpd_peak_frequency_mode2")
 
     # the stated model against its own reference: the searches are the reference's, stored
-    rows = check_coupled_peaks(bounds, campaigns=[camp], reference=tmp_path / "ref", out=tmp_path / "results", workers=1)
-    same = next(b for b in rows if b.check == "peak_regression" and b.name == name)
-    assert same.passed and "STALE" not in same.detail
+    rows = check_coupled_peaks(bounds, campaigns=[camp], reference=tmp_path / "ref", out=tmp_path / "results", workers=2)
+    for name in names:
+        same = next(b for b in rows if b.check == "peak_regression" and b.name == name)
+        assert same.passed and same.value == 0.0 and "STALE" not in same.detail
 
-    monkeypatch.setenv("TMPD_DATA_DIR", str(_stiffer_tmpd_beam(tmp_path / "data", 1.03)))
-    rows = check_coupled_peaks(bounds, campaigns=[camp], reference=tmp_path / "ref", out=tmp_path / "shifted", workers=1)
-    moved = next(b for b in rows if b.check == "peak_regression" and b.name == name)
-    assert not moved.passed and moved.value > 2 * moved.limit, moved.detail
-    assert "REFERENCE STALE" in moved.detail  # the reference was computed by another model (its data hash)
-    search = next(b for b in rows if b.check == "coupled_peaks" and b.name == name)
-    f_new = float(re.search(r"search ([0-9.]+) Hz", search.detail).group(1))
-    f_ref = float(re.search(r"reference ([0-9.]+) Hz", moved.detail).group(1))
-    # a beam 3 % stiffer: its frequency sqrt(1.03) = 1.5 % higher; the coupled peak follows most of it
-    assert 1.005 < f_new / f_ref < 1.02
+    data = _stiffer_tmpd_beam(tmp_path / "data", 1.03)
+    shift = _modal_shift(data, "tmpd", "fixed")
+    monkeypatch.setenv("TMPD_DATA_DIR", str(data))
+    rows = check_coupled_peaks(bounds, campaigns=[camp], reference=tmp_path / "ref", out=tmp_path / "shifted", workers=2)
+    for mode, name in enumerate(names):
+        moved = next(b for b in rows if b.check == "peak_regression" and b.name == name)
+        assert not moved.passed, moved.detail
+        assert "REFERENCE STALE" in moved.detail  # the reference was computed by another model (its data hash)
+        f_new, f_ref = map(float, re.findall(r"([0-9.]+) Hz", moved.detail)[:2])
+        # the coupled peak moves with the structure's natural frequency (modal analysis: +0.46 % and +1.0 %
+        # for a TMPD beam 3 % stiffer, its frequencies sqrt(1.03) - 1 = 1.5 % higher alone)
+        assert f_new / f_ref - 1.0 == pytest.approx(shift[mode], abs=0.0025), (name, f_new, f_ref, shift)
