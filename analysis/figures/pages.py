@@ -257,9 +257,9 @@ def _reference_line(ref: dict, ctx) -> str:
     cv, m = ref.get("code_version") or {}, ref.get("machine") or {}
     stale = [n for n, t in ctx.rs.tables.items() if any(f.kind == "stale" for f in t.flags)]
     wall = (ref.get("replicate") or {}).get("wall_s")
-    return (f"shipped reference: computed {str(ref.get('written_utc', '?'))[:16].replace('T', ' ')} UTC"
-            f" at commit {(cv.get('git_commit') or 'unknown')[:10]}{'+dirty' if cv.get('git_dirty') else ''}"
-            f" on {m.get('cores', '?')} cores ({m.get('cpu') or 'cpu unknown'})"
+    return (f"shipped reference: written {str(ref.get('written_utc', '?'))[:16].replace('T', ' ')} UTC"
+            f" (commit {(cv.get('git_commit') or 'unknown')[:10]}{'+dirty' if cv.get('git_dirty') else ''})"
+            f" on {m.get('cores', '?')} cores ({m.get('cpu') or 'cpu unknown'}); its tables' commits in the last column"
             + (f", replicate {wall / 3600:.2f} h" if isinstance(wall, (int, float)) else "")
             + (f"; STALE: {len(stale)} of {len(ctx.rs.tables)} tables computed by another model ({', '.join(stale)})"
                if stale else "; every table current"))
