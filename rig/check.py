@@ -1,9 +1,10 @@
 """The acceptance check of ``tmpd check``: every CI bound of ``data/check_bounds.toml``.
 
 :data:`CHECKS` lists the checks in the order printed: the modal ones
-(:func:`analysis.bounds.check_modal`) and the rig's stepped sine through the linear
-configurations' resonances (:func:`check_sec3_rig`, which simulates).  Each returns
-:class:`analysis.bounds.Bound` rows.
+(:func:`analysis.bounds.check_modal`), the rig's stepped sine through the linear
+configurations' resonances (:func:`check_sec3_rig`, which simulates) and the coupled resonances
+by seeded peak searches, against the paper and the shipped reference (:func:`check_coupled_peaks`,
+which simulates).  Each returns :class:`analysis.bounds.Bound` rows.
 """
 from __future__ import annotations
 
