@@ -12,9 +12,9 @@ import pytest
 from tmpd.sim.parameters import data_dir
 
 
-def tmpd(*args, env=None):
+def tmpd(*args, env=None, timeout=300):
     return subprocess.run([sys.executable, "-m", "tmpd.rig.console", *args], capture_output=True, text=True,
-                          env={**os.environ, **(env or {})}, timeout=300)
+                          env={**os.environ, **(env or {})}, timeout=timeout)
 
 
 def test_modes_json_carries_frequencies_and_inputs():
@@ -37,21 +37,22 @@ def test_modes_table_is_readable():
     assert "tmpd (particles fixed)" in r.stdout and "5.66" in r.stdout and "9.94" in r.stdout
 
 
-@pytest.mark.slow  # runs tmpd check (the rig's stepped sine) in a subprocess, about 30 s
+@pytest.mark.slow  # runs tmpd check in a subprocess: the rig's stepped sine and the coupled-peak searches,
+# 5-10 min on 2 cores when the session's cache holds none of the searches yet, else about a minute
 def test_check_passes_and_reports_every_bound():
-    r = tmpd("check", "--json")
+    r = tmpd("check", "--json", timeout=2400)
     assert r.returncode == 0, r.stdout + r.stderr
     rep = json.loads(r.stdout)
     assert rep["passed"] and len(rep["bounds"]) >= 12
     assert all(b["passed"] for b in rep["bounds"])
 
 
-@pytest.mark.slow  # runs tmpd check (the rig's stepped sine) in a subprocess, about 30 s
+@pytest.mark.slow  # runs tmpd check in a subprocess (as above; the searches stored by the test before, if it ran)
 def test_check_fails_naming_the_broken_bound(tmp_path):
     shutil.copytree(data_dir(), tmp_path, dirs_exist_ok=True)
     text = (tmp_path / "check_bounds.toml").read_text()
     (tmp_path / "check_bounds.toml").write_text(text.replace("[paper_frequency]\nlimit = 0.01", "[paper_frequency]\nlimit = 0.0001"))
-    r = tmpd("check", env={"TMPD_DATA_DIR": str(tmp_path)})
+    r = tmpd("check", env={"TMPD_DATA_DIR": str(tmp_path)}, timeout=2400)
     assert r.returncode == 1
     assert "broken bound: paper_frequency modal.tmpd_free_f1" in r.stderr
 

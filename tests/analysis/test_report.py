@@ -262,7 +262,7 @@ def test_replicate_runs_every_campaign_then_the_report(replicated):
     assert summary["ok"]
     assert [c["campaign"] for c in summary["campaigns"]] == ["fig10", "fig11", "table3", "fig14", "table4", "fig15"]
     assert summary["absent"] == {name: f"data/campaigns/{name}.toml does not exist yet"
-                                 for name in ("sec3", "sec3_sweep", "check_peaks")}
+                                 for name in ("sec3", "sec3_sweep", "check_peaks", "check_peaks_fig14")}
     assert all(c["failed"] == 0 and c["run"] == c["total"] for c in summary["campaigns"])
     assert summary["report"]["page_count"] == len(rep.pages) and rep.pdf == root / "reports" / "r.pdf"
     assert set(summary["report"]["missing"]) == {"sec3_sweep"}  # sec3 is stored although its file is absent
