@@ -944,8 +944,9 @@ class Context:
         return fidelity_note(self.rs.get(name), self.defaults)
 
     def command(self, name: str, quick: bool = True) -> str:
-        """The command that produces campaign ``name``'s table."""
-        return campaign_command(name, quick)
+        """The command that produces campaign ``name``'s table (in a shipped reference: the full campaign,
+        then ``tmpd reference``)."""
+        return self.rs.command(name) if quick else campaign_command(name, quick)
 
     @cached_property
     def mode_shapes(self) -> ModeShapes:

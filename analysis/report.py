@@ -43,7 +43,7 @@ from tmpd.analysis.ensemble import bands, ensemble_values, headline
 from tmpd.analysis.sensitivity import SIZE
 from tmpd.analysis.figures import pages
 from tmpd.analysis.figures.layout import Book, error_page
-from tmpd.analysis.results import (CAMPAIGNS, calibration_info, campaign_command, campaign_file, fidelity_defaults,
+from tmpd.analysis.results import (CAMPAIGNS, calibration_info, campaign_file, fidelity_defaults,
                               load_bench, load_bounds_config, load_check, load_results_dirs, paper_results,
                               paper_units)
 from tmpd.sim.parameters import load_inputs
@@ -197,8 +197,8 @@ def build_report(results_dirs: Sequence[str | Path] | str | Path, out_pdf: str |
                         "compute_s": t.compute_s, "span_s": t.span_s, "seed": t.seed, "fidelity": t.fidelity(),
                         "commits": t.commits, "provenance": t.provenance, "flags": [f.to_dict() for f in t.flags]}
                  for name, t in rs.tables.items()}
-    missing = {name: {"why": why, "command": campaign_command(name)} for name, why in rs.missing.items()}
-    failed = {name: {"table": str(u.path), "why": u.why, "command": campaign_command(name)}
+    missing = {name: {"why": why, "command": rs.command(name)} for name, why in rs.missing.items()}
+    failed = {name: {"table": str(u.path), "why": u.why, "command": rs.command(name)}
               for name, u in rs.failed.items()}
     return Report(Path(out_pdf), book.pages, campaigns, missing, comparison, bounds, cv, time.monotonic() - t0,
                   failed, derivation_failed, rs.model)

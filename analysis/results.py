@@ -417,11 +417,18 @@ class ResultSet:
     def get(self, name: str) -> CampaignTable | None:
         return self.tables.get(name)
 
+    def command(self, name: str) -> str:
+        """The command that produces campaign ``name``'s table here: its quick campaign, or, in a shipped
+        reference, its full campaign and then ``tmpd reference``."""
+        if self.reference:
+            return campaign_command(name, quick=False) + " --out results/" + name + ", then tmpd reference results"
+        return campaign_command(name)
+
     def absent(self, name: str) -> str:
         """Why campaign ``name`` has no usable table, with the command that produces it."""
         if name in self.failed:
-            return f"campaign {name}'s table is unusable: {self.failed[name].why}; rerun {campaign_command(name)}"
-        return f"campaign {name} missing: {campaign_command(name)}"
+            return f"campaign {name}'s table is unusable: {self.failed[name].why}; rerun {self.command(name)}"
+        return f"campaign {name} missing: {self.command(name)}"
 
 
 def load_results_dirs(dirs: Sequence[str | Path], prefer_quick: bool = False,

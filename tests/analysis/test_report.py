@@ -413,6 +413,9 @@ def test_the_reference_holds_the_replica_and_the_report_builds_from_it(stored, t
             if k in a.campaigns[name]:
                 assert b.campaigns[name][k] == a.campaigns[name][k], (name, k)
     assert not any(p.kind == "missing" and p.title.startswith("Speed vs error") for p in b.pages)
+    # what the reference lacks is named with the full campaign, not the quick one
+    assert b.missing["sec3"]["command"] == ("tmpd campaign data/campaigns/sec3.toml --out results/sec3, "
+                                            "then tmpd reference results")
     # a table of another model is stale in the reference, and the title page says so
     rs = load_results_dirs([ref], model={**load_results_dirs([ref]).model, "sim": "0" * 16})
     assert all(any(f.kind == "stale" for f in t.flags) for t in rs.tables.values())
