@@ -34,15 +34,16 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(dumps(res))
         return 0 if res["ok"] else 1
-    print(f"{'campaign':9s} {'points':>7s} {'run':>5s} {'skipped':>8s} {'failed':>7s} {'wall (s)':>9s}  table")
+    w = max([9] + [len(r["campaign"]) for r in res["campaigns"]] + [len(n) for n in res["absent"]])
+    print(f"{'campaign':{w}s} {'points':>7s} {'run':>5s} {'skipped':>8s} {'failed':>7s} {'wall (s)':>9s}  table")
     for r in res["campaigns"]:
         if r.get("error"):
-            print(f"{r['campaign']:9s} error: {r['error']}")
+            print(f"{r['campaign']:{w}s} error: {r['error']}")
             continue
-        print(f"{r['campaign']:9s} {r['total']:7d} {r['run']:5d} {r['skipped']:8d} {r['failed']:7d} "
+        print(f"{r['campaign']:{w}s} {r['total']:7d} {r['run']:5d} {r['skipped']:8d} {r['failed']:7d} "
               f"{r['wall_s']:9.1f}  {r['table']}")
     for name, why in res["absent"].items():
-        print(f"{name:9s} not run: {why}")
+        print(f"{name:{w}s} not run: {why}")
     rep = res["report"]
     ch = res["checks"]
     print(f"CI bounds: {ch['held']} of {ch['bounds']} hold" + (f"; could not run: "
