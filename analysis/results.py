@@ -220,30 +220,32 @@ def find_table(dirs: Sequence[Path], name: str, prefer_quick: bool = False) -> t
     return None, seen
 
 
+def point_manifests(path: Path, keys) -> dict[str, dict]:
+    """The point manifests of the table at ``path``, by key (``keys`` in order, those found): each
+    ``points/<key>.json`` beside it, or, in a shipped reference, its ``manifests.json`` (rig.reference)."""
+    pts = path.parent / "points"
+    if not pts.is_dir() and (path.parent / "manifests.json").is_file():
+        try:
+            compact = json.loads((path.parent / "manifests.json").read_text())
+        except (OSError, ValueError):
+            return {}
+        return {k: compact[k] for k in dict.fromkeys(keys) if isinstance(compact.get(k), dict)}
+    out = {}
+    for k in dict.fromkeys(keys):
+        try:
+            out[k] = json.loads((pts / f"{k}.json").read_text())
+        except (OSError, ValueError):
+            continue
+    return out
+
+
 def _manifests(path: Path, keys) -> tuple[list, float]:
-    """From the point manifests (``points/<key>.json``, or the reference's ``manifests.json`` beside the
-    table): the distinct code versions that produced the
+    """From the point manifests (:func:`point_manifests`): the distinct code versions that produced the
     points, and the span (s) from the first point's start (its finish less its wall time) to the
     last one's finish, the campaign's elapsed time if it ran in one go (a resumed one's includes
     its pauses); nan without manifests."""
     out, starts, ends = {}, [], []
-    pts = path.parent / "points"
-    compact = {}
-    if not pts.is_dir() and (path.parent / "manifests.json").is_file():  # the reference's (rig.reference)
-        try:
-            compact = json.loads((path.parent / "manifests.json").read_text())
-        except (OSError, ValueError):
-            compact = {}
-    for k in dict.fromkeys(keys):
-        if compact:
-            doc = compact.get(k)
-            if not isinstance(doc, dict):
-                continue
-        else:
-            try:
-                doc = json.loads((pts / f"{k}.json").read_text())
-            except (OSError, ValueError):
-                continue
+    for doc in point_manifests(path, keys).values():
         cv = doc.get("code_version") or {}
         tag = (cv.get("git_commit") or "unknown")[:10] + ("+dirty" if cv.get("git_dirty") else "")
         out[tag] = out.get(tag, 0) + 1

@@ -30,7 +30,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from tmpd.analysis.jsonio import dumps
-from tmpd.analysis.results import CAMPAIGNS, OPTIONAL, find_table, load_campaign_table, reference_dir
+from tmpd.analysis.results import (CAMPAIGNS, OPTIONAL, find_table, load_campaign_table, point_manifests,
+                                   reference_dir)
 from tmpd.rig.check import CHECK_CAMPAIGNS
 from tmpd.sim.errors import InputError
 from tmpd.sim.provenance import code_version, model_digest
@@ -62,14 +63,10 @@ def machine() -> dict:
             "python": platform.python_version()}
 
 
-def _compact_manifests(points_dir: Path, keys) -> dict:
-    """key -> {finished_utc, wall_s, code_version, status} from the point manifests in ``points_dir``."""
+def _compact_manifests(table: Path, keys) -> dict:
+    """key -> {finished_utc, wall_s, code_version, status} from the point manifests of ``table``."""
     out = {}
-    for k in dict.fromkeys(keys):
-        try:
-            doc = json.loads((points_dir / f"{k}.json").read_text())
-        except (OSError, ValueError):
-            continue
+    for k, doc in point_manifests(table, keys).items():
         cv = doc.get("code_version") or {}
         out[k] = {"finished_utc": doc.get("finished_utc"), "wall_s": doc.get("wall_s"), "status": doc.get("status"),
                   "code_version": {"git_commit": cv.get("git_commit"), "git_dirty": cv.get("git_dirty"),
@@ -124,7 +121,7 @@ def write_reference(results: str | Path, dest: str | Path | None = None, bench=(
         for name, p in found.items():
             t = load_campaign_table(p, name)
             size = _copy_table(p, tmp / name / f"{name}.parquet")
-            man = _compact_manifests(p.parent / "points", t.frame["key"] if "key" in t.frame else [])
+            man = _compact_manifests(p, t.frame["key"] if "key" in t.frame else [])
             (tmp / name / "manifests.json").write_text(json.dumps(man, indent=0, sort_keys=True))
             rec = t.provenance or {}
             campaigns[name] = {"table": f"{name}/{name}.parquet", "bytes": size, "points": t.n_points,
