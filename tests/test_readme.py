@@ -61,15 +61,18 @@ def test_the_main_jobs_campaigns_validate(name, tmp_path):
     assert "points valid" in p.stdout
 
 
-def test_the_results_table_is_generated_from_the_shipped_reference():
+def test_the_results_table_is_generated_from_the_shipped_reference(tmp_path):
     """README's results block is there exactly when a reference is shipped, and then it is what
     ``tmpd reference`` generates from it (no number typed by hand)."""
-    from tmpd.analysis.readme import BEGIN, END, comparison_of, results_block
+    from tmpd.analysis.readme import BEGIN, END, results_block
+    from tmpd.analysis.report import build_report
+    from tmpd.analysis.results import load_reference_info
 
     text = (ROOT / "README.md").read_text()
     ref = ROOT / "data" / "reference"
     assert (BEGIN in text) == ref.is_dir(), "README's generated block and data/reference/ go together"
     if ref.is_dir():
-        rows, info = comparison_of([ref])
+        rep = build_report([ref], tmp_path / "r.pdf")
         got = text[text.index(BEGIN):text.index(END) + len(END)]
-        assert got == results_block(rows, info), "README's results table differs from the reference: run tmpd reference"
+        want = results_block(rep.comparison, load_reference_info([ref]))
+        assert got == want, "README's results table differs from the reference: run tmpd reference"

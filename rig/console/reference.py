@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from tmpd.analysis.jsonio import dumps
-from tmpd.analysis.readme import BEGIN, comparison_of, replace_block, results_block
+from tmpd.analysis.readme import BEGIN, replace_block, results_block
 from tmpd.analysis.report import build_report
 from tmpd.analysis.results import reference_dir
 from tmpd.rig.reference import write_reference
@@ -32,8 +32,7 @@ def run(args: argparse.Namespace) -> int:
     rep = build_report([reference_dir()], args.report)
     readme = "no README.md with a generated block beside the package"
     if README.is_file() and BEGIN in README.read_text():
-        rows, info = comparison_of([reference_dir()])
-        README.write_text(replace_block(README.read_text(), results_block(rows, info)))
+        README.write_text(replace_block(README.read_text(), results_block(rep.comparison, doc)))
         readme = f"{README}: results table regenerated"
     if args.json:
         print(dumps({**doc, "report": str(rep.pdf), "readme": readme}))

@@ -429,10 +429,10 @@ def test_the_reference_holds_the_replica_and_the_report_builds_from_it(stored, t
     line = _reference_line(rs.reference, ctx)
     assert "STALE: 6 of 6 tables" in line and f"{doc['machine']['cores']} cores" in line
     # README's results table, generated from the reference's comparison rows: every number is the report's
-    from tmpd.analysis.readme import BEGIN, END, ROWS, comparison_of, replace_block, results_block
+    from tmpd.analysis.readme import BEGIN, END, ROWS, replace_block, results_block
 
-    rows, info = comparison_of([ref])
-    block = results_block(rows, info)
+    info = rs.reference
+    block = results_block(b.comparison, info)
     assert block.startswith(BEGIN) and block.endswith(END) and info["format"] == "tmpd.reference/1"
     table = [ln for ln in block.splitlines() if ln.startswith("| ") and not ln.startswith("| result")]
     assert len(table) == len(ROWS)
