@@ -158,7 +158,8 @@ def check_coupled_peaks(bounds: dict, *, campaigns=None, reference: Path | None 
     found = {}
     for s in summaries:
         found.update(coupled_peak_search_values(load_campaign_table(Path(s.table), s.campaign)))
-    paper = coupled_peak_paper(paper_results())
+    results = paper_results()
+    paper = coupled_peak_paper(results)
     b = bounds["coupled_peaks"]
     dev = load_deviations()
     rows = [_peak_bound("coupled_peaks", n, f, paper[n], b, f"search {f:.4f} Hz (resolution {res:.3g} Hz) vs paper "
@@ -168,7 +169,7 @@ def check_coupled_peaks(bounds: dict, *, campaigns=None, reference: Path | None 
                              f"none at {reference}: the reference bounds are not checked (tmpd reference RESULTS "
                              "writes one)")]
     rs = load_results_dirs([reference])
-    replica, _ = replica_values(rs, compute(), fidelity_defaults(), paper_results(), calibration_info())
+    replica, _ = replica_values(rs, compute(), fidelity_defaults(), results, calibration_info())
     ref_vals = coupled_peak_replica_values(replica)
     note = _stale_note(rs)
     b = bounds["reference_peaks"]

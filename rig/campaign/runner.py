@@ -201,7 +201,6 @@ def run_campaign(path: str | Path, *, quick: bool = False, workers: int | None =
     InputError
         For anything wrong in the file or the options, before any point runs.
     """
-    check_workers(workers)
     run = CampaignRun(path, quick=quick, out=out, replicates=replicates, dry_run=dry_run)
     return run_campaigns([run], workers=workers, scheduler=scheduler, stream=stream, tty=tty)[0]
 
@@ -316,8 +315,9 @@ class CampaignRun:
             if p.key not in self.recorded:
                 self.fail(p, f"not run: the run stopped at an environment fault: {fault}", True)
 
-    def finish(self) -> Summary:
-        """Assemble and write the table from the stored results (not on a dry run); the summary."""
+    def finish(self, shared: bool = False) -> Summary:
+        """Assemble and write the table from the stored results (not on a dry run); the summary. Its
+        ``wall_s`` runs to now, or in a ``shared`` run to its own last point (set by :func:`run_campaigns`)."""
         summary = self.summary
         if not self.dry_run:
             table = assemble(self.points, self.frames)
@@ -329,7 +329,8 @@ class CampaignRun:
             summary.table, summary.csv = str(pq_path.resolve()), str(csv_path.resolve())
             summary.complete = meta["complete"]
         summary.failures.sort(key=lambda f: f["index"])
-        summary.wall_s = time.monotonic() - self.t0
+        if not (shared and self.todo):
+            summary.wall_s = time.monotonic() - self.t0
         return summary
 
 
@@ -398,13 +399,7 @@ def run_campaigns(runs: list[CampaignRun], *, workers: int | None = None, schedu
             if fault is not None:
                 for r in runs:
                     r.stop(fault)
-        last = {id(r): r.summary.wall_s for r in runs}
-        out = [r.finish() for r in runs]
-    if len(runs) > 1:  # a shared run's campaign took from the start to its last point, not to the last table
-        for r, summary in zip(runs, out):
-            if r.todo:
-                summary.wall_s = last[id(r)]
-    return out
+        return [r.finish(shared=len(runs) > 1) for r in runs]
 
 
 def _move_stale_table(store: Store, stem: str, keys: list[str], summary: Summary) -> None:
