@@ -115,3 +115,37 @@ def env_probe(point: dict, seed: int):
     from tmpd.sim.parameters import data_dir
 
     return {"data_dir": str(data_dir())}
+
+
+#: a chained campaign file of the running_sum task (3 chains along x of 4 points); ``{scene}`` and
+#: ``{extra}`` (campaign keys) to fill
+CHAIN_FILE = """
+[campaign]
+name = "ch"
+task = "running_sum"
+modules = ["campaign_helpers"]
+chain = "x"
+{extra}
+
+[scene]
+{scene}
+
+[sweep]
+g = [1, 10, 100]
+x = [1, 2, 3, 4]
+"""
+
+#: a campaign file of the flaky task (6 points); ``{scene}`` to fill
+FLAKY_FILE = """
+[campaign]
+name = "fl"
+task = "flaky"
+modules = ["campaign_helpers"]
+seed = 3
+
+[scene]
+{scene}
+
+[sweep]
+x = [1, 2, 3, 4, 5, 6]
+"""

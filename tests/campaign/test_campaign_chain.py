@@ -7,26 +7,12 @@ import math
 import pandas as pd
 import pytest
 
-from campaign_helpers import write
+from campaign_helpers import CHAIN_FILE, write
 from tmpd.rig.campaign.runner import run_campaign
 from tmpd.rig.campaign.spec import load_campaign, plan
 from tmpd.sim.errors import InputError
 
-CHAIN = """
-[campaign]
-name = "ch"
-task = "running_sum"
-modules = ["campaign_helpers"]
-chain = "x"
-{extra}
-
-[scene]
-{scene}
-
-[sweep]
-g = [1, 10, 100]
-x = [1, 2, 3, 4]
-"""
+CHAIN = CHAIN_FILE
 
 
 def _file(tmp_path, scene="", extra=""):

@@ -10,25 +10,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from campaign_helpers import REPO, sdof_campaign, write
+from campaign_helpers import FLAKY_FILE, REPO, sdof_campaign, write
 from tmpd.rig.campaign import sdof
 from tmpd.rig.campaign.runner import assemble, run_campaign
 from tmpd.rig.campaign.spec import load_campaign, plan
 from tmpd.rig.campaign.store import Store
 
-FLAKY = """
-[campaign]
-name = "fl"
-task = "flaky"
-modules = ["campaign_helpers"]
-seed = 3
-
-[scene]
-{scene}
-
-[sweep]
-x = [1, 2, 3, 4, 5, 6]
-"""
+FLAKY = FLAKY_FILE
 
 
 def quiet(**kw):

@@ -9,32 +9,12 @@ import io
 import pandas as pd
 import pytest
 
-from campaign_helpers import write
+from campaign_helpers import CHAIN_FILE, FLAKY_FILE, write
 from tmpd.rig.campaign.executor import Job, JobQueue
 from tmpd.rig.campaign.runner import CampaignRun, run_campaign, run_campaigns
 
-CHAIN = """
-[campaign]
-name = "ch"
-task = "running_sum"
-modules = ["campaign_helpers"]
-chain = "x"
-
-[sweep]
-g = [1, 10]
-x = [1, 2, 3, 4, 5]
-"""
-
-FLAKY = """
-[campaign]
-name = "fl"
-task = "flaky"
-modules = ["campaign_helpers"]
-seed = 3
-
-[sweep]
-x = [1, 2, 3, 4, 5, 6]
-"""
+CHAIN = CHAIN_FILE.format(scene="", extra="")  # 3 chains of 4 points
+FLAKY = FLAKY_FILE.format(scene="")  # 6 points
 
 
 def _files(tmp_path):
@@ -54,7 +34,7 @@ def test_shared_run_gives_each_campaigns_own_table(tmp_path, workers):
         pd.testing.assert_frame_equal(pd.read_parquet(a.table), pd.read_parquet(s.table))
     # each line names its campaign, as two campaigns share the stream
     lines = [ln for ln in log.getvalue().splitlines() if "] ok" in ln]
-    assert len(lines) == 16 and all(ln.startswith(("tmpd campaign: ch [", "tmpd campaign: fl [")) for ln in lines)
+    assert len(lines) == 18 and all(ln.startswith(("tmpd campaign: ch [", "tmpd campaign: fl [")) for ln in lines)
 
 
 def test_each_campaign_of_a_shared_run_resumes_on_its_own(tmp_path):
@@ -68,15 +48,15 @@ def test_each_campaign_of_a_shared_run_resumes_on_its_own(tmp_path):
         break
     resumed = run_campaigns([CampaignRun(ch, out=out / "ch"), CampaignRun(fl, out=out / "fl")], workers=2,
                             stream=io.StringIO())
-    assert [(s.run, s.skipped) for s in resumed] == [(1, 9), (0, 6)]
+    assert [(s.run, s.skipped) for s in resumed] == [(1, 11), (0, 6)]
 
 
 def test_a_failure_stays_in_its_campaign(tmp_path):
-    ch = write(tmp_path / "ch.toml", CHAIN.replace("[sweep]", "[scene]\nfail_at = 3\n\n[sweep]"))
+    ch = write(tmp_path / "ch.toml", CHAIN_FILE.format(scene="fail_at = 3", extra=""))
     fl = write(tmp_path / "fl.toml", FLAKY)
     s_ch, s_fl = run_campaigns([CampaignRun(ch, out=tmp_path / "ch"), CampaignRun(fl, out=tmp_path / "fl")],
                                workers=2, stream=io.StringIO())
-    assert (s_ch.failed, s_fl.failed) == (6, 0) and s_fl.ok and not s_ch.ok  # x = 3, 4, 5 of both chains
+    assert (s_ch.failed, s_fl.failed) == (6, 0) and s_fl.ok and not s_ch.ok  # x = 3, 4 of the three chains
 
 
 def makespan(groups: list[list[Job]], cost: float, workers: int) -> float:
